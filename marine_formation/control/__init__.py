@@ -1,0 +1,21 @@
+"""Reference controllers: the paper's ESO + DSC expert and its rivals."""
+
+from .base import MEASUREMENT_DIM, MEASUREMENT_FIELDS, Controller
+from .expert import ESODSC, DSCWithoutESO, NonlinearPD
+from .gains import DEFAULT_GAINS, PAPER_GAINS, DSCGains, ESODSCGains, ESOGains, get_gains
+
+CONTROLLERS = {"eso_dsc": ESODSC, "dsc_no_eso": DSCWithoutESO, "pd": NonlinearPD}
+
+
+def make_controller(name: str, model, mission, n_envs: int = 1, **kwargs) -> Controller:
+    """A reference controller by name: ``eso_dsc``, ``dsc_no_eso`` or ``pd``."""
+    if name not in CONTROLLERS:
+        raise ValueError(f"unknown controller {name!r}; choose one of {sorted(CONTROLLERS)}")
+    return CONTROLLERS[name](model, mission, n_envs, **kwargs)
+
+
+__all__ = [
+    "Controller", "ESODSC", "DSCWithoutESO", "NonlinearPD", "ESOGains", "DSCGains", "ESODSCGains",
+    "DEFAULT_GAINS", "PAPER_GAINS", "get_gains", "make_controller", "CONTROLLERS",
+    "MEASUREMENT_FIELDS", "MEASUREMENT_DIM",
+]

@@ -1,0 +1,98 @@
+"""The interface shared by every reference controller.
+
+A controller is built from the vessel model and the mission only (never from
+an env), holds its own state for a batch ``(n_envs, n_vessels)``, and is reset
+per env with ``reset(mask)``. It reads what a vessel measures.
+
+``act(t, eta, tau_applied, reference, nu=None)`` is the fast path used by the
+runner and the environments; ``predict`` follows Stable-Baselines3's protocol
+on a *measurement* observation, one row per vessel:
+
+==========  =====  =============================================  ========
+index       name   meaning                                        unit
+==========  =====  =============================================  ========
+0           t      time since the episode started                 s
+1-3         eta    north, east, heading (NED)                     m, m, rad
+4-6         nu     surge, sway, yaw rate (body)                   m/s, rad/s
+7-9         tau    thrust applied over the last control interval  N, N, N m
+==========  =====  =============================================  ========
+
+Environments expose this array as ``info["measurement"]`` (and as the
+observation under ``MeasurementObservation``), so ``evaluate_policy`` can score a
+controller exactly like a learned policy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..params import VesselModel, get_vessel_model
+from ..trajectories import Mission, Reference
+
+MEASUREMENT_FIELDS = ("t", "n", "e", "psi", "u", "v", "r", "X", "Y", "N")
+MEASUREMENT_DIM = len(MEASUREMENT_FIELDS)
+
+
+class Controller:
+    """Base class: batching, reset masks and the SB3 ``predict`` protocol.
+
+    Arguments:
+        model: vessel model (or preset name) the controller is designed for.
+        mission: leader path and formation; used by ``predict`` to build the reference.
+        n_envs: batch size.
+        action_scale: if given (``[X, Y, N]`` limits, e.g. ``model.tau_max``),
+            ``predict`` returns ``clip(tau / action_scale, -1, 1)``, the action
+            of an env in ``force`` mode; otherwise it returns ``tau`` [N, N, N m].
+    """
+
+    uses_velocity = False
+
+    def __init__(self, model: str | VesselModel, mission: Mission, n_envs: int = 1, action_scale=None):
+        self.model = get_vessel_model(model)
+        if not isinstance(mission, Mission):
+            raise ValueError(f"mission must be a marine_formation.Mission, got {type(mission).__name__}")
+        if int(n_envs) != n_envs or n_envs < 1:
+            raise ValueError(f"n_envs must be a positive integer, got {n_envs!r}")
+        self.mission = mission
+        self.n_envs, self.n_vessels = int(n_envs), mission.n_vessels
+        self.shape = (self.n_envs, self.n_vessels, 3)
+        self.action_scale = None if action_scale is None else np.asarray(action_scale, dtype=np.float64)
+
+    def reset(self, mask=None) -> None:
+        """Forget the state of the envs where ``mask (n_envs,)`` is true (all if None)."""
+        raise NotImplementedError
+
+    def act(self, t, eta, tau_applied, reference: Reference, nu=None) -> np.ndarray:
+        """``tau (n_envs, n_vessels, 3)`` from measurements and the reference at ``t (n_envs,)``."""
+        raise NotImplementedError
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        """SB3-style: ``(action, state)`` from a measurement array ``(..., n_vessels, 10)``.
+
+        ``episode_start (n_envs,)`` resets those envs first. ``state`` is unused
+        (the controller keeps its own) and returned as None.
+        """
+        obs = np.asarray(observation, dtype=np.float64)
+        single = obs.ndim == 2
+        obs = obs[None] if single else obs
+        if obs.shape[1:] != (self.n_vessels, MEASUREMENT_DIM) or obs.shape[0] != self.n_envs:
+            raise ValueError(
+                f"observation must be a measurement of shape ({self.n_envs}, {self.n_vessels}, {MEASUREMENT_DIM}) "
+                f"or ({self.n_vessels}, {MEASUREMENT_DIM}) for one env, got {np.shape(observation)}"
+            )
+        if episode_start is not None:
+            self.reset(np.asarray(episode_start, dtype=bool).reshape(self.n_envs))
+        t = obs[:, 0, 0]
+        ref = self.mission.reference(t)
+        tau = self.act(t, obs[..., 1:4], obs[..., 7:10], ref, nu=obs[..., 4:7])
+        if self.action_scale is not None:
+            tau = np.clip(tau / self.action_scale, -1.0, 1.0)
+        return (tau[0] if single else tau), None
+
+    def _mask(self, mask) -> np.ndarray:
+        if mask is None:
+            return np.ones(self.n_envs, dtype=bool)
+        m = np.asarray(mask, dtype=bool)
+        if m.shape != (self.n_envs,):
+            raise ValueError(f"reset mask must have shape ({self.n_envs},), got {m.shape}")
+        return m

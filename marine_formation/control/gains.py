@@ -1,0 +1,107 @@
+"""Controller gains of the paper's ESO + DSC, and the project's working presets.
+
+The paper prints beta = (30, 15, 5), alpha = 0.25, delta = 0.1,
+Lambda1 = diag(0.05), T = diag(0.1), K_D = 1e4 diag(6.5). How each value is
+read, and why the default departs from the printed ``K_D``, is measured in
+``docs/reproduction.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+FAL_VARIANTS = ("continuous", "paper")
+ESO_INTEGRATORS = ("imex", "euler")
+
+
+def _triple(owner: str, name: str, value, positive: bool = True, low: float = 0.0) -> tuple[float, float, float]:
+    arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,))
+    ok = np.isfinite(arr).all() and (np.all(arr > low) if positive else np.all(arr >= low))
+    if not ok:
+        rel = ">" if positive else ">="
+        raise ValueError(f"{owner}.{name} must be a finite number or 3 numbers {rel} {low}, got {value!r}")
+    return tuple(float(x) for x in arr)
+
+
+@dataclass(frozen=True)
+class ESOGains:
+    """Extended state observer (eqs. 13-14), per DOF.
+
+    ``beta``: (beta1, beta2, beta3). ``alpha``: exponent of fal_1, fal_2, fal_3
+    (one number for all, as the paper; Han's per-channel choice is (1, 0.5, 0.25)).
+    ``delta``: width of fal's linear zone. ``fal``: ``"continuous"`` (Han's,
+    ``z / delta^(1 - alpha)`` inside) or ``"paper"`` (the printed ``z / delta^(alpha - 1)``,
+    discontinuous at ``|z| = delta``). ``integrator``: ``"imex"`` (the stiff output
+    injection implicit, the rest explicit; stable at any step) or ``"euler"``.
+    """
+
+    beta: tuple[float, float, float] = (30.0, 15.0, 5.0)
+    alpha: tuple[float, float, float] = (0.25, 0.25, 0.25)
+    delta: float = 0.1
+    fal: str = "continuous"
+    integrator: str = "imex"
+
+    def __post_init__(self):
+        object.__setattr__(self, "beta", _triple("ESOGains", "beta", self.beta, positive=False))
+        alpha = _triple("ESOGains", "alpha", self.alpha)
+        if max(alpha) > 1:
+            raise ValueError(f"ESOGains.alpha must lie in (0, 1], got {self.alpha!r}")
+        object.__setattr__(self, "alpha", alpha)
+        if not (np.isfinite(self.delta) and self.delta > 0):
+            raise ValueError(f"ESOGains.delta must be a finite positive number, got {self.delta!r}")
+        if self.fal not in FAL_VARIANTS:
+            raise ValueError(f"ESOGains.fal must be one of {FAL_VARIANTS}, got {self.fal!r}")
+        if self.integrator not in ESO_INTEGRATORS:
+            raise ValueError(f"ESOGains.integrator must be one of {ESO_INTEGRATORS}, got {self.integrator!r}")
+
+
+@dataclass(frozen=True)
+class DSCGains:
+    """Dynamic surface control (eqs. 18-27), diagonal gains per DOF.
+
+    ``Lambda1`` [1/s]: first surface. ``T`` [s]: filter time constants.
+    ``K_D`` [1/s]: second-surface gain, an acceleration gain (it multiplies
+    ``S2`` inside ``u``, which ``M_n`` turns into force).
+    """
+
+    Lambda1: tuple[float, float, float] = (0.05, 0.05, 0.05)
+    T: tuple[float, float, float] = (0.1, 0.1, 0.1)
+    K_D: tuple[float, float, float] = (0.5, 0.5, 0.5)
+
+    def __post_init__(self):
+        for name in ("Lambda1", "T", "K_D"):
+            object.__setattr__(self, name, _triple("DSCGains", name, getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class ESODSCGains:
+    eso: ESOGains = ESOGains()
+    dsc: DSCGains = DSCGains()
+
+    def replace(self, **changes) -> "ESODSCGains":
+        eso = {k: v for k, v in changes.items() if k in ESOGains.__dataclass_fields__}
+        dsc = {k: v for k, v in changes.items() if k in DSCGains.__dataclass_fields__}
+        unknown = set(changes) - set(eso) - set(dsc)
+        if unknown:
+            raise ValueError(f"unknown gain(s) {sorted(unknown)}; ESO: {list(ESOGains.__dataclass_fields__)}, "
+                             f"DSC: {list(DSCGains.__dataclass_fields__)}")
+        return ESODSCGains(replace(self.eso, **eso), replace(self.dsc, **dsc))
+
+
+#: The printed values, K_D read as an acceleration gain 6.5e4 1/s (diverges; see docs/reproduction.md).
+PAPER_GAINS = ESODSCGains(ESOGains(), DSCGains(K_D=(6.5e4, 6.5e4, 6.5e4)))
+
+#: The project's default: the printed observer, Lambda1 and T, with K_D = 0.5 1/s.
+DEFAULT_GAINS = ESODSCGains()
+
+GAIN_PRESETS = {"paper": PAPER_GAINS, "default": DEFAULT_GAINS}
+
+
+def get_gains(spec) -> ESODSCGains:
+    if isinstance(spec, ESODSCGains):
+        return spec
+    if spec not in GAIN_PRESETS:
+        raise ValueError(f"unknown gain preset {spec!r}; choose one of {sorted(GAIN_PRESETS)}")
+    return GAIN_PRESETS[spec]

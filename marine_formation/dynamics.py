@@ -1,0 +1,275 @@
+"""Fossen 3-DOF equations of motion: one compiled implementation, batched.
+
+    eta_dot = R(psi) nu
+    M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau + tau_d,   nu_r = nu - R(psi)^T [Vc_n, Vc_e, 0]
+
+``eta = [n, e, psi]`` (NED position [m], heading [rad]); ``nu = [u, v, r]``
+(body velocities [m/s, m/s, rad/s]). With an irrotational current that is
+constant over a step, ``M_RB nu_dot + C_RB(nu) nu = M_RB nu_r_dot + C_RB(nu_r) nu_r``
+(Fossen 2011, Property 8.1), so the whole model can be written in the relative
+velocity and ``nu_dot = nu_r_dot - S(r) R^T v_c``.
+
+The environmental load ``tau_d`` is evaluated inside the derivative at each
+Runge-Kutta stage, from a :class:`LoadField` (see ``disturbances``):
+
+    tau_d = c_body + sum_k a_k * sin(w_k t + phi_k) + R(psi)^T b_ned
+
+Every caller (simulator, vector env, controller model, tests) uses these
+kernels; the numpy-facing functions at the bottom accept any leading batch
+shape ``(..., 3)``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .params import VesselModel
+
+_JIT = dict(cache=True, nogil=True, error_model="numpy")
+
+
+class LoadField(NamedTuple):
+    """Parameters of the environmental load and current, one row per vessel.
+
+    Shapes (``N`` vessels, ``K`` sinusoids): ``body_const (N, 3)`` [N, N, N m];
+    ``amp (N, K, 3)``; ``omega (N, K)`` [rad/s]; ``phase (N, K, 3)`` [rad];
+    ``ned_bias (N, 3)`` earth-fixed load rotated into the body frame;
+    ``current (N, 2)`` NED current velocity [m/s].
+    """
+
+    body_const: np.ndarray
+    amp: np.ndarray
+    omega: np.ndarray
+    phase: np.ndarray
+    ned_bias: np.ndarray
+    current: np.ndarray
+
+    @staticmethod
+    def zeros(n: int, n_sinusoids: int = 0) -> "LoadField":
+        return LoadField(
+            np.zeros((n, 3)), np.zeros((n, n_sinusoids, 3)), np.zeros((n, n_sinusoids)),
+            np.zeros((n, n_sinusoids, 3)), np.zeros((n, 3)), np.zeros((n, 2)),
+        )
+
+
+# ----------------------------------------------------------------------------- terms
+
+
+@njit(inline="always", **_JIT)
+def coriolis_coefficients(u, v, r, M):
+    """``C(nu) = [[0, 0, c13], [0, 0, c23], [-c13, -c23, 0]]``; returns ``(c13, c23)``."""
+    m23 = 0.5 * (M[1, 2] + M[2, 1])
+    return -M[1, 1] * v - m23 * r, M[0, 0] * u
+
+
+@njit(inline="always", **_JIT)
+def damping_entry(a, b, u, v, r, Dk):
+    """Entry ``(a, b)`` of ``D(nu) = D_L + |u| D_u + |v| D_v + |r| D_r + u^2 D_uu``."""
+    return (Dk[0, a, b] + abs(u) * Dk[1, a, b] + abs(v) * Dk[2, a, b]
+            + abs(r) * Dk[3, a, b] + u * u * Dk[4, a, b])
+
+
+@njit(inline="always", **_JIT)
+def environmental_load(i, t, psi, field_body, field_amp, field_omega, field_phase, field_bias):
+    """``tau_d`` of vessel row ``i`` at time ``t`` and heading ``psi`` (body frame)."""
+    tx = field_body[i, 0]
+    ty = field_body[i, 1]
+    tn = field_body[i, 2]
+    for k in range(field_omega.shape[1]):
+        wt = field_omega[i, k] * t
+        tx += field_amp[i, k, 0] * math.sin(wt + field_phase[i, k, 0])
+        ty += field_amp[i, k, 1] * math.sin(wt + field_phase[i, k, 1])
+        tn += field_amp[i, k, 2] * math.sin(wt + field_phase[i, k, 2])
+    c, s = math.cos(psi), math.sin(psi)
+    bn, be = field_bias[i, 0], field_bias[i, 1]
+    return tx + c * bn + s * be, ty - s * bn + c * be, tn + field_bias[i, 2]
+
+
+@njit(inline="always", **_JIT)
+def body_acceleration(psi, u, v, r, X, Y, N, vcn, vce, M, M_inv, Dk):
+    """``nu_dot`` for total body load ``(X, Y, N)`` and NED current ``(vcn, vce)``."""
+    c, s = math.cos(psi), math.sin(psi)
+    uc = c * vcn + s * vce
+    vc = -s * vcn + c * vce
+    ur = u - uc
+    vr = v - vc
+    c13, c23 = coriolis_coefficients(ur, vr, r, M)
+    f0 = X - c13 * r
+    f1 = Y - c23 * r
+    f2 = N + c13 * ur + c23 * vr
+    f0 -= damping_entry(0, 0, ur, vr, r, Dk) * ur + damping_entry(0, 1, ur, vr, r, Dk) * vr + damping_entry(0, 2, ur, vr, r, Dk) * r
+    f1 -= damping_entry(1, 0, ur, vr, r, Dk) * ur + damping_entry(1, 1, ur, vr, r, Dk) * vr + damping_entry(1, 2, ur, vr, r, Dk) * r
+    f2 -= damping_entry(2, 0, ur, vr, r, Dk) * ur + damping_entry(2, 1, ur, vr, r, Dk) * vr + damping_entry(2, 2, ur, vr, r, Dk) * r
+    du = M_inv[0, 0] * f0 + M_inv[0, 1] * f1 + M_inv[0, 2] * f2 + r * vc
+    dv = M_inv[1, 0] * f0 + M_inv[1, 1] * f1 + M_inv[1, 2] * f2 - r * uc
+    dr = M_inv[2, 0] * f0 + M_inv[2, 1] * f1 + M_inv[2, 2] * f2
+    return du, dv, dr
+
+
+@njit(inline="always", **_JIT)
+def _derivative(i, t, psi, u, v, r, tau, M, M_inv, Dk, fb, fa, fw, fp, fbias, fcur):
+    X, Y, N = environmental_load(i, t, psi, fb, fa, fw, fp, fbias)
+    du, dv, dr = body_acceleration(
+        psi, u, v, r, tau[i, 0] + X, tau[i, 1] + Y, tau[i, 2] + N, fcur[i, 0], fcur[i, 1], M, M_inv, Dk
+    )
+    c, s = math.cos(psi), math.sin(psi)
+    return c * u - s * v, s * u + c * v, r, du, dv, dr
+
+
+# ----------------------------------------------------------------------------- kernels
+
+
+@njit(**_JIT)
+def rk4_kernel(eta, nu, tau, t0, dt, n_steps, M, M_inv, Dk, fb, fa, fw, fp, fbias, fcur):
+    """Advance rows ``eta, nu`` (N, 3) in place by ``n_steps`` RK4 steps of ``dt``.
+
+    ``tau`` (N, 3) is held over the steps; ``t0`` (N,) is each row's start time.
+    """
+    h2 = 0.5 * dt
+    h6 = dt / 6.0
+    for i in range(eta.shape[0]):
+        n, e, p = eta[i, 0], eta[i, 1], eta[i, 2]
+        u, v, r = nu[i, 0], nu[i, 1], nu[i, 2]
+        t = t0[i]
+        for _ in range(n_steps):
+            a0, a1, a2, a3, a4, a5 = _derivative(i, t, p, u, v, r, tau, M, M_inv, Dk, fb, fa, fw, fp, fbias, fcur)
+            b0, b1, b2, b3, b4, b5 = _derivative(
+                i, t + h2, p + h2 * a2, u + h2 * a3, v + h2 * a4, r + h2 * a5, tau, M, M_inv, Dk, fb, fa, fw, fp, fbias, fcur)
+            c0, c1, c2, c3, c4, c5 = _derivative(
+                i, t + h2, p + h2 * b2, u + h2 * b3, v + h2 * b4, r + h2 * b5, tau, M, M_inv, Dk, fb, fa, fw, fp, fbias, fcur)
+            d0, d1, d2, d3, d4, d5 = _derivative(
+                i, t + dt, p + dt * c2, u + dt * c3, v + dt * c4, r + dt * c5, tau, M, M_inv, Dk, fb, fa, fw, fp, fbias, fcur)
+            n += h6 * (a0 + 2.0 * (b0 + c0) + d0)
+            e += h6 * (a1 + 2.0 * (b1 + c1) + d1)
+            p += h6 * (a2 + 2.0 * (b2 + c2) + d2)
+            u += h6 * (a3 + 2.0 * (b3 + c3) + d3)
+            v += h6 * (a4 + 2.0 * (b4 + c4) + d4)
+            r += h6 * (a5 + 2.0 * (b5 + c5) + d5)
+            t += dt
+        eta[i, 0], eta[i, 1], eta[i, 2] = n, e, p
+        nu[i, 0], nu[i, 1], nu[i, 2] = u, v, r
+
+
+@njit(**_JIT)
+def _nu_dot_kernel(eta, nu, tau, current, M, M_inv, Dk, out):
+    for i in range(eta.shape[0]):
+        du, dv, dr = body_acceleration(eta[i, 2], nu[i, 0], nu[i, 1], nu[i, 2], tau[i, 0], tau[i, 1],
+                                       tau[i, 2], current[i, 0], current[i, 1], M, M_inv, Dk)
+        out[i, 0], out[i, 1], out[i, 2] = du, dv, dr
+
+
+@njit(**_JIT)
+def _matrices_kernel(nu, M, Dk, C_out, D_out):
+    for i in range(nu.shape[0]):
+        u, v, r = nu[i, 0], nu[i, 1], nu[i, 2]
+        c13, c23 = coriolis_coefficients(u, v, r, M)
+        C_out[i, 0, 2], C_out[i, 1, 2] = c13, c23
+        C_out[i, 2, 0], C_out[i, 2, 1] = -c13, -c23
+        for a in range(3):
+            for b in range(3):
+                D_out[i, a, b] = damping_entry(a, b, u, v, r, Dk)
+
+
+@njit(**_JIT)
+def _load_kernel(t, psi, fb, fa, fw, fp, fbias, out):
+    for i in range(psi.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = environmental_load(i, t[i], psi[i], fb, fa, fw, fp, fbias)
+
+
+# ----------------------------------------------------------------------------- numpy API
+
+
+def wrap_angle(angle):
+    """Wrap angles [rad] to (-pi, pi]."""
+    a = np.asarray(angle, dtype=np.float64)
+    wrapped = np.mod(a + np.pi, 2.0 * np.pi) - np.pi
+    return np.where(wrapped == -np.pi, np.pi, wrapped)
+
+
+def rotation_matrix(psi) -> np.ndarray:
+    """``R(psi)`` of eq. 3, body to NED, shape ``(..., 3, 3)``."""
+    psi = np.asarray(psi, dtype=np.float64)
+    c, s = np.cos(psi), np.sin(psi)
+    R = np.zeros(psi.shape + (3, 3))
+    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1], R[..., 2, 2] = c, -s, s, c, 1.0
+    return R
+
+
+def _rows(x, name: str) -> np.ndarray:
+    arr = np.ascontiguousarray(x, dtype=np.float64)
+    if arr.shape[-1:] != (3,):
+        raise ValueError(f"{name} must have shape (..., 3), got {arr.shape}")
+    return arr.reshape(-1, 3)
+
+
+def _current_rows(current, shape) -> np.ndarray:
+    n = int(np.prod(shape[:-1], dtype=int))
+    if current is None:
+        return np.zeros((n, 2))
+    c = np.broadcast_to(np.asarray(current, dtype=np.float64), shape[:-1] + (2,))
+    return np.ascontiguousarray(c).reshape(n, 2)
+
+
+def coriolis_matrix(nu, model: VesselModel) -> np.ndarray:
+    """``C(nu)`` (Coriolis-centripetal, rigid body + added mass), shape ``(..., 3, 3)``."""
+    return _matrices(nu, model)[0]
+
+
+def damping_matrix(nu, model: VesselModel) -> np.ndarray:
+    """``D(nu)``, shape ``(..., 3, 3)``."""
+    return _matrices(nu, model)[1]
+
+
+def _matrices(nu, model: VesselModel):
+    nu = np.asarray(nu, dtype=np.float64)
+    rows = _rows(nu, "nu")
+    C = np.zeros((rows.shape[0], 3, 3))
+    D = np.zeros((rows.shape[0], 3, 3))
+    _matrices_kernel(rows, model.M, model.damping_stack, C, D)
+    return C.reshape(nu.shape + (3,)), D.reshape(nu.shape + (3,))
+
+
+def nu_dot(eta, nu, tau, model: VesselModel, current=None) -> np.ndarray:
+    """Body acceleration ``nu_dot`` [m/s^2, m/s^2, rad/s^2] for total load ``tau`` (..., 3).
+
+    ``current``: NED current velocity ``(..., 2)`` [m/s], or None.
+    """
+    eta = np.asarray(eta, dtype=np.float64)
+    shape = np.broadcast_shapes(eta.shape, np.shape(nu), np.shape(tau))
+    e, n, t = (_rows(np.broadcast_to(x, shape), name) for x, name in ((eta, "eta"), (nu, "nu"), (tau, "tau")))
+    out = np.empty_like(n)
+    _nu_dot_kernel(e, n, t, _current_rows(current, shape), model.M, model.M_inv, model.damping_stack, out)
+    return out.reshape(shape)
+
+
+def rk4_step(eta, nu, tau, model: VesselModel, dt: float, substeps: int = 1, current=None):
+    """Integrate ``substeps`` RK4 steps of ``dt`` [s] with ``tau`` (..., 3) held.
+
+    No load other than ``tau`` and an optional constant NED ``current``.
+    Returns new ``(eta, nu)``; inputs are not modified.
+    """
+    if not (dt > 0 and np.isfinite(dt)):
+        raise ValueError(f"dt must be a finite positive number of seconds, got {dt!r}")
+    if int(substeps) != substeps or substeps < 1:
+        raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
+    shape = np.broadcast_shapes(np.shape(eta), np.shape(nu), np.shape(tau))
+    e = _rows(np.broadcast_to(eta, shape), "eta").copy()
+    n = _rows(np.broadcast_to(nu, shape), "nu").copy()
+    t = _rows(np.broadcast_to(tau, shape), "tau")
+    field = LoadField.zeros(e.shape[0])._replace(current=_current_rows(current, shape))
+    rk4_kernel(e, n, t, np.zeros(e.shape[0]), float(dt), int(substeps), model.M, model.M_inv,
+               model.damping_stack, *field)
+    return e.reshape(shape), n.reshape(shape)
+
+
+def evaluate_load(field: LoadField, t, psi) -> np.ndarray:
+    """``tau_d`` (N, 3) of every row of ``field`` at times ``t`` (N,) and headings ``psi`` (N,)."""
+    psi = np.ascontiguousarray(psi, dtype=np.float64).reshape(-1)
+    t = np.ascontiguousarray(np.broadcast_to(t, psi.shape), dtype=np.float64)
+    out = np.empty((psi.shape[0], 3))
+    _load_kernel(t, psi, *field[:5], out)
+    return out

@@ -1,0 +1,154 @@
+"""The batched simulator: state, time, loads and randomness of ``(n_envs, n_vessels)`` vessels.
+
+It knows nothing of rewards, observations or controllers: ``step(tau)``
+applies a body-frame thrust ``tau`` [N, N, N m] held for ``n_steps`` RK4 steps
+of ``dt`` seconds. Headings are integrated continuously (not wrapped); wrap
+them where they are compared.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .disturbances import DisturbanceProcess, NoiseBlocks
+from .dynamics import evaluate_load, rk4_kernel
+from .params import VesselModel, get_vessel_model
+
+
+def check_tau(tau, shape: tuple[int, ...], name: str = "tau") -> np.ndarray:
+    """``tau`` as a float64 array of ``shape``, or a ValueError naming what is wrong."""
+    arr = np.asarray(tau, dtype=np.float64)
+    if arr.shape != shape:
+        raise ValueError(f"{name} must have shape {shape} (n_envs, n_vessels, [X, Y, N]), got {arr.shape}")
+    if not np.isfinite(arr).all():
+        bad = np.argwhere(~np.isfinite(arr))[0].tolist()
+        raise ValueError(f"{name} must be finite, got {arr[tuple(bad)]!r} at index {bad}")
+    return arr
+
+
+class Simulator:
+    """Fossen 3-DOF vessels in a batch, integrated with RK4.
+
+    Arguments:
+        model: a :class:`VesselModel` or a preset name.
+        n_envs, n_vessels: batch shape.
+        dt: RK4 step [s].
+        disturbance: a preset name, component(s) (see ``disturbances``) or None.
+        max_speed: a row whose speed exceeds this [m/s, full scale, Froude-scaled]
+            or whose state is not finite is flagged ``diverged`` and its state is
+            kept at its last finite value.
+
+    State (read-only views): ``eta (n_envs, n_vessels, 3)`` [m, m, rad],
+    ``nu (n_envs, n_vessels, 3)`` [m/s, m/s, rad/s], ``t (n_envs,)`` [s].
+    """
+
+    def __init__(self, model: str | VesselModel = "northern_clipper", n_envs: int = 1, n_vessels: int = 1,
+                 dt: float = 0.1, disturbance=None, max_speed: float = 50.0):
+        self.model = get_vessel_model(model)
+        for name, value in (("n_envs", n_envs), ("n_vessels", n_vessels)):
+            if int(value) != value or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a finite positive number of seconds, got {dt!r}")
+        if not (np.isfinite(max_speed) and max_speed > 0):
+            raise ValueError(f"max_speed must be a finite positive number [m/s], got {max_speed!r}")
+        self.n_envs, self.n_vessels, self.dt = int(n_envs), int(n_vessels), float(dt)
+        self.shape = (self.n_envs, self.n_vessels, 3)
+        self.max_speed = float(max_speed) * self.model.speed_scale
+        self.disturbance = DisturbanceProcess(disturbance, self.model, self.n_envs, self.n_vessels)
+        self._noise = NoiseBlocks(self.n_envs, (self.n_vessels, self.disturbance.noise_dim))
+        self._eta = np.zeros(self.shape)
+        self._nu = np.zeros(self.shape)
+        self._t = np.zeros(self.n_envs)
+        self._t_rows = np.zeros(self.n_envs * self.n_vessels)
+        self._flat_eta = self._eta.reshape(-1, 3)
+        self._flat_nu = self._nu.reshape(-1, 3)
+        self.diverged = np.zeros(self.n_envs, dtype=bool)
+        self.rngs: list[np.random.Generator] = [np.random.default_rng(i) for i in range(self.n_envs)]
+        self._model_args = (self.model.M, self.model.M_inv, self.model.damping_stack)
+
+    # state views -------------------------------------------------------------
+    @property
+    def eta(self) -> np.ndarray:
+        v = self._eta.view()
+        v.flags.writeable = False
+        return v
+
+    @property
+    def nu(self) -> np.ndarray:
+        v = self._nu.view()
+        v.flags.writeable = False
+        return v
+
+    @property
+    def t(self) -> np.ndarray:
+        v = self._t.view()
+        v.flags.writeable = False
+        return v
+
+    # reset / step ------------------------------------------------------------
+    def reset(self, envs: Sequence[int] | None = None, *, rngs: Sequence[np.random.Generator] | None = None,
+              eta=None, nu=None) -> None:
+        """Reset the listed envs (default all) to ``eta``, ``nu`` ``(len(envs), n_vessels, 3)``.
+
+        ``rngs``: one generator per listed env; it becomes that env's source of
+        randomness. Disturbance parameters are drawn from it now.
+        """
+        envs = list(range(self.n_envs)) if envs is None else [int(i) for i in envs]
+        k = len(envs)
+        if rngs is not None:
+            if len(rngs) != k:
+                raise ValueError(f"rngs must hold one generator per reset env ({k}), got {len(rngs)}")
+            for i, rng in zip(envs, rngs):
+                self.rngs[i] = rng
+        shape = (k, self.n_vessels, 3)
+        eta = np.zeros(shape) if eta is None else check_tau(eta, shape, "eta")
+        nu = np.zeros(shape) if nu is None else check_tau(nu, shape, "nu")
+        self._eta[envs] = eta
+        self._nu[envs] = nu
+        self._t[envs] = 0.0
+        self.diverged[envs] = False
+        for i in envs:
+            self.disturbance.sample(i, self.rngs[i])
+            self._noise.reset(i)
+
+    def step(self, tau, n_steps: int = 1) -> None:
+        """Apply ``tau (n_envs, n_vessels, 3)`` for ``n_steps`` RK4 steps of ``dt``.
+
+        Raises ValueError for a wrong shape or a non-finite entry.
+        """
+        tau = check_tau(tau, self.shape)
+        self.step_unchecked(np.ascontiguousarray(tau).reshape(-1, 3), n_steps)
+
+    def step_unchecked(self, tau_rows: np.ndarray, n_steps: int) -> None:
+        """``step`` for callers that have validated ``tau`` (rows ``(n_envs*n_vessels, 3)``)."""
+        eta_before, nu_before = self._flat_eta.copy(), self._flat_nu.copy()
+        self._t_rows.reshape(self.n_envs, self.n_vessels)[:] = self._t[:, None]
+        rk4_kernel(self._flat_eta, self._flat_nu, tau_rows, self._t_rows, self.dt, n_steps,
+                   *self._model_args, *self.disturbance.field)
+        self._t += self.dt * n_steps
+        if self.disturbance.stochastic:
+            self.disturbance.advance(self.dt * n_steps, self._noise.take(self.rngs))
+        self._guard(eta_before, nu_before)
+
+    def _guard(self, eta_before: np.ndarray, nu_before: np.ndarray) -> None:
+        speed2 = self._nu[..., 0] ** 2 + self._nu[..., 1] ** 2
+        bad_rows = ~(np.isfinite(self._eta).all(axis=-1) & np.isfinite(self._nu).all(axis=-1)
+                     & (speed2 <= self.max_speed ** 2))
+        if bad_rows.any():
+            flat = bad_rows.reshape(-1)
+            self._flat_eta[flat] = eta_before[flat]
+            self._flat_nu[flat] = nu_before[flat]
+            self.diverged |= bad_rows.any(axis=1)
+
+    # evaluation helpers -----------------------------------------------------
+    def environmental_load(self) -> np.ndarray:
+        """The current ``tau_d (n_envs, n_vessels, 3)`` [N, N, N m] at each vessel's heading."""
+        t = np.repeat(self._t, self.n_vessels)
+        return evaluate_load(self.disturbance.field, t, self._flat_eta[:, 2]).reshape(self.shape)
+
+    def current(self) -> np.ndarray:
+        """NED current velocity ``(n_envs, n_vessels, 2)`` [m/s]."""
+        return self.disturbance.field.current.reshape(self.n_envs, self.n_vessels, 2).copy()
