@@ -266,7 +266,7 @@ def slot_reference(leader: Reference, offsets: np.ndarray) -> Reference:
     # R l, and R S(r) l = r R [-y, x], and the second derivative R (S(r_dot) + S(r)^2) l.
     Rl = np.stack([c * x - s * y, s * x + c * y], axis=-1)
     Rl_perp = np.stack([-c * y - s * x, -s * y + c * x], axis=-1)  # R [-y, x]
-    out_eta = eta.copy()
+    out_eta = np.broadcast_to(eta, Rl.shape[:-1] + (3,)).copy()
     out_eta[..., :2] += Rl
     out_eta[..., 2] += offsets[:, 2]
     out_d1 = np.broadcast_to(d1, out_eta.shape).copy()

@@ -28,29 +28,29 @@ class ESODSC(Controller):
         gains: an :class:`ESODSCGains` or preset name (``"default"``, ``"paper"``).
         use_velocity: start ``v_hat`` from the measured ``nu`` (``R(psi) nu``)
             instead of zero. The observer itself uses ``eta`` only, as printed.
-        estimate_disturbance: if False, ``K_hat`` stays zero (DSC without the
-            ESO's extended state, the ablation the paper's claim rests on).
+        observer: if False there is no ESO: the DSC acts on the measured
+            ``eta`` and ``R(psi) nu`` with ``K_hat = 0`` (see :func:`DSCWithoutESO`).
     """
 
     def __init__(self, model, mission: Mission, n_envs: int = 1, gains="default", use_velocity: bool = False,
-                 estimate_disturbance: bool = True, action_scale=None):
+                 observer: bool = True, action_scale=None):
         super().__init__(model, mission, n_envs, action_scale)
         self.gains: ESODSCGains = get_gains(gains)
-        self.use_velocity = bool(use_velocity)
-        self.estimate_disturbance = bool(estimate_disturbance)
+        self.observer = bool(observer)
+        self.use_velocity = bool(use_velocity) or not self.observer
+        self.uses_velocity = not self.observer
         eso, dsc = self.gains.eso, self.gains.dsc
-        beta = np.array(eso.beta)
-        if not self.estimate_disturbance:
-            beta[2] = 0.0
         self._args = (
-            self.model.M, self.model.M_inv, beta, np.array(eso.alpha), float(eso.delta), eso.fal == "paper",
-            eso.integrator == "imex", np.array(dsc.Lambda1), np.array(dsc.T), np.array(dsc.K_D),
+            self.model.M, self.model.M_inv, np.array(eso.beta), np.array(eso.alpha), float(eso.delta),
+            eso.fal == "paper", eso.integrator == "imex", self.observer,
+            np.array(dsc.Lambda1), np.array(dsc.T), np.array(dsc.K_D),
         )
         n = self.n_envs * self.n_vessels
         self._state = np.zeros((n, 20))
         self._fresh = np.ones(n, dtype=bool)
         self._tau = np.zeros((n, 3))
         self._t_rows = np.zeros(n)
+        self._v_meas = np.zeros((n, 3))
 
     def reset(self, mask=None) -> None:
         rows = np.repeat(self._mask(mask), self.n_vessels)
@@ -62,12 +62,16 @@ class ESODSC(Controller):
         t = np.asarray(t, dtype=np.float64)
         self._t_rows.reshape(self.n_envs, self.n_vessels)[:] = t.reshape(self.n_envs, 1)
         eta_rows = np.ascontiguousarray(eta, dtype=np.float64).reshape(n, 3)
-        if self.use_velocity and nu is not None and self._fresh.any():
+        v_meas = self._v_meas
+        if not self.observer:
+            if nu is None:
+                raise ValueError("DSC without the ESO needs the measured velocity nu")
+            v_meas = ned_velocity(eta_rows, np.asarray(nu, dtype=np.float64).reshape(n, 3))
+        elif self.use_velocity and nu is not None and self._fresh.any():
             f = self._fresh
-            nu_rows = np.asarray(nu, dtype=np.float64).reshape(n, 3)[f]
-            self._state[f, 3:6] = np.einsum("nij,nj->ni", rotation_matrix(eta_rows[f, 2]), nu_rows)
+            self._state[f, 3:6] = ned_velocity(eta_rows[f], np.asarray(nu, dtype=np.float64).reshape(n, 3)[f])
         eso_dsc_kernel(
-            self._t_rows, eta_rows, np.ascontiguousarray(tau_applied, dtype=np.float64).reshape(n, 3),
+            self._t_rows, eta_rows, v_meas, np.ascontiguousarray(tau_applied, dtype=np.float64).reshape(n, 3),
             np.ascontiguousarray(reference.eta, dtype=np.float64).reshape(n, 3),
             np.ascontiguousarray(reference.eta_dot, dtype=np.float64).reshape(n, 3),
             *self._args, self._state, self._fresh, self._tau,
@@ -83,9 +87,19 @@ class ESODSC(Controller):
         return np.concatenate([self._state, self._fresh[:, None]], axis=1)
 
 
+def ned_velocity(eta_rows: np.ndarray, nu_rows: np.ndarray) -> np.ndarray:
+    """``eta_dot = R(psi) nu`` for rows ``(N, 3)``."""
+    return np.einsum("nij,nj->ni", rotation_matrix(eta_rows[:, 2]), nu_rows)
+
+
 def DSCWithoutESO(model, mission: Mission, n_envs: int = 1, gains="default", action_scale=None) -> ESODSC:
-    """DSC on the observer's ``eta_hat``, ``v_hat`` with ``K_hat = 0`` (no disturbance estimate)."""
-    return ESODSC(model, mission, n_envs, gains, estimate_disturbance=False, action_scale=action_scale)
+    """The same DSC law on the measured ``eta`` and ``nu``, with no observer and ``K_hat = 0``.
+
+    Setting only ``beta3 = 0`` would not remove the disturbance estimate: the
+    ``beta2 fal(z1)`` term of eq. 27 then integrates the load into ``z1`` and
+    cancels it all the same (measured in docs/reproduction.md).
+    """
+    return ESODSC(model, mission, n_envs, gains, observer=False, action_scale=action_scale)
 
 
 class NonlinearPD(Controller):

@@ -67,8 +67,8 @@ def solve_injection(w, c, alpha, delta, paper_inner):
 
 
 @njit(**_JIT)
-def eso_dsc_kernel(t, eta, tau_applied, ref, ref_dot, M, M_inv, beta, alpha, delta, paper_inner, imex,
-                   Lambda1, T, K_D, state, fresh, tau_out):
+def eso_dsc_kernel(t, eta, v_meas, tau_applied, ref, ref_dot, M, M_inv, beta, alpha, delta, paper_inner, imex,
+                   observer, Lambda1, T, K_D, state, fresh, tau_out):
     """One controller step for every row.
 
     ``t (N,)`` [s]; ``eta``, ``tau_applied`` (thrust applied since the last
@@ -76,6 +76,8 @@ def eso_dsc_kernel(t, eta, tau_applied, ref, ref_dot, M, M_inv, beta, alpha, del
     v_hat 3:6, K_hat 6:9, v_d 9:12, v_r 12:15, z 15:18, psi_prev 18, t_prev 19``.
     ``fresh (N,)``: rows that start from this measurement (``eta_hat = eta``,
     ``K_hat = 0``, ``v_d = v_r``; ``v_hat`` as the caller set it); cleared here.
+    With ``observer`` False the ESO is bypassed: ``eta_hat = eta``,
+    ``v_hat = v_meas`` (NED velocity ``R nu``), ``K_hat = 0``, ``z1 = 0``.
     Writes ``tau_out (N, 3)``.
     """
     b1, b2, b3 = beta[0], beta[1], beta[2]
@@ -102,7 +104,9 @@ def eso_dsc_kernel(t, eta, tau_applied, ref, ref_dot, M, M_inv, beta, alpha, del
             u2 = bb2
             for j in range(3):
                 uj = u0 if j == 0 else (u1 if j == 1 else u2)
-                if imex:
+                if not observer:
+                    z = 0.0
+                elif imex:
                     w = eta[i, j] - (s[j] + h * s[3 + j])
                     if j == 2:
                         w = wrap(w)
@@ -122,6 +126,12 @@ def eso_dsc_kernel(t, eta, tau_applied, ref, ref_dot, M, M_inv, beta, alpha, del
                 # exact first-order filter over the interval, v_r held
                 decay = math.exp(-h / T[j])
                 s[9 + j] = s[12 + j] + (s[9 + j] - s[12 + j]) * decay
+        if not observer:
+            for j in range(3):
+                s[j] = eta[i, j]
+                s[3 + j] = v_meas[i, j]
+                s[6 + j] = 0.0
+                s[15 + j] = 0.0
         # DSC at this instant
         a_out0 = 0.0
         a_out1 = 0.0

@@ -1,0 +1,115 @@
+"""Figures equivalent to the paper's Figures 2-10 (matplotlib, the ``[plot]`` extra)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .dynamics import rotation_matrix
+from .runner import Rollout
+
+
+def require_matplotlib():
+    """``matplotlib.pyplot`` on the Agg backend, or an ImportError naming the extra."""
+    try:
+        import matplotlib
+
+        if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+            matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as exc:  # pragma: no cover - depends on the install
+        raise ImportError(
+            "plotting needs matplotlib: pip install 'marine-formation[plot]'"
+        ) from exc
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path
+
+
+def _to_body(eta, v_n):
+    return np.einsum("...ji,...j->...i", rotation_matrix(eta[..., 2]), v_n)
+
+
+def eso_figures(r: Rollout, out: Path) -> list[Path]:
+    """Figures 2-5: path, positions vs estimates, velocities vs estimates, K_hat vs K."""
+    plt = require_matplotlib()
+    est = r.estimates
+    paths = []
+    fig, ax = plt.subplots(figsize=(5, 5))
+    ax.plot(r.eta_ref[:, 0, 1], r.eta_ref[:, 0, 0], "k--", label="desired")
+    ax.plot(r.eta[:, 0, 1], r.eta[:, 0, 0], label="vessel")
+    ax.set(xlabel="east [m]", ylabel="north [m]", title="Fig. 2: movement of the vessel in the plane")
+    ax.legend()
+    paths.append(_save(fig, out / "fig02_eso_path.png"))
+
+    labels = [("north n [m]", "n"), ("east e [m]", "e"), ("heading psi [rad]", "psi")]
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    for j, (ax, (lab, _)) in enumerate(zip(axes, labels)):
+        ax.plot(r.t, r.eta[:, 0, j], label="practical")
+        ax.plot(r.t, est["eta_hat"][:, 0, j], "--", label="estimated")
+        ax.set_ylabel(lab)
+    axes[0].legend()
+    axes[0].set_title("Fig. 3: practical and estimated positions")
+    axes[-1].set_xlabel("t [s]")
+    paths.append(_save(fig, out / "fig03_eso_positions.png"))
+
+    nu_hat = _to_body(r.eta, est["v_hat"])
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    for j, (ax, lab) in enumerate(zip(axes, ["surge u [m/s]", "sway v [m/s]", "yaw rate r [rad/s]"])):
+        ax.plot(r.t, r.nu[:, 0, j], label="practical")
+        ax.plot(r.t, nu_hat[:, 0, j], "--", label="estimated (R^T v_hat)")
+        ax.set_ylabel(lab)
+    axes[0].legend()
+    axes[0].set_title("Fig. 4: practical and estimated velocities")
+    axes[-1].set_xlabel("t [s]")
+    paths.append(_save(fig, out / "fig04_eso_velocities.png"))
+
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    for j, (ax, lab) in enumerate(zip(axes, ["K_n [m/s^2]", "K_e [m/s^2]", "K_psi [rad/s^2]"])):
+        ax.plot(r.t, r.K_true[:, 0, j], label="true K (eq. 12)")
+        ax.plot(r.t, est["K_hat"][:, 0, j], "--", label="K_hat")
+        ax.set_ylabel(lab)
+    axes[0].legend()
+    axes[0].set_title("Fig. 5: estimated disturbances (extended state)")
+    axes[-1].set_xlabel("t [s]")
+    paths.append(_save(fig, out / "fig05_eso_disturbance.png"))
+    return paths
+
+
+def formation_figures(r: Rollout, out: Path) -> list[Path]:
+    """Figures 6-10: paths in the plane, headings, surge, sway and yaw rate of each vessel."""
+    plt = require_matplotlib()
+    V = r.eta.shape[1]
+    paths = []
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for i in range(V):
+        line, = ax.plot(r.eta[:, i, 1], r.eta[:, i, 0], label=f"vessel {i + 1}")
+        ax.plot(r.eta_ref[:, i, 1], r.eta_ref[:, i, 0], "--", color=line.get_color(), lw=0.8)
+        ax.plot(r.eta[0, i, 1], r.eta[0, i, 0], "o", color=line.get_color())
+    ax.set(xlabel="east [m]", ylabel="north [m]", title="Fig. 6: coordinated trajectory tracking (dashed: slots)")
+    ax.legend()
+    paths.append(_save(fig, out / "fig06_formation_paths.png"))
+    series = [
+        ("fig07_headings.png", "Fig. 7: heading of the vessels", "psi [rad]", r.eta[..., 2]),
+        ("fig08_surge.png", "Fig. 8: surge velocity", "u [m/s]", r.nu[..., 0]),
+        ("fig09_sway.png", "Fig. 9: sway velocity", "v [m/s]", r.nu[..., 1]),
+        ("fig10_yaw_rate.png", "Fig. 10: angular velocity", "r [rad/s]", r.nu[..., 2]),
+    ]
+    for fname, title, ylabel, y in series:
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        for i in range(V):
+            ax.plot(r.t, y[:, i], label=f"vessel {i + 1}")
+        if fname == "fig07_headings.png":
+            ax.plot(r.t, r.eta_ref[:, 0, 2], "k--", lw=0.8, label="psi_d")
+        ax.set(xlabel="t [s]", ylabel=ylabel, title=title)
+        ax.legend()
+        paths.append(_save(fig, out / fname))
+    return paths
