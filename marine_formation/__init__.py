@@ -1,0 +1,56 @@
+"""marine_formation: leader-follower formation of Fossen 3-DOF vessels for RL and control.
+
+    import marine_formation, gymnasium
+    env = marine_formation.parallel_env(n_vessels=3)      # PettingZoo ParallelEnv
+    env = gymnasium.make("MarineFormation-v0")            # centralised Gymnasium env
+    venv = gymnasium.make_vec("MarineFormation-v0", num_envs=64)  # native batched VectorEnv
+"""
+
+from __future__ import annotations
+
+from gymnasium.envs.registration import register, registry
+
+from .control import DSCWithoutESO, ESODSC, NonlinearPD
+from .envs import FormationConfig, MarineFormationEnv, MarineFormationParallelEnv, MarineFormationVectorEnv
+from .params import VESSEL_MODELS, VesselModel, cybership2, fss_supply_vessel, get_vessel_model, northern_clipper
+from .sim import Simulator
+from .trajectories import Mission
+
+__version__ = "0.1.0"
+
+MAX_EPISODE_STEPS = 1200
+
+ENV_IDS = {
+    "MarineFormation-v0": {},
+    "MarineFormationResidual-v0": {"action_mode": "residual"},
+    "MarineVesselTracking-v0": {"n_vessels": 1},
+}
+
+for _id, _kwargs in ENV_IDS.items():
+    if _id not in registry:
+        register(
+            id=_id,
+            entry_point="marine_formation.envs.gym_env:MarineFormationEnv",
+            vector_entry_point="marine_formation.envs.vector:MarineFormationVectorEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs=dict(_kwargs),
+        )
+
+
+def parallel_env(**config) -> MarineFormationParallelEnv:
+    """The PettingZoo parallel env; ``config`` as in :class:`FormationConfig`."""
+    return MarineFormationParallelEnv(**config)
+
+
+def env(**config):
+    """The PettingZoo AEC form of :func:`parallel_env` (via ``parallel_to_aec``)."""
+    from pettingzoo.utils.conversions import parallel_to_aec
+
+    return parallel_to_aec(parallel_env(**config))
+
+
+__all__ = [
+    "parallel_env", "env", "ENV_IDS", "FormationConfig", "MarineFormationEnv", "MarineFormationParallelEnv",
+    "MarineFormationVectorEnv", "ESODSC", "DSCWithoutESO", "NonlinearPD", "VesselModel", "VESSEL_MODELS",
+    "northern_clipper", "fss_supply_vessel", "cybership2", "get_vessel_model", "Simulator", "Mission",
+]

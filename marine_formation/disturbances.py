@@ -374,10 +374,17 @@ class NoiseBlocks:
     def reset(self, env: int) -> None:
         self._pos[env] = self.block
 
-    def take(self, rngs: Sequence[np.random.Generator]) -> np.ndarray:
-        for i in np.flatnonzero(self._pos >= self.block):
+    def take(self, rngs: Sequence[np.random.Generator], envs: np.ndarray | None = None) -> np.ndarray:
+        """The next normals of each env in ``envs`` (default all); other rows are zero and keep their place."""
+        pos = self._pos
+        rows = np.arange(len(pos)) if envs is None else np.asarray(envs, dtype=np.int64)
+        for i in rows[pos[rows] >= self.block]:
             self._buf[i] = rngs[i].standard_normal((self.block,) + self.shape)
-            self._pos[i] = 0
-        out = self._buf[np.arange(len(self._pos)), self._pos]
-        self._pos += 1
+            pos[i] = 0
+        if envs is None:
+            out = self._buf[rows, pos]
+        else:
+            out = np.zeros((len(pos),) + self.shape)
+            out[rows] = self._buf[rows, pos[rows]]
+        pos[rows] += 1
         return out

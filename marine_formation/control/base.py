@@ -73,6 +73,9 @@ class Controller:
         (the controller keeps its own) and returned as None.
         """
         obs = np.asarray(observation, dtype=np.float64)
+        flat = obs.shape[-1:] == (self.n_vessels * MEASUREMENT_DIM,) and obs.ndim <= 2
+        if flat:  # a centralised env's flattened measurement (MeasurementObservation)
+            obs = obs.reshape(obs.shape[:-1] + (self.n_vessels, MEASUREMENT_DIM))
         single = obs.ndim == 2
         obs = obs[None] if single else obs
         if obs.shape[1:] != (self.n_vessels, MEASUREMENT_DIM) or obs.shape[0] != self.n_envs:
@@ -87,7 +90,10 @@ class Controller:
         tau = self.act(t, obs[..., 1:4], obs[..., 7:10], ref, nu=obs[..., 4:7])
         if self.action_scale is not None:
             tau = np.clip(tau / self.action_scale, -1.0, 1.0)
-        return (tau[0] if single else tau), None
+        out = tau[0] if single else tau
+        if flat:
+            out = out.reshape(out.shape[:-2] + (-1,))
+        return out, None
 
     def _mask(self, mask) -> np.ndarray:
         if mask is None:

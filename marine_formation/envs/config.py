@@ -1,0 +1,182 @@
+"""Environment configuration, validated once at construction."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from ..control.gains import get_gains
+from ..disturbances import as_components
+from ..params import VesselModel, get_vessel_model
+from ..runner import check_rates
+from ..trajectories import Mission, check_offsets, formation_offsets, make_path
+
+ACTION_MODES = ("force", "residual")
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Per-vessel reward ``-(position * min(|e_p| / position_scale, 10) + heading * |e_psi| / pi
+    + effort * mean(a_applied^2) + collision * [collided])``."""
+
+    position: float = 1.0
+    heading: float = 0.5
+    effort: float = 0.05
+    collision: float = 100.0
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"reward weight {f.name!r} must be a finite number >= 0, got {v!r}")
+
+
+def _positive(name, value, allow_none=False):
+    if value is None and allow_none:
+        return None
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite positive number, got {value!r}") from None
+    if not (np.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be a finite positive number, got {value!r}")
+    return v
+
+
+def _nonneg_vector(name, value, n):
+    try:
+        arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or not np.isfinite(arr).all() or np.any(arr < 0):
+        raise ValueError(f"{name} must be {n} finite numbers >= 0, got {value!r}")
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class FormationConfig:
+    """Every option of the formation environments (see the env class docstring for the table).
+
+    Lengths and speeds given as None default to full-scale values scaled to the
+    vessel model (Froude similarity), so the same config fits CyberShip II.
+    """
+
+    n_vessels: int = 3
+    formation: object = "line_abreast"  # shape name or offsets (n_vessels, 3)
+    spacing: float | None = None  # m; default 100 m at full scale
+    path: object = "paper"
+    model: object = "northern_clipper"
+    disturbance: object = "default"
+    physics_dt: float = 0.1  # s
+    control_dt: float = 0.1  # s
+    decision_dt: float = 0.5  # s
+    max_episode_steps: int = 1200
+    action_mode: str = "force"
+    residual_gain: float = 0.2  # kappa
+    thrust_limit: object = "model"  # "model", [X, Y, N] or None (no saturation)
+    thrust_rate_limit: object = None  # [X, Y, N] per second, or None
+    measurement_noise: object = (0.0, 0.0, 0.0, 0.0)  # std of position m, heading rad, speed m/s, yaw rate rad/s
+    init_position_range: float | None = None  # m, uniform box around each slot; default 0.2 * spacing
+    init_heading_range: float = 0.3  # rad
+    init_speed_range: float | None = None  # m/s added to the slot's velocity; default 0.2 m/s
+    safety_distance: float | None = None  # m; default a quarter hull length
+    max_position_error: float | None = None  # m; default 1000 m
+    reward_weights: RewardWeights = field(default_factory=RewardWeights)
+    team_reward: bool = False
+    n_neighbours: int = 2
+    expert_gains: object = "default"
+    render_mode: str | None = None
+
+    def __post_init__(self):
+        set_ = lambda k, v: object.__setattr__(self, k, v)
+        if isinstance(self.n_vessels, bool) or int(self.n_vessels) != self.n_vessels or self.n_vessels < 1:
+            raise ValueError(f"n_vessels must be a positive integer, got {self.n_vessels!r}")
+        set_("n_vessels", int(self.n_vessels))
+        set_("model", get_vessel_model(self.model))
+        model: VesselModel = self.model
+        length_scale = 1.0 / model.froude_scale
+        set_("spacing", _positive("spacing", 100.0 * length_scale if self.spacing is None else self.spacing))
+        if isinstance(self.formation, str):
+            offsets = formation_offsets(self.formation, self.n_vessels, self.spacing)
+        else:
+            offsets = check_offsets(self.formation, self.n_vessels)
+        set_("mission", Mission(make_path(self.path), offsets))
+        set_("disturbance", as_components(self.disturbance))
+        self._rates()
+        if int(self.max_episode_steps) != self.max_episode_steps or self.max_episode_steps < 1:
+            raise ValueError(f"max_episode_steps must be a positive integer, got {self.max_episode_steps!r}")
+        if self.action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
+        set_("residual_gain", _positive("residual_gain", self.residual_gain))
+        if isinstance(self.thrust_limit, str):
+            if self.thrust_limit != "model":
+                raise ValueError(f"thrust_limit must be 'model', None or 3 positive numbers, got {self.thrust_limit!r}")
+            set_("thrust_limit", model.tau_max.copy())
+        elif self.thrust_limit is not None:
+            lim = _nonneg_vector("thrust_limit", self.thrust_limit, 3)
+            if np.any(lim <= 0):
+                raise ValueError(f"thrust_limit must be 3 positive numbers [N, N, N m], got {self.thrust_limit!r}")
+            set_("thrust_limit", lim)
+        if self.thrust_rate_limit is not None:
+            rate = _nonneg_vector("thrust_rate_limit", self.thrust_rate_limit, 3)
+            if np.any(rate <= 0):
+                raise ValueError(f"thrust_rate_limit must be 3 positive numbers [N/s, N/s, N m/s], got {self.thrust_rate_limit!r}")
+            set_("thrust_rate_limit", rate)
+        set_("measurement_noise", _nonneg_vector("measurement_noise", self.measurement_noise, 4))
+        set_("init_position_range", float(_nonneg_vector(
+            "init_position_range", 0.2 * self.spacing if self.init_position_range is None else self.init_position_range, 1)[0]))
+        set_("init_heading_range", float(_nonneg_vector("init_heading_range", self.init_heading_range, 1)[0]))
+        set_("init_speed_range", float(_nonneg_vector(
+            "init_speed_range", 0.2 * model.speed_scale if self.init_speed_range is None else self.init_speed_range, 1)[0]))
+        set_("safety_distance", float(_nonneg_vector(
+            "safety_distance", 0.25 * model.length if self.safety_distance is None else self.safety_distance, 1)[0]))
+        set_("max_position_error", _positive(
+            "max_position_error", 1000.0 * length_scale if self.max_position_error is None else self.max_position_error))
+        if not isinstance(self.reward_weights, RewardWeights):
+            if not isinstance(self.reward_weights, dict):
+                raise ValueError(f"reward_weights must be a RewardWeights or a dict, got {self.reward_weights!r}")
+            set_("reward_weights", RewardWeights(**self.reward_weights))
+        if int(self.n_neighbours) != self.n_neighbours or self.n_neighbours < 0:
+            raise ValueError(f"n_neighbours must be an integer >= 0, got {self.n_neighbours!r}")
+        set_("n_neighbours", min(int(self.n_neighbours), self.n_vessels - 1))
+        set_("expert_gains", get_gains(self.expert_gains))
+        if self.render_mode not in (None, "human", "rgb_array"):
+            raise ValueError(f"render_mode must be None, 'human' or 'rgb_array', got {self.render_mode!r}")
+        if self.action_mode == "force" and self.thrust_limit is None:
+            raise ValueError("action_mode='force' scales actions by thrust_limit; it cannot be None")
+
+    def _rates(self):
+        check_rates(self.physics_dt, self.control_dt)
+        check_rates(self.control_dt, self.decision_dt)
+        object.__setattr__(self, "n_physics_per_control", check_rates(self.physics_dt, self.control_dt))
+        object.__setattr__(self, "n_control_per_decision", check_rates(self.control_dt, self.decision_dt))
+
+    @property
+    def action_scale(self) -> np.ndarray:
+        """``tau = action_scale * a`` in force mode (the thrust limit)."""
+        return self.thrust_limit if self.thrust_limit is not None else self.model.tau_max
+
+    @property
+    def episode_seconds(self) -> float:
+        return self.max_episode_steps * self.decision_dt
+
+    @property
+    def scales(self) -> dict[str, float]:
+        """Observation scales: position [m], speed [m/s], yaw rate [rad/s]."""
+        lam = self.model.froude_scale
+        return {"position": 10.0 / lam, "speed": 2.0 * self.model.speed_scale, "yaw_rate": 0.05 * math.sqrt(lam)}
+
+    @staticmethod
+    def build(config: "FormationConfig | None" = None, **kwargs) -> "FormationConfig":
+        """A config from keyword arguments (unknown names are an error that lists the known ones)."""
+        known = {f.name for f in fields(FormationConfig)}
+        unknown = sorted(set(kwargs) - known)
+        if unknown:
+            raise ValueError(f"unknown option(s) {unknown}; known options: {sorted(known)}")
+        if config is not None:
+            base = {f.name: getattr(config, f.name) for f in fields(FormationConfig)}
+            base.update(kwargs)
+            kwargs = base
+        return FormationConfig(**kwargs)

@@ -1,0 +1,74 @@
+"""Centralised Gymnasium env: the whole fleet's joint observation and action."""
+
+from __future__ import annotations
+
+import numpy as np
+import gymnasium as gym
+from gymnasium import spaces
+
+from .config import FormationConfig
+from .task import OBS_CLIP, FormationTask
+
+
+class MarineFormationEnv(gym.Env):
+    """The formation task of :class:`~marine_formation.envs.parallel.MarineFormationParallelEnv`
+    as one Gymnasium agent controlling every vessel.
+
+    Observation: the per-vessel observations (see that class's table) concatenated,
+    ``Box(-10, 10, (n_vessels * obs_dim,), float32)``. Action: the per-vessel
+    actions concatenated, ``Box(-1, 1, (n_vessels * 3,), float32)``. Reward: the
+    mean of the per-vessel rewards. ``terminated`` / ``truncated`` and the
+    arguments are those of the parallel env; ``info`` holds the per-vessel arrays
+    ``(n_vessels, ...)``.
+
+    Registered as ``MarineFormation-v0`` (force mode), ``MarineFormationResidual-v0``
+    (``action_mode="residual"``) and ``MarineVesselTracking-v0`` (one vessel).
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+
+    def __init__(self, config: FormationConfig | None = None, **kwargs):
+        self.config = FormationConfig.build(config, **kwargs)
+        self.task = FormationTask(self.config, n_envs=1)
+        V = self.config.n_vessels
+        self.observation_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (V * self.task.obs_dim,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (V * 3,), np.float32)
+        self.render_mode = self.config.render_mode
+        self._renderer = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self.task.reset(None, [self.np_random], options)
+        if self._renderer is not None:
+            self._renderer.reset()
+        if self.render_mode == "human":
+            self.render()
+        return self.task.observations()[0].reshape(-1), self._info()
+
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        self.task.step(a.reshape(1, self.config.n_vessels, 3))
+        obs = self.task.observations()[0].reshape(-1)
+        reward = float(self.task.rewards()[0].mean())
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, bool(self.task.terminated[0]), bool(self.task.truncated[0]), self._info()
+
+    def _info(self) -> dict:
+        return {k: v[0] for k, v in self.task.infos().items()}
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            from .rendering import Renderer
+
+            self._renderer = Renderer(self.task, self.render_mode)
+        return self._renderer.render()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

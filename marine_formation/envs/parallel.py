@@ -1,0 +1,214 @@
+"""PettingZoo parallel env: one agent per vessel."""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+
+from .config import FormationConfig
+from .task import OBS_CLIP, FormationTask
+
+
+class MarineFormationParallelEnv(ParallelEnv):
+    """Leader-follower formation of Fossen 3-DOF surface vessels under wind, waves and current.
+
+    ## Description
+
+    ``n_vessels`` fully actuated vessels (default: the Northern Clipper supply
+    vessel, L = 76.2 m) must hold their slots ``eta_di = eta_d + R(psi_d) l_i``
+    around a virtual leader moving along a path (default: the paper's
+    ``n_d = t``, ``e_d = 1000 sin(t/600)``) under environmental loads (default:
+    eq. 35 with random amplitude and phase, a Gauss-Markov bias and a current).
+    Agents are ``vessel_0 ... vessel_{n-1}``; vessel 0 sits on the leader.
+
+    ## Action Space
+
+    ``Box(-1, 1, (3,), float32)`` per vessel. In ``force`` mode
+    ``tau = tau_max * a``; in ``residual`` mode
+    ``tau = sat(tau_expert + kappa * tau_max * a)`` with the ESO + DSC expert run
+    inside the env at ``control_dt`` and reset at every env reset (``a = 0``
+    reproduces the expert). Actions outside [-1, 1] are clipped and reported in
+    ``info["action_clipped"]``; NaN, missing or extra agents raise ValueError.
+
+    ## Observation Space
+
+    ``Box(-10, 10, (obs_dim,), float32)`` per vessel, built from *measurements*
+    (with noise when configured); ``P = 10 m``, ``U = 2 m/s``, ``W = 0.05 rad/s``
+    at full scale (Froude-scaled for model ships):
+
+    | index        | observation                                              | unit / scale |
+    |--------------|----------------------------------------------------------|--------------|
+    | 0, 1         | slot error ``eta_di - eta`` (n, e) in the vessel's body frame | m / P   |
+    | 2            | heading error ``wrap(psi_di - psi)``                      | rad / pi     |
+    | 3, 4         | surge, sway velocity ``u, v``                             | m/s / U      |
+    | 5            | yaw rate ``r``                                            | rad/s / W    |
+    | 6, 7         | slot velocity ``eta_di_dot`` (n, e) in the body frame     | m/s / U      |
+    | 8            | slot heading rate                                         | rad/s / W    |
+    | 9 + 3k, +1   | neighbour k's relative formation error ``(p_j - p_i) - (p_dj - p_di)``, body frame | m / P |
+    | 9 + 3k + 2   | distance to neighbour k                                   | m / spacing  |
+    | next 3       | thrust applied over the last step ``tau / tau_max``        | -            |
+    | last 3       | (residual mode) the expert's command ``tau_expert / tau_max`` | -        |
+
+    Neighbours of vessel i are i+1, i-1, i+2, ... (mod n), ``n_neighbours`` of
+    them (default 2). ``obs_dim = 12 + 3 n_neighbours (+ 3)``. ``state()`` gives
+    the true global state for centralised critics.
+
+    ## Rewards
+
+    Per vessel, each decision step:
+    ``-(w_pos min(|e_p| / P, 10) + w_head |e_psi| / pi + w_effort mean((tau / tau_max)^2)
+    + w_collision [collided])``, weights ``RewardWeights(1.0, 0.5, 0.05, 100.0)``.
+    With ``team_reward=True`` every vessel receives the fleet mean.
+
+    ## Starting State
+
+    Each vessel at its slot at ``t = 0`` plus uniform offsets in
+    ``±init_position_range`` (default 0.2 × spacing = 20 m, so slots 100 m apart cannot start in collision) and ``±init_heading_range`` (0.3 rad),
+    moving with the slot's velocity plus ``±init_speed_range`` (0.2 m/s).
+    ``reset(options={"eta": ..., "nu": ...})`` starts from a given state.
+
+    ## Episode End
+
+    * ``terminated`` (all agents): two vessels closer than ``safety_distance``
+      (default a quarter hull length), a slot error above ``max_position_error``
+      (1000 m), or a diverged simulation (non-finite or runaway state).
+    * ``truncated`` (all agents): ``max_episode_steps`` decision steps (default
+      1200 = 600 s) without termination. Never both.
+
+    ## Arguments
+
+    | argument | default | meaning |
+    |---|---|---|
+    | ``n_vessels`` | 3 | number of vessels (>= 1) |
+    | ``formation`` | ``"line_abreast"`` | ``line_abreast``, ``column``, ``wedge``, ``diamond``, ``circle`` or offsets ``(n, 3)`` |
+    | ``spacing`` | 100 m | distance between slots |
+    | ``path`` | ``"paper"`` | ``paper``, ``straight``, ``circle``, ``figure_eight`` or a ``Path`` |
+    | ``model`` | ``"northern_clipper"`` | vessel preset name or ``VesselModel`` |
+    | ``disturbance`` | ``"default"`` | ``none``, ``paper`` (exact eq. 35), ``default`` or components |
+    | ``physics_dt`` / ``control_dt`` / ``decision_dt`` | 0.1 / 0.1 / 0.5 s | RK4 step, controller period, RL step (whole multiples) |
+    | ``max_episode_steps`` | 1200 | truncation |
+    | ``action_mode`` | ``"force"`` | ``force`` or ``residual`` |
+    | ``residual_gain`` | 0.2 | ``kappa`` |
+    | ``thrust_limit`` | ``"model"`` | saturation ``[X, Y, N]`` (the model's ``tau_max``) or None |
+    | ``thrust_rate_limit`` | None | ``[N/s, N/s, N m/s]`` |
+    | ``measurement_noise`` | 0 | std of ``(position m, heading rad, speed m/s, yaw rate rad/s)`` |
+    | ``init_position_range``, ``init_heading_range``, ``init_speed_range`` | 0.2 × spacing, 0.3 rad, 0.2 m/s | start randomisation |
+    | ``safety_distance`` / ``max_position_error`` | L/4 / 1000 m | episode ends |
+    | ``reward_weights`` / ``team_reward`` | see Rewards / False | reward |
+    | ``n_neighbours`` | 2 | neighbours observed |
+    | ``expert_gains`` | ``"default"`` | gains of the residual-mode expert |
+    | ``render_mode`` | None | ``"human"`` or ``"rgb_array"`` |
+
+    ## Info
+
+    Per agent: ``tau_applied`` [N, N, N m], ``action_clipped``, ``measurement``
+    (``[t, eta, nu, tau_applied]``, what a real vessel measures: the expert's
+    ``predict`` input), ``position_error`` [m], ``heading_error`` [rad],
+    ``collision``, ``diverged``; in residual mode ``tau_expert``, the expert's
+    command over the last control interval (the observation carries its next one).
+
+    ## Version History
+
+    * v0: initial release.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "name": "marine_formation_v0", "is_parallelizable": True,
+                "render_fps": 10}
+
+    def __init__(self, config: FormationConfig | None = None, **kwargs):
+        self.config = FormationConfig.build(config, **kwargs)
+        self.task = FormationTask(self.config, n_envs=1)
+        n = self.config.n_vessels
+        self.possible_agents = [f"vessel_{i}" for i in range(n)]
+        self.agents: list[str] = []
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        self._obs_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.task.obs_dim,), np.float32)
+        self._act_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        state_dim = self.task.state().shape[1]
+        self.state_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (state_dim,), np.float32)
+        self.render_mode = self.config.render_mode
+        self._renderer = None
+        self._np_random = None
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        self._check_agent(agent)
+        return self._obs_space
+
+    def action_space(self, agent: str) -> spaces.Box:
+        self._check_agent(agent)
+        return self._act_space
+
+    def _check_agent(self, agent):
+        if agent not in self._index:
+            raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents}")
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None or self._np_random is None:
+            self._np_random, _ = seeding.np_random(seed)
+        self.task.reset(None, [self._np_random], options)
+        self.agents = list(self.possible_agents)
+        if self._renderer is not None:
+            self._renderer.reset()
+        if self.render_mode == "human":
+            self.render()
+        return self._obs(), self._infos()
+
+    def step(self, actions: dict):
+        if not self.agents:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        missing = [a for a in self.agents if a not in actions]
+        extra = [a for a in actions if a not in self._index or a not in self.agents]
+        if missing or extra:
+            raise ValueError(f"actions must have one entry per live agent; missing {missing}, unexpected {extra}")
+        a = np.empty((1, self.config.n_vessels, 3))
+        for agent, act in actions.items():
+            arr = np.asarray(act, dtype=np.float64)
+            if arr.shape != (3,):
+                raise ValueError(f"action of {agent!r} must have shape (3,), got {arr.shape}")
+            a[0, self._index[agent]] = arr
+        self.task.step(a)
+        obs, infos = self._obs(), self._infos()
+        r = self.task.rewards()[0]
+        rewards = {ag: float(r[i]) for ag, i in self._index.items()}
+        term, trunc = bool(self.task.terminated[0]), bool(self.task.truncated[0])
+        terminations = {ag: term for ag in self.agents}
+        truncations = {ag: trunc for ag in self.agents}
+        if term or trunc:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, terminations, truncations, infos
+
+    def _obs(self) -> dict:
+        o = self.task.observations()[0]
+        return {ag: o[i] for ag, i in self._index.items()}
+
+    def _infos(self) -> dict:
+        info = self.task.infos()
+        out = {}
+        for ag, i in self._index.items():
+            d = {}
+            for k, v in info.items():
+                x = v[0]
+                d[k] = x[i] if np.ndim(x) >= 1 and np.shape(x)[0] == self.config.n_vessels else x
+            out[ag] = d
+        return out
+
+    def state(self) -> np.ndarray:
+        return self.task.state()[0]
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            from .rendering import Renderer
+
+            self._renderer = Renderer(self.task, self.render_mode)
+        return self._renderer.render()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

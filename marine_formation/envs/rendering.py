@@ -1,0 +1,75 @@
+"""Top-down rendering with matplotlib (the ``[plot]`` extra, imported on first render)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..plotting import require_matplotlib
+
+TRAIL = 400  # decision steps of trail kept
+
+
+def hull_outline(eta: np.ndarray, length: float, beam: float) -> np.ndarray:
+    """Pointed-bow hull polygon ``(..., 5, 2)`` in (east, north) plot coordinates."""
+    x = np.array([0.5, 0.25, -0.5, -0.5, 0.25]) * length  # forward
+    y = np.array([0.0, 0.5, 0.5, -0.5, -0.5]) * beam  # starboard
+    psi = eta[..., 2:3]
+    c, s = np.cos(psi), np.sin(psi)
+    north = eta[..., 0:1] + c * x - s * y
+    east = eta[..., 1:2] + s * x + c * y
+    return np.stack([east, north], axis=-1)
+
+
+class Renderer:
+    """Draws one env of a task: hulls to scale, trails, desired slots and the leader's path."""
+
+    def __init__(self, task, mode: str, env_index: int = 0):
+        self.plt = require_matplotlib() if mode == "rgb_array" else _pyplot_interactive()
+        self.task, self.mode, self.i = task, mode, env_index
+        self.fig, self.ax = self.plt.subplots(figsize=(6, 6), dpi=80)
+        self.trail: list[np.ndarray] = []
+        horizon = np.linspace(0.0, task.config.episode_seconds, 400)
+        self.leader_path = task.mission.path.leader(horizon).eta
+
+    def reset(self) -> None:
+        self.trail.clear()
+
+    def render(self):
+        task, ax, i = self.task, self.ax, self.i
+        eta = np.array(task.sim.eta[i])
+        self.trail.append(eta[:, :2].copy())
+        self.trail = self.trail[-TRAIL:]
+        ax.clear()
+        ax.plot(self.leader_path[:, 1], self.leader_path[:, 0], color="0.7", lw=1, ls="--", label="leader path")
+        slots = task.reference(task._control_index()).eta[i]
+        m = task.model
+        for k in range(task.n_vessels):
+            colour = f"C{k % 10}"
+            trail = np.array([p[k] for p in self.trail])
+            ax.plot(trail[:, 1], trail[:, 0], color=colour, lw=1)
+            ax.fill(*hull_outline(slots[k], m.length, m.beam).T, facecolor="none", edgecolor=colour, ls=":")
+            ax.fill(*hull_outline(eta[k], m.length, m.beam).T, color=colour, alpha=0.8)
+        centre = eta[:, :2].mean(axis=0)
+        span = max(3 * task.config.spacing, 4 * m.length,
+                   1.2 * np.abs(eta[:, :2] - centre).max() + 2 * m.length)
+        ax.set_xlim(centre[1] - span, centre[1] + span)
+        ax.set_ylim(centre[0] - span, centre[0] + span)
+        ax.set_aspect("equal")
+        ax.set(xlabel="east [m]", ylabel="north [m]", title=f"t = {task.sim.t[i]:.1f} s")
+        self.fig.canvas.draw()
+        if self.mode == "human":
+            self.plt.pause(1e-3)
+            return None
+        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+
+    def close(self) -> None:
+        self.plt.close(self.fig)
+
+
+def _pyplot_interactive():
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError as exc:  # pragma: no cover
+        raise ImportError("rendering needs matplotlib: pip install 'marine-formation[plot]'") from exc
+    plt.ion()
+    return plt

@@ -1,0 +1,111 @@
+"""Stable-Baselines3 ``VecEnv`` with parameter sharing: every vessel of every fleet is one SB3 env.
+
+This is how most multi-agent users train one shared policy with SB3 (PPO, SAC, ...):
+
+    from stable_baselines3 import PPO
+    from marine_formation.envs.sb3 import SharedPolicyVecEnv
+
+    venv = SharedPolicyVecEnv(n_fleets=8, n_vessels=3, action_mode="residual")
+    PPO("MlpPolicy", venv).learn(100_000)
+
+SB3 env ``k`` is vessel ``k % n_vessels`` of fleet ``k // n_vessels``. Each
+vessel receives its own observation and reward (see the parallel env's tables);
+a fleet's episode ends for all its vessels at once and the fleet is reset in the
+same step (SB3 semantics), the last observation kept in
+``info["terminal_observation"]`` and ``info["TimeLimit.truncated"]`` set on
+truncation. The residual expert runs batched over all fleets.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+
+from .config import FormationConfig
+from .task import OBS_CLIP, FormationTask
+
+try:
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+except ImportError as exc:  # pragma: no cover - depends on the install
+    raise ImportError(
+        "SharedPolicyVecEnv needs stable-baselines3: pip install 'marine-formation[rl]'"
+    ) from exc
+
+
+class SharedPolicyVecEnv(VecEnv):
+    """``n_fleets`` formation envs flattened into ``n_fleets * n_vessels`` SB3 envs."""
+
+    def __init__(self, n_fleets: int = 1, config: FormationConfig | None = None, **kwargs):
+        if int(n_fleets) != n_fleets or n_fleets < 1:
+            raise ValueError(f"n_fleets must be a positive integer, got {n_fleets!r}")
+        self.config = FormationConfig.build(config, **kwargs)
+        self.n_fleets, self.n_vessels = int(n_fleets), self.config.n_vessels
+        self.task = FormationTask(self.config, n_envs=self.n_fleets)
+        obs_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.task.obs_dim,), np.float32)
+        act_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        super().__init__(self.n_fleets * self.n_vessels, obs_space, act_space)
+        self._rngs = [seeding.np_random(None)[0] for _ in range(self.n_fleets)]
+        self._actions = np.zeros((self.n_fleets, self.n_vessels, 3))
+        self.render_mode = None
+
+    def _take_seeds(self) -> None:
+        seeds = self._seeds[:: self.n_vessels]
+        for f, s in enumerate(seeds):
+            if s is not None:
+                self._rngs[f] = seeding.np_random(s)[0]
+        self._reset_seeds()
+
+    def reset(self):
+        self._take_seeds()
+        options = self._options[0] or None
+        self.task.reset(None, self._rngs, options)
+        self._reset_options()
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return self.task.observations().reshape(self.num_envs, -1)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.num_envs, 3):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 3), got {a.shape}")
+        self._actions[:] = a.reshape(self.n_fleets, self.n_vessels, 3)
+
+    def step_wait(self):
+        task = self.task
+        task.step(self._actions)
+        obs = task.observations()
+        rewards = task.rewards().reshape(-1).astype(np.float32)
+        done_fleets = task.terminated | task.truncated
+        dones = np.repeat(done_fleets, self.n_vessels)
+        info = task.infos()
+        infos: list[dict[str, Any]] = []
+        for f in range(self.n_fleets):
+            for v in range(self.n_vessels):
+                d = {"position_error": float(info["position_error"][f, v]),
+                     "tau_applied": info["tau_applied"][f, v], "action_clipped": bool(info["action_clipped"][f, v])}
+                if done_fleets[f]:
+                    d["terminal_observation"] = obs[f, v].copy()
+                    d["TimeLimit.truncated"] = bool(task.truncated[f])
+                infos.append(d)
+        finished = np.flatnonzero(done_fleets)
+        if finished.size:
+            task.reset(finished, [self._rngs[f] for f in finished])
+            obs = task.observations()
+        return obs.reshape(self.num_envs, -1), rewards, dones, infos
+
+    def close(self) -> None:
+        pass
+
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        return [getattr(self, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        setattr(self, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        return [getattr(self, method_name)(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]

@@ -1,0 +1,283 @@
+"""The formation task, batched over envs: what every env view (PettingZoo, Gymnasium,
+vector, SB3) steps. It composes the simulator, the mission and, in residual mode,
+the expert; it adds actions, measurements, observations, rewards and episode ends.
+
+Arrays are ``(n_envs, n_vessels, ...)``; the views only reshape them.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..control.base import MEASUREMENT_DIM
+from ..control.expert import ESODSC
+from ..disturbances import NoiseBlocks
+from ..dynamics import wrap_angle
+from ..sim import Simulator
+from ..trajectories import Reference
+from .config import FormationConfig
+
+OBS_CLIP = 10.0
+
+
+def neighbour_indices(n_vessels: int, n_neighbours: int) -> np.ndarray:
+    """``(n_vessels, n_neighbours)``: vessel i's neighbours i+1, i-1, i+2, i-2, ... (mod n)."""
+    steps = [s for k in range(1, n_vessels) for s in (k, -k)][:n_neighbours]
+    return (np.arange(n_vessels)[:, None] + np.array(steps, dtype=int)[None, :]) % n_vessels
+
+
+class FormationTask:
+    """Batched leader-follower formation task (see :class:`MarineFormationParallelEnv` for the tables)."""
+
+    def __init__(self, config: FormationConfig, n_envs: int = 1):
+        self.config = c = config
+        self.n_envs, self.n_vessels = int(n_envs), c.n_vessels
+        E, V = self.n_envs, self.n_vessels
+        self.model, self.mission = c.model, c.mission
+        self.sim = Simulator(c.model, E, V, c.physics_dt, c.disturbance)
+        self.residual = c.action_mode == "residual"
+        self.expert = ESODSC(c.model, c.mission, E, c.expert_gains) if self.residual else None
+        self.neighbours = neighbour_indices(V, c.n_neighbours)
+        self.obs_dim = 12 + 3 * c.n_neighbours + (3 if self.residual else 0)
+        self._scales = c.scales
+        self._action_scale = c.action_scale
+        self._limit = c.thrust_limit
+        n_ctrl_total = (c.max_episode_steps + 1) * c.n_control_per_decision
+        self._ref = c.mission.reference(np.arange(n_ctrl_total + 1) * c.control_dt)
+        self._noise_std = np.repeat(c.measurement_noise[[0, 0, 1, 2, 2, 3]][None, :], V, axis=0)
+        self._noisy = bool(np.any(c.measurement_noise > 0))
+        self._meas_noise = NoiseBlocks(E, (V, 6))
+        self.steps = np.zeros(E, dtype=np.int64)
+        self.tau_applied = np.zeros((E, V, 3))
+        self.tau_expert = np.zeros((E, V, 3))  # the expert's command for the next interval
+        self.tau_expert_used = np.zeros((E, V, 3))  # the one combined into tau_applied
+        self.last_action = np.zeros((E, V, 3))
+        self.eta_meas = np.zeros((E, V, 3))
+        self.nu_meas = np.zeros((E, V, 3))
+        self.terminated = np.zeros(E, dtype=bool)
+        self.truncated = np.zeros(E, dtype=bool)
+        self.collided = np.zeros((E, V), dtype=bool)
+        self.action_clipped = np.zeros((E, V), dtype=bool)
+        self.diverged = np.zeros(E, dtype=bool)
+        self._all = np.arange(E)
+
+    # ------------------------------------------------------------------ reference
+    def reference(self, control_index: np.ndarray) -> Reference:
+        """Slot references ``(n_envs, n_vessels, 3)`` at each env's control step."""
+        i = control_index
+        return Reference(self._ref.eta[i], self._ref.eta_dot[i], self._ref.eta_ddot[i])
+
+    def _control_index(self) -> np.ndarray:
+        return np.rint(self.sim.t / self.config.control_dt).astype(np.int64)
+
+    # ---------------------------------------------------------------------- reset
+    def reset(self, envs: Sequence[int] | None, rngs: Sequence[np.random.Generator], options: dict | None = None):
+        """Reset ``envs`` (all if None) with one generator each.
+
+        ``options``: ``{"eta": (n_vessels, 3), "nu": (n_vessels, 3)}`` to start from a
+        given state instead of the randomised one. Other keys are ignored, as
+        PettingZoo's API test requires.
+        """
+        c = self.config
+        envs = self._all if envs is None else np.asarray(envs, dtype=np.int64)
+        V = self.n_vessels
+        ref0 = self.mission.reference(0.0)
+        eta0 = np.empty((len(envs), V, 3))
+        nu0 = np.empty((len(envs), V, 3))
+        options = options or {}
+        for k, (i, rng) in enumerate(zip(envs, rngs)):
+            box = np.array([c.init_position_range, c.init_position_range, c.init_heading_range])
+            eta0[k] = ref0.eta + rng.uniform(-1.0, 1.0, size=(V, 3)) * box
+            psi = eta0[k, :, 2]
+            cs, sn = np.cos(psi), np.sin(psi)
+            vd = ref0.eta_dot
+            nu0[k, :, 0] = cs * vd[:, 0] + sn * vd[:, 1]
+            nu0[k, :, 1] = -sn * vd[:, 0] + cs * vd[:, 1]
+            nu0[k, :, 2] = vd[:, 2]
+            nu0[k, :, :2] += rng.uniform(-1.0, 1.0, size=(V, 2)) * c.init_speed_range
+        if "eta" in options:
+            eta0[:] = np.asarray(options["eta"], dtype=np.float64).reshape(V, 3)
+        if "nu" in options:
+            nu0[:] = np.asarray(options["nu"], dtype=np.float64).reshape(V, 3)
+        self.sim.reset(envs, rngs=list(rngs), eta=eta0, nu=nu0)
+        for i in envs:
+            self._meas_noise.reset(int(i))
+        self.steps[envs] = 0
+        self.tau_applied[envs] = 0.0
+        self.tau_expert[envs] = 0.0
+        self.tau_expert_used[envs] = 0.0
+        self.last_action[envs] = 0.0
+        self.terminated[envs] = False
+        self.truncated[envs] = False
+        self.collided[envs] = False
+        self.action_clipped[envs] = False
+        self._measure(envs)
+        if self.expert is not None:
+            mask = np.zeros(self.n_envs, dtype=bool)
+            mask[envs] = True
+            self.expert.reset(mask)
+            self._expert_act()  # the expert's first command, shown in the first observation
+
+    # ----------------------------------------------------------------------- step
+    def check_actions(self, actions) -> np.ndarray:
+        a = np.asarray(actions, dtype=np.float64)
+        shape = (self.n_envs, self.n_vessels, 3)
+        if a.shape != shape:
+            raise ValueError(f"actions must have shape {shape}, got {a.shape}")
+        if not np.isfinite(a).all():
+            bad = np.argwhere(~np.isfinite(a))[0].tolist()
+            raise ValueError(f"actions must be finite, got {a[tuple(bad)]!r} at index {bad}")
+        return a
+
+    def step(self, actions, active: np.ndarray | None = None) -> None:
+        """Advance every env one decision step with ``actions (n_envs, n_vessels, 3)`` in [-1, 1].
+
+        ``active``: indices of envs that really step (default all); the others are about
+        to be reset by the caller, so their randomness must not advance.
+        """
+        c = self.config
+        a = self.check_actions(actions)
+        envs = self._all if active is None else active
+        clipped = np.clip(a, -1.0, 1.0)
+        self.action_clipped[:] = np.any(clipped != a, axis=-1)
+        self.last_action[:] = clipped
+        n_phys = c.n_physics_per_control
+        if not self.residual and c.thrust_rate_limit is None:
+            self.tau_applied[:] = self._saturate(self._action_scale * clipped)
+            self.sim.step_unchecked(self.tau_applied.reshape(-1, 3), n_phys * c.n_control_per_decision, active)
+            self._measure(envs)
+        else:
+            for k in range(c.n_control_per_decision):
+                if k > 0 and self.residual:
+                    self._expert_act()
+                base = self.tau_expert if self.residual else 0.0
+                scale = c.residual_gain * self._action_scale if self.residual else self._action_scale
+                tau = self._saturate(base + scale * clipped)
+                if c.thrust_rate_limit is not None:
+                    step = c.thrust_rate_limit * c.control_dt
+                    tau = np.clip(tau, self.tau_applied - step, self.tau_applied + step)
+                self.tau_applied[:] = tau
+                if self.residual:
+                    self.tau_expert_used[:] = self.tau_expert
+                self.sim.step_unchecked(self.tau_applied.reshape(-1, 3), n_phys, active)
+                self._measure(envs)
+            if self.residual:
+                self._expert_act()
+        self.steps += 1
+        self._episode_ends()
+
+    def _saturate(self, tau):
+        return tau if self._limit is None else np.clip(tau, -self._limit, self._limit)
+
+    def _expert_act(self) -> None:
+        ref = self.reference(self._control_index())
+        self.tau_expert[:] = self.expert.act(self.sim.t, self.eta_meas, self.tau_applied, ref, nu=self.nu_meas)
+
+    def _measure(self, envs) -> None:
+        self.eta_meas[envs] = self.sim.eta[envs]
+        self.nu_meas[envs] = self.sim.nu[envs]
+        if self._noisy:
+            noise = self._meas_noise.take(self.sim.rngs, envs) * self._noise_std
+            self.eta_meas[envs] += noise[envs, :, :3]
+            self.nu_meas[envs] += noise[envs, :, 3:]
+
+    # ----------------------------------------------------------- views of state
+    def errors(self):
+        """True position error norm [m] and wrapped heading error [rad] ``(n_envs, n_vessels)``."""
+        ref = self._ref.eta[self._control_index()]
+        e = self.sim.eta - ref
+        return np.hypot(e[..., 0], e[..., 1]), wrap_angle(e[..., 2])
+
+    def _episode_ends(self) -> None:
+        c = self.config
+        pos_err, _ = self.errors()
+        p = self.sim.eta[..., :2]
+        if self.n_vessels > 1:
+            d = np.linalg.norm(p[:, :, None, :] - p[:, None, :, :], axis=-1)
+            d[:, np.arange(self.n_vessels), np.arange(self.n_vessels)] = np.inf
+            self.collided[:] = d.min(axis=-1) < c.safety_distance
+        diverged = self.sim.diverged | np.any(pos_err > c.max_position_error, axis=1)
+        self.diverged = diverged
+        self.terminated[:] = self.collided.any(axis=1) | diverged
+        self.truncated[:] = (self.steps >= c.max_episode_steps) & ~self.terminated
+
+    def observations(self) -> np.ndarray:
+        """``(n_envs, n_vessels, obs_dim)`` float32, from measurements (see the env docs)."""
+        sc = self._scales
+        ref = self.reference(self._control_index())
+        eta, nu = self.eta_meas, self.nu_meas
+        psi = eta[..., 2]
+        cs, sn = np.cos(psi), np.sin(psi)
+        e = ref.eta - eta
+        obs = np.empty((self.n_envs, self.n_vessels, self.obs_dim))
+        obs[..., 0] = (cs * e[..., 0] + sn * e[..., 1]) / sc["position"]
+        obs[..., 1] = (-sn * e[..., 0] + cs * e[..., 1]) / sc["position"]
+        obs[..., 2] = wrap_angle(e[..., 2]) / np.pi
+        obs[..., 3:5] = nu[..., :2] / sc["speed"]
+        obs[..., 5] = nu[..., 2] / sc["yaw_rate"]
+        vd = ref.eta_dot
+        obs[..., 6] = (cs * vd[..., 0] + sn * vd[..., 1]) / sc["speed"]
+        obs[..., 7] = (-sn * vd[..., 0] + cs * vd[..., 1]) / sc["speed"]
+        obs[..., 8] = vd[..., 2] / sc["yaw_rate"]
+        j = 9
+        for k in range(self.neighbours.shape[1]):
+            nb = self.neighbours[:, k]
+            rel = (eta[:, nb, :2] - eta[..., :2]) - (ref.eta[:, nb, :2] - ref.eta[..., :2])
+            dist = np.linalg.norm(eta[:, nb, :2] - eta[..., :2], axis=-1)
+            obs[..., j] = (cs * rel[..., 0] + sn * rel[..., 1]) / sc["position"]
+            obs[..., j + 1] = (-sn * rel[..., 0] + cs * rel[..., 1]) / sc["position"]
+            obs[..., j + 2] = dist / self.config.spacing
+            j += 3
+        obs[..., j:j + 3] = self.tau_applied / self._action_scale
+        if self.residual:
+            obs[..., j + 3:j + 6] = self.tau_expert / self._action_scale
+        return np.clip(obs, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+
+    def rewards(self) -> np.ndarray:
+        """``(n_envs, n_vessels)`` per-vessel rewards (or the team mean, if configured)."""
+        w = self.config.reward_weights
+        pos_err, head_err = self.errors()
+        r = -(w.position * np.minimum(pos_err / self._scales["position"], 10.0)
+              + w.heading * np.abs(head_err) / np.pi
+              + w.effort * np.mean((self.tau_applied / self._action_scale) ** 2, axis=-1)
+              + w.collision * self.collided)
+        if self.config.team_reward:
+            r[:] = r.mean(axis=1, keepdims=True)
+        return r
+
+    def measurements(self) -> np.ndarray:
+        """``(n_envs, n_vessels, 10)``: ``[t, eta, nu, tau_applied]`` as a vessel measures them."""
+        m = np.empty((self.n_envs, self.n_vessels, MEASUREMENT_DIM))
+        m[..., 0] = self.sim.t[:, None]
+        m[..., 1:4] = self.eta_meas
+        m[..., 4:7] = self.nu_meas
+        m[..., 7:10] = self.tau_applied
+        return m
+
+    def infos(self) -> dict[str, np.ndarray]:
+        pos_err, head_err = self.errors()
+        info = {
+            "tau_applied": self.tau_applied.copy(), "action_clipped": self.action_clipped.copy(),
+            "measurement": self.measurements(), "position_error": pos_err, "heading_error": head_err,
+            "collision": self.collided.any(axis=1), "diverged": self.diverged.copy(),
+        }
+        if self.residual:
+            info["tau_expert"] = self.tau_expert_used.copy()
+        return info
+
+    def state(self) -> np.ndarray:
+        """Global state for a centralised critic: true ``eta`` (heading wrapped), ``nu``, slot
+        errors and time, scaled, ``(n_envs, n_vessels * 9 + 1)`` float32."""
+        sc = self._scales
+        ref = self._ref.eta[self._control_index()]
+        e = self.sim.eta - ref
+        parts = [
+            e[..., :2] / sc["position"], wrap_angle(e[..., 2:3]) / np.pi,
+            self.sim.nu[..., :2] / sc["speed"], self.sim.nu[..., 2:3] / sc["yaw_rate"],
+            self.tau_applied / self._action_scale,
+        ]
+        s = np.concatenate(parts, axis=-1).reshape(self.n_envs, -1)
+        t = (self.sim.t / self.config.episode_seconds)[:, None]
+        return np.clip(np.concatenate([s, t], axis=1), -OBS_CLIP, OBS_CLIP).astype(np.float32)
