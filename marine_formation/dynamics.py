@@ -74,8 +74,8 @@ def damping_entry(a, b, u, v, r, Dk):
 
 
 @njit(inline="always", **_JIT)
-def environmental_load(i, t, psi, field_body, field_amp, field_omega, field_phase, field_bias):
-    """``tau_d`` of vessel row ``i`` at time ``t`` and heading ``psi`` (body frame)."""
+def environmental_load(i, t, c, s, field_body, field_amp, field_omega, field_phase, field_bias):
+    """``tau_d`` of vessel row ``i`` at time ``t``, heading ``psi`` given as ``c = cos psi, s = sin psi``."""
     tx = field_body[i, 0]
     ty = field_body[i, 1]
     tn = field_body[i, 2]
@@ -84,15 +84,14 @@ def environmental_load(i, t, psi, field_body, field_amp, field_omega, field_phas
         tx += field_amp[i, k, 0] * math.sin(wt + field_phase[i, k, 0])
         ty += field_amp[i, k, 1] * math.sin(wt + field_phase[i, k, 1])
         tn += field_amp[i, k, 2] * math.sin(wt + field_phase[i, k, 2])
-    c, s = math.cos(psi), math.sin(psi)
     bn, be = field_bias[i, 0], field_bias[i, 1]
     return tx + c * bn + s * be, ty - s * bn + c * be, tn + field_bias[i, 2]
 
 
 @njit(inline="always", **_JIT)
-def body_acceleration(psi, u, v, r, X, Y, N, vcn, vce, M, M_inv, Dk):
-    """``nu_dot`` for total body load ``(X, Y, N)`` and NED current ``(vcn, vce)``."""
-    c, s = math.cos(psi), math.sin(psi)
+def body_acceleration(c, s, u, v, r, X, Y, N, vcn, vce, M, M_inv, Dk):
+    """``nu_dot`` at heading ``(c, s) = (cos psi, sin psi)`` for total body load ``(X, Y, N)``
+    and NED current ``(vcn, vce)``."""
     uc = c * vcn + s * vce
     vc = -s * vcn + c * vce
     ur = u - uc
@@ -112,11 +111,11 @@ def body_acceleration(psi, u, v, r, X, Y, N, vcn, vce, M, M_inv, Dk):
 
 @njit(inline="always", **_JIT)
 def _derivative(i, t, psi, u, v, r, tau, M, M_inv, Dk, fb, fa, fw, fp, fbias, fcur):
-    X, Y, N = environmental_load(i, t, psi, fb, fa, fw, fp, fbias)
-    du, dv, dr = body_acceleration(
-        psi, u, v, r, tau[i, 0] + X, tau[i, 1] + Y, tau[i, 2] + N, fcur[i, 0], fcur[i, 1], M, M_inv, Dk
-    )
     c, s = math.cos(psi), math.sin(psi)
+    X, Y, N = environmental_load(i, t, c, s, fb, fa, fw, fp, fbias)
+    du, dv, dr = body_acceleration(
+        c, s, u, v, r, tau[i, 0] + X, tau[i, 1] + Y, tau[i, 2] + N, fcur[i, 0], fcur[i, 1], M, M_inv, Dk
+    )
     return c * u - s * v, s * u + c * v, r, du, dv, dr
 
 
@@ -157,7 +156,7 @@ def rk4_kernel(eta, nu, tau, t0, dt, n_steps, M, M_inv, Dk, fb, fa, fw, fp, fbia
 @njit(**_JIT)
 def _nu_dot_kernel(eta, nu, tau, current, M, M_inv, Dk, out):
     for i in range(eta.shape[0]):
-        du, dv, dr = body_acceleration(eta[i, 2], nu[i, 0], nu[i, 1], nu[i, 2], tau[i, 0], tau[i, 1],
+        du, dv, dr = body_acceleration(math.cos(eta[i, 2]), math.sin(eta[i, 2]), nu[i, 0], nu[i, 1], nu[i, 2], tau[i, 0], tau[i, 1],
                                        tau[i, 2], current[i, 0], current[i, 1], M, M_inv, Dk)
         out[i, 0], out[i, 1], out[i, 2] = du, dv, dr
 
@@ -177,7 +176,8 @@ def _matrices_kernel(nu, M, Dk, C_out, D_out):
 @njit(**_JIT)
 def _load_kernel(t, psi, fb, fa, fw, fp, fbias, out):
     for i in range(psi.shape[0]):
-        out[i, 0], out[i, 1], out[i, 2] = environmental_load(i, t[i], psi[i], fb, fa, fw, fp, fbias)
+        out[i, 0], out[i, 1], out[i, 2] = environmental_load(
+            i, t[i], math.cos(psi[i]), math.sin(psi[i]), fb, fa, fw, fp, fbias)
 
 
 # ----------------------------------------------------------------------------- numpy API

@@ -46,10 +46,10 @@ class SharedPolicyVecEnv(VecEnv):
         self.task = FormationTask(self.config, n_envs=self.n_fleets)
         obs_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.task.obs_dim,), np.float32)
         act_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.render_mode = None
         super().__init__(self.n_fleets * self.n_vessels, obs_space, act_space)
         self._rngs = [seeding.np_random(None)[0] for _ in range(self.n_fleets)]
         self._actions = np.zeros((self.n_fleets, self.n_vessels, 3))
-        self.render_mode = None
 
     def _take_seeds(self) -> None:
         seeds = self._seeds[:: self.n_vessels]

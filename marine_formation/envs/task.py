@@ -18,6 +18,7 @@ from ..dynamics import wrap_angle
 from ..sim import Simulator
 from ..trajectories import Reference
 from .config import FormationConfig
+from .kernels import task_outputs
 
 OBS_CLIP = 10.0
 
@@ -62,6 +63,10 @@ class FormationTask:
         self.action_clipped = np.zeros((E, V), dtype=bool)
         self.diverged = np.zeros(E, dtype=bool)
         self._all = np.arange(E)
+        self._obs = np.zeros((E, V, self.obs_dim), dtype=np.float32)
+        self._rew = np.zeros((E, V))
+        self._pos_err = np.zeros((E, V))
+        self._head_err = np.zeros((E, V))
 
     # ------------------------------------------------------------------ reference
     def reference(self, control_index: np.ndarray) -> Reference:
@@ -119,6 +124,7 @@ class FormationTask:
             mask[envs] = True
             self.expert.reset(mask)
             self._expert_act()  # the expert's first command, shown in the first observation
+        self._update_outputs()
 
     # ----------------------------------------------------------------------- step
     def check_actions(self, actions) -> np.ndarray:
@@ -166,6 +172,7 @@ class FormationTask:
             if self.residual:
                 self._expert_act()
         self.steps += 1
+        self._update_outputs()
         self._episode_ends()
 
     def _saturate(self, tau):
@@ -184,68 +191,34 @@ class FormationTask:
             self.nu_meas[envs] += noise[envs, :, 3:]
 
     # ----------------------------------------------------------- views of state
-    def errors(self):
-        """True position error norm [m] and wrapped heading error [rad] ``(n_envs, n_vessels)``."""
-        ref = self._ref.eta[self._control_index()]
-        e = self.sim.eta - ref
-        return np.hypot(e[..., 0], e[..., 1]), wrap_angle(e[..., 2])
+    def _update_outputs(self) -> None:
+        """Observations, rewards, errors and collisions of every env, in one compiled pass."""
+        c, sc, w = self.config, self._scales, self.config.reward_weights
+        idx = self._control_index()
+        task_outputs(
+            self.eta_meas, self.nu_meas, self.sim.eta, self._ref.eta[idx], self._ref.eta_dot[idx],
+            self.tau_applied, self.tau_expert, self._action_scale, self.neighbours,
+            sc["position"], sc["speed"], sc["yaw_rate"], c.spacing, OBS_CLIP,
+            w.position, w.heading, w.effort, w.collision, c.team_reward, c.safety_distance, self.residual,
+            self._obs, self._rew, self._pos_err, self._head_err, self.collided,
+        )
 
     def _episode_ends(self) -> None:
-        c = self.config
-        pos_err, _ = self.errors()
-        p = self.sim.eta[..., :2]
-        if self.n_vessels > 1:
-            d = np.linalg.norm(p[:, :, None, :] - p[:, None, :, :], axis=-1)
-            d[:, np.arange(self.n_vessels), np.arange(self.n_vessels)] = np.inf
-            self.collided[:] = d.min(axis=-1) < c.safety_distance
-        diverged = self.sim.diverged | np.any(pos_err > c.max_position_error, axis=1)
-        self.diverged = diverged
-        self.terminated[:] = self.collided.any(axis=1) | diverged
-        self.truncated[:] = (self.steps >= c.max_episode_steps) & ~self.terminated
+        self.diverged = self.sim.diverged | np.any(self._pos_err > self.config.max_position_error, axis=1)
+        self.terminated[:] = self.collided.any(axis=1) | self.diverged
+        self.truncated[:] = (self.steps >= self.config.max_episode_steps) & ~self.terminated
+
+    def errors(self):
+        """True position error norm [m] and wrapped heading error [rad] ``(n_envs, n_vessels)``."""
+        return self._pos_err, self._head_err
 
     def observations(self) -> np.ndarray:
-        """``(n_envs, n_vessels, obs_dim)`` float32, from measurements (see the env docs)."""
-        sc = self._scales
-        ref = self.reference(self._control_index())
-        eta, nu = self.eta_meas, self.nu_meas
-        psi = eta[..., 2]
-        cs, sn = np.cos(psi), np.sin(psi)
-        e = ref.eta - eta
-        obs = np.empty((self.n_envs, self.n_vessels, self.obs_dim))
-        obs[..., 0] = (cs * e[..., 0] + sn * e[..., 1]) / sc["position"]
-        obs[..., 1] = (-sn * e[..., 0] + cs * e[..., 1]) / sc["position"]
-        obs[..., 2] = wrap_angle(e[..., 2]) / np.pi
-        obs[..., 3:5] = nu[..., :2] / sc["speed"]
-        obs[..., 5] = nu[..., 2] / sc["yaw_rate"]
-        vd = ref.eta_dot
-        obs[..., 6] = (cs * vd[..., 0] + sn * vd[..., 1]) / sc["speed"]
-        obs[..., 7] = (-sn * vd[..., 0] + cs * vd[..., 1]) / sc["speed"]
-        obs[..., 8] = vd[..., 2] / sc["yaw_rate"]
-        j = 9
-        for k in range(self.neighbours.shape[1]):
-            nb = self.neighbours[:, k]
-            rel = (eta[:, nb, :2] - eta[..., :2]) - (ref.eta[:, nb, :2] - ref.eta[..., :2])
-            dist = np.linalg.norm(eta[:, nb, :2] - eta[..., :2], axis=-1)
-            obs[..., j] = (cs * rel[..., 0] + sn * rel[..., 1]) / sc["position"]
-            obs[..., j + 1] = (-sn * rel[..., 0] + cs * rel[..., 1]) / sc["position"]
-            obs[..., j + 2] = dist / self.config.spacing
-            j += 3
-        obs[..., j:j + 3] = self.tau_applied / self._action_scale
-        if self.residual:
-            obs[..., j + 3:j + 6] = self.tau_expert / self._action_scale
-        return np.clip(obs, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+        """``(n_envs, n_vessels, obs_dim)`` float32, from measurements (see the env docs); a new array."""
+        return self._obs.copy()
 
     def rewards(self) -> np.ndarray:
-        """``(n_envs, n_vessels)`` per-vessel rewards (or the team mean, if configured)."""
-        w = self.config.reward_weights
-        pos_err, head_err = self.errors()
-        r = -(w.position * np.minimum(pos_err / self._scales["position"], 10.0)
-              + w.heading * np.abs(head_err) / np.pi
-              + w.effort * np.mean((self.tau_applied / self._action_scale) ** 2, axis=-1)
-              + w.collision * self.collided)
-        if self.config.team_reward:
-            r[:] = r.mean(axis=1, keepdims=True)
-        return r
+        """``(n_envs, n_vessels)`` per-vessel rewards (or the team mean, if configured); a new array."""
+        return self._rew.copy()
 
     def measurements(self) -> np.ndarray:
         """``(n_envs, n_vessels, 10)``: ``[t, eta, nu, tau_applied]`` as a vessel measures them."""
@@ -257,10 +230,10 @@ class FormationTask:
         return m
 
     def infos(self) -> dict[str, np.ndarray]:
-        pos_err, head_err = self.errors()
         info = {
             "tau_applied": self.tau_applied.copy(), "action_clipped": self.action_clipped.copy(),
-            "measurement": self.measurements(), "position_error": pos_err, "heading_error": head_err,
+            "measurement": self.measurements(), "position_error": self._pos_err.copy(),
+            "heading_error": self._head_err.copy(),
             "collision": self.collided.any(axis=1), "diverged": self.diverged.copy(),
         }
         if self.residual:

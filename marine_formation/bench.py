@@ -1,0 +1,152 @@
+"""Throughput benchmarks (``marine-formation bench``): numbers printed, never asserted.
+
+Sections: compile cost of the kernels; bare dynamics; the PettingZoo parallel
+env beside PettingZoo MPE ``simple_spread`` (3 agents, continuous actions) in
+the same run; the batched vector env; the paper's formation scenario with the
+expert in the loop, as a real-time factor.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+
+def _rate(fn, min_seconds: float) -> float:
+    """Calls of ``fn`` per second, timed for at least ``min_seconds`` after one warm-up call."""
+    fn()
+    n, start = 0, time.perf_counter()
+    while True:
+        fn()
+        n += 1
+        elapsed = time.perf_counter() - start
+        if elapsed >= min_seconds:
+            return n / elapsed
+
+
+def compile_cost() -> dict[str, float]:
+    """Seconds for a fresh process to import and run one env step, with a cold and a warm kernel cache."""
+    code = ("import time; t=time.perf_counter(); import numpy as np, marine_formation as mf; "
+            "e=mf.parallel_env(action_mode='residual'); e.reset(seed=0); "
+            "e.step({a: np.zeros(3) for a in e.agents}); print(time.perf_counter()-t)")
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        for label in ("cold", "warm"):
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+            out[label] = float(res.stdout.strip().splitlines()[-1])
+    return out
+
+
+def bare_dynamics(min_seconds: float) -> list[tuple[str, float, float]]:
+    """(shape, batch-steps/s, vessel-steps/s) of ``Simulator.step`` with one RK4 substep per call,
+    and of the kernel alone with 100 substeps per call."""
+    from .sim import Simulator
+
+    rows = []
+    for E, V in ((1, 3), (64, 3), (1024, 3), (1, 50)):
+        sim = Simulator(n_envs=E, n_vessels=V, dt=0.1, disturbance="paper")
+        sim.reset(rngs=[np.random.default_rng(i) for i in range(E)])
+        tau = np.zeros((E * V, 3))
+        per_call = _rate(lambda: sim.step_unchecked(tau, 1), min_seconds)
+        substeps = 100
+        many = _rate(lambda: sim.step_unchecked(tau, substeps), min_seconds) * substeps
+        rows.append((f"({E}, {V})", per_call, per_call * E * V, many, many * E * V))
+    return rows
+
+
+def parallel_env_rate(min_seconds: float, **config) -> float:
+    from . import parallel_env
+
+    env = parallel_env(**config)
+    env.reset(seed=0)
+    actions = {a: np.zeros(3, dtype=np.float32) for a in env.possible_agents}
+
+    def step():
+        if not env.agents:
+            env.reset()
+        env.step(actions)
+
+    return _rate(step, min_seconds)
+
+
+def mpe_rate(min_seconds: float) -> float | None:
+    try:
+        from mpe2 import simple_spread_v3
+    except ImportError:
+        return None
+    env = simple_spread_v3.parallel_env(N=3, continuous_actions=True, max_cycles=10**9)
+    env.reset(seed=0)
+    actions = {a: env.action_space(a).sample() for a in env.agents}
+    return _rate(lambda: env.step(actions), min_seconds)
+
+
+def vector_rate(min_seconds: float, num_envs: int, **config) -> float:
+    from .envs.vector import MarineFormationVectorEnv
+
+    venv = MarineFormationVectorEnv(num_envs, **config)
+    venv.reset(seed=0)
+    a = np.zeros(venv.action_space.shape, dtype=np.float32)
+    return _rate(lambda: venv.step(a), min_seconds)
+
+
+def paper_real_time_factor() -> tuple[float, float]:
+    from .reproduce import run_scenario
+    from .scenarios import paper_formation_test
+
+    s = paper_formation_test()
+    run_scenario(s, record=False)  # warm-up
+    start = time.perf_counter()
+    run_scenario(s, record=False)
+    wall = time.perf_counter() - start
+    return s.duration / wall, wall
+
+
+def run_all(quick: bool = False, peers: bool = True) -> dict:
+    t = 0.3 if quick else 1.5
+    results: dict = {}
+    print("marine_formation benchmark (1 process, 1 thread; numbers vary with the machine)\n")
+    cc = compile_cost()
+    results["compile"] = cc
+    print(f"import + first residual-mode step in a new process: cold kernel cache {cc['cold']:.1f} s, "
+          f"warm cache {cc['warm']:.2f} s\n")
+
+    print("Bare dynamics (Simulator.step, RK4 of 0.1 s, eq. 35 load evaluated at every stage)")
+    print(f"{'(n_envs, n_vessels)':>20} | {'calls/s, 1 substep':>19} | {'vessel-steps/s':>14} | "
+          f"{'substeps/s, 100/call':>21} | {'vessel-steps/s':>14}")
+    rows = bare_dynamics(t)
+    for shape, a, b, c, d in rows:
+        print(f"{shape:>20} | {a:19,.0f} | {b:14,.0f} | {c:21,.0f} | {d:14,.0f}")
+    results["dynamics"] = rows
+
+    print("\nPettingZoo parallel env, 3 vessels, default config (decision 0.5 s = 5 RK4 substeps of 0.1 s; "
+          "residual: 5 expert steps of 0.1 s)")
+    force = parallel_env_rate(t)
+    residual = parallel_env_rate(t, action_mode="residual")
+    mpe = mpe_rate(t) if peers else None
+    results.update(parallel_force=force, parallel_residual=residual, mpe=mpe)
+    print(f"{'env':>40} | {'steps/s':>10} | {'x MPE':>6}")
+    for name, rate in (("marine_formation force", force), ("marine_formation residual", residual),
+                       ("MPE simple_spread_v3 (mpe2), continuous", mpe)):
+        if rate is None:
+            print(f"{name:>40} | {'n/a (pip install mpe2)':>10}")
+            continue
+        ratio = f"{rate / mpe:6.1f}" if mpe else "   n/a"
+        print(f"{name:>40} | {rate:10,.0f} | {ratio}")
+
+    print("\nVector env (MarineFormationVectorEnv, force mode, observations and rewards included)")
+    for n in (64, 1024):
+        rate = vector_rate(t, n)
+        results[f"vector_{n}"] = rate
+        print(f"{n:5d} envs x 3 vessels: {rate:8,.0f} batch-steps/s = {rate * n * 3:12,.0f} vessel-steps/s")
+
+    rtf, wall = paper_real_time_factor()
+    results["paper_rtf"] = rtf
+    print(f"\nPaper's formation scenario (3 vessels, 2000 s, ESO+DSC at 0.1 s, RK4 at 0.1 s): "
+          f"{wall:.2f} s wall = {rtf:,.0f}x real time")
+    return results
