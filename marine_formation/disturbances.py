@@ -61,6 +61,7 @@ class Component:
 
     n_sinusoids: int = 0
     noise_dim: int = 0  # standard normals per vessel per step
+    fields: tuple[str, ...] = ()  # the LoadField entries it writes
 
     @property
     def stochastic(self) -> bool:
@@ -97,6 +98,7 @@ class PaperLoad(Component):
     random_phase: bool = False
 
     n_sinusoids = 1
+    fields = ("body_const", "amp", "omega", "phase")
 
     def __post_init__(self):
         object.__setattr__(self, "amplitude_range", _check_range("PaperLoad", "amplitude_range", self.amplitude_range, 0.0))
@@ -134,6 +136,7 @@ class BiasLoad(Component):
     time_constant: float = 300.0
 
     noise_dim = 3
+    fields = ("ned_bias",)
 
     @property
     def stochastic(self) -> bool:
@@ -184,6 +187,8 @@ class WaveLoad(Component):
     amplitude: float = 0.02
     period_range: tuple[float, float] = (6.0, 14.0)
 
+    fields = ("amp", "omega", "phase")
+
     def __post_init__(self):
         if int(self.n_components) != self.n_components or self.n_components < 1:
             raise ValueError(f"WaveLoad.n_components must be a positive integer, got {self.n_components!r}")
@@ -233,6 +238,7 @@ class OceanCurrent(Component):
     direction_sigma: float = 0.2
 
     noise_dim = 2
+    fields = ("current",)
 
     @property
     def stochastic(self) -> bool:
@@ -323,6 +329,7 @@ class DisturbanceProcess:
         self.n_sinusoids = sum(c.n_sinusoids for c in self.components)
         self.noise_dim = sum(c.noise_dim for c in self.components)
         self.stochastic = any(c.stochastic for c in self.components)
+        self._stochastic_fields = tuple({f for c in self.components if c.stochastic for f in c.fields})
         self._states = [c.allocate(n_envs, n_vessels) for c in self.components]
         E, V, K = n_envs, n_vessels, self.n_sinusoids
         self._grid = {
@@ -347,14 +354,17 @@ class DisturbanceProcess:
             if c.stochastic:
                 c.advance(s, dt, noise[..., j:j + c.noise_dim])
             j += c.noise_dim
-        self._rebuild()
+        self._rebuild(self._stochastic_fields)
 
-    def _rebuild(self) -> None:
-        for arr in self._grid.values():
-            arr[...] = 0.0
+    def _rebuild(self, names=None) -> None:
+        """Rewrite the field entries ``names`` (default all) from every component that writes them."""
+        names = tuple(self._grid) if names is None else names
+        for name in names:
+            self._grid[name][...] = 0.0
         k0 = 0
         for c, s in zip(self.components, self._states):
-            c.contribute(s, self._grid, k0)
+            if any(f in names for f in c.fields):
+                c.contribute(s, self._grid, k0)
             k0 += c.n_sinusoids
 
 

@@ -139,6 +139,8 @@ class Simulator:
 
     def _guard(self, eta_before: np.ndarray, nu_before: np.ndarray) -> None:
         speed2 = self._nu[..., 0] ** 2 + self._nu[..., 1] ** 2
+        if speed2.max() <= self.max_speed ** 2 and np.isfinite(self._flat_eta).all():
+            return  # NaN speeds fail the first test
         bad_rows = ~(np.isfinite(self._eta).all(axis=-1) & np.isfinite(self._nu).all(axis=-1)
                      & (speed2 <= self.max_speed ** 2))
         if bad_rows.any():

@@ -186,13 +186,18 @@ class MarineFormationParallelEnv(ParallelEnv):
         return {ag: o[i] for ag, i in self._index.items()}
 
     def _infos(self) -> dict:
-        info = self.task.infos()
+        task = self.task
+        tau, clipped = task.tau_applied[0].copy(), task.action_clipped[0]
+        meas, (pos, head) = task.measurements()[0], task.errors()
+        collision, diverged = bool(task.collided[0].any()), bool(task.diverged[0])
+        expert = task.tau_expert_used[0].copy() if task.residual else None
         out = {}
         for ag, i in self._index.items():
-            d = {}
-            for k, v in info.items():
-                x = v[0]
-                d[k] = x[i] if np.ndim(x) >= 1 and np.shape(x)[0] == self.config.n_vessels else x
+            d = {"tau_applied": tau[i], "action_clipped": bool(clipped[i]), "measurement": meas[i],
+                 "position_error": float(pos[0, i]), "heading_error": float(head[0, i]),
+                 "collision": collision, "diverged": diverged}
+            if expert is not None:
+                d["tau_expert"] = expert[i]
             out[ag] = d
         return out
 
