@@ -1,0 +1,1 @@
+"""Baselines built on the public API only; each script exposes ``run(**kwargs)``."""

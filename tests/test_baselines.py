@@ -1,0 +1,31 @@
+"""The baseline scripts run end to end on tiny budgets, and say something true."""
+
+import numpy as np
+
+from baselines import evaluate_controllers, expert_dataset, train_residual_ppo
+
+
+def test_controllers_score_through_evaluate_policy():
+    res = evaluate_controllers.run(episodes=1, env_kwargs={"max_episode_steps": 1500}, verbose=False)
+    assert res["eso_dsc"][0] > res["dsc_no_eso"][0]  # measured: -297.6 against -320.3
+    # the expert acting on the force-mode env and the residual env with a = 0 are one simulation
+    assert abs(res["eso_dsc"][0] - res["residual, a = 0"][0]) < 1e-6
+
+
+def test_residual_ppo_starts_as_the_expert_and_trains():
+    model = train_residual_ppo.run(timesteps=96, n_fleets=1, verbose=0, env_kwargs={"max_episode_steps": 20})
+    obs = model.get_env().reset()
+    action, _ = model.predict(obs, deterministic=True)
+    assert action.shape == (3, 3)
+    # zero-initialised head, before any update it outputs 0; after 96 steps it stays a small residual
+    assert np.abs(action).max() < 0.5
+
+
+def test_expert_dataset_and_behaviour_cloning(tmp_path):
+    out = tmp_path / "expert.npz"
+    res = expert_dataset.run(episodes=2, out=str(out), epochs=30, env_kwargs={"max_episode_steps": 150})
+    data = np.load(out)
+    assert data["observations"].shape[0] == data["actions"].shape[0] == 300
+    assert data["truncations"].sum() == 2 and not data["terminations"].any()
+    assert np.all(np.abs(data["actions"]) <= 1)
+    assert res["loss"] < res["baseline_mse"]  # the clone learned more than the mean action
