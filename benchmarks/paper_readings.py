@@ -46,6 +46,8 @@ def main() -> None:
     for integ, dt in (("imex", 0.5), ("imex", 0.2), ("imex", 0.1), ("euler", 0.02), ("euler", 0.01), ("euler", 0.005)):
         measure(f"  {integ:5s} at {dt:5.3f} s", base.replace(integrator=integ), control_dt=dt, physics_dt=min(dt, 0.1),
                 duration=2000.0 if dt >= 0.01 else 600.0)
+    print("Ablation: beta3 = 0 only (the extended state off, observer kept)")
+    measure("  beta = (30, 15, 0)", base.replace(beta=(30.0, 15.0, 0.0)))
     print("fal variant (IMEX, 0.1 s)")
     measure("  paper's printed inner branch z / delta^(alpha-1)", base.replace(fal="paper"))
     measure("  Han's per-channel alpha (1, 0.5, 0.25)", base.replace(alpha=(1.0, 0.5, 0.25)))
