@@ -80,7 +80,7 @@ def behaviour_cloning(data: dict, epochs: int = 20, hidden: int = 128, seed: int
             opt.zero_grad()
             loss.backward()
             opt.step()
-    return net, float(loss)
+    return net, loss.item()
 
 
 def run(episodes: int = 10, out: str | None = "expert.npz", epochs: int = 20, seed: int = 0,
