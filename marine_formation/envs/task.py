@@ -167,8 +167,10 @@ class FormationTask:
                 self.tau_applied[:] = tau
                 if self.residual:
                     self.tau_expert_used[:] = self.tau_expert
-                self.sim.step_unchecked(self.tau_applied.reshape(-1, 3), n_phys, active)
+                # the slowly varying loads evolve once per decision step, as in force mode
+                self.sim.step_unchecked(self.tau_applied.reshape(-1, 3), n_phys, active, advance=False)
                 self._measure(envs)
+            self.sim.advance_disturbance(c.decision_dt, active)
             if self.residual:
                 self._expert_act()
         self.steps += 1
