@@ -38,6 +38,19 @@ def _to_body(eta, v_n):
     return np.einsum("...ji,...j->...i", rotation_matrix(eta[..., 2]), v_n)
 
 
+def _three_panels(plt, t, truth, estimate, legend, ylabels, title, path: Path) -> Path:
+    """One panel per DOF: ``truth`` and ``estimate`` ``(n_records, 3)`` against ``t``."""
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    for j, (ax, lab) in enumerate(zip(axes, ylabels)):
+        ax.plot(t, truth[:, j], label=legend[0])
+        ax.plot(t, estimate[:, j], "--", label=legend[1])
+        ax.set_ylabel(lab)
+    axes[0].legend()
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
 def eso_figures(r: Rollout, out: Path) -> list[Path]:
     """Figures 2-5: path, positions vs estimates, velocities vs estimates, K_hat vs K."""
     plt = require_matplotlib()
@@ -50,37 +63,17 @@ def eso_figures(r: Rollout, out: Path) -> list[Path]:
     ax.legend()
     paths.append(_save(fig, out / "fig02_eso_path.png"))
 
-    labels = [("north n [m]", "n"), ("east e [m]", "e"), ("heading psi [rad]", "psi")]
-    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
-    for j, (ax, (lab, _)) in enumerate(zip(axes, labels)):
-        ax.plot(r.t, r.eta[:, 0, j], label="practical")
-        ax.plot(r.t, est["eta_hat"][:, 0, j], "--", label="estimated")
-        ax.set_ylabel(lab)
-    axes[0].legend()
-    axes[0].set_title("Fig. 3: practical and estimated positions")
-    axes[-1].set_xlabel("t [s]")
-    paths.append(_save(fig, out / "fig03_eso_positions.png"))
+    paths.append(_three_panels(plt, r.t, r.eta[:, 0], est["eta_hat"][:, 0], ("practical", "estimated"),
+                               ["north n [m]", "east e [m]", "heading psi [rad]"],
+                               "Fig. 3: practical and estimated positions", out / "fig03_eso_positions.png"))
 
     nu_hat = _to_body(r.eta, est["v_hat"])
-    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
-    for j, (ax, lab) in enumerate(zip(axes, ["surge u [m/s]", "sway v [m/s]", "yaw rate r [rad/s]"])):
-        ax.plot(r.t, r.nu[:, 0, j], label="practical")
-        ax.plot(r.t, nu_hat[:, 0, j], "--", label="estimated (R^T v_hat)")
-        ax.set_ylabel(lab)
-    axes[0].legend()
-    axes[0].set_title("Fig. 4: practical and estimated velocities")
-    axes[-1].set_xlabel("t [s]")
-    paths.append(_save(fig, out / "fig04_eso_velocities.png"))
-
-    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
-    for j, (ax, lab) in enumerate(zip(axes, ["K_n [m/s^2]", "K_e [m/s^2]", "K_psi [rad/s^2]"])):
-        ax.plot(r.t, r.K_true[:, 0, j], label="true K (eq. 12)")
-        ax.plot(r.t, est["K_hat"][:, 0, j], "--", label="K_hat")
-        ax.set_ylabel(lab)
-    axes[0].legend()
-    axes[0].set_title("Fig. 5: estimated disturbances (extended state)")
-    axes[-1].set_xlabel("t [s]")
-    paths.append(_save(fig, out / "fig05_eso_disturbance.png"))
+    paths.append(_three_panels(plt, r.t, r.nu[:, 0], nu_hat[:, 0], ("practical", "estimated (R^T v_hat)"),
+                               ["surge u [m/s]", "sway v [m/s]", "yaw rate r [rad/s]"],
+                               "Fig. 4: practical and estimated velocities", out / "fig04_eso_velocities.png"))
+    paths.append(_three_panels(plt, r.t, r.K_true[:, 0], est["K_hat"][:, 0], ("true K (eq. 12)", "K_hat"),
+                               ["K_n [m/s^2]", "K_e [m/s^2]", "K_psi [rad/s^2]"],
+                               "Fig. 5: estimated disturbances (extended state)", out / "fig05_eso_disturbance.png"))
     return paths
 
 

@@ -17,11 +17,12 @@ from .dynamics import evaluate_load, rk4_kernel
 from .params import VesselModel, get_vessel_model
 
 
-def check_tau(tau, shape: tuple[int, ...], name: str = "tau") -> np.ndarray:
-    """``tau`` as a float64 array of ``shape``, or a ValueError naming what is wrong."""
-    arr = np.asarray(tau, dtype=np.float64)
+def check_array(value, shape: tuple[int, ...], name: str = "tau") -> np.ndarray:
+    """``value`` as a finite float64 array of ``shape`` (n_envs, n_vessels, 3), or a ValueError
+    naming what is wrong."""
+    arr = np.asarray(value, dtype=np.float64)
     if arr.shape != shape:
-        raise ValueError(f"{name} must have shape {shape} (n_envs, n_vessels, [X, Y, N]), got {arr.shape}")
+        raise ValueError(f"{name} must have shape {shape} (n_envs, n_vessels, 3), got {arr.shape}")
     if not np.isfinite(arr).all():
         bad = np.argwhere(~np.isfinite(arr))[0].tolist()
         raise ValueError(f"{name} must be finite, got {arr[tuple(bad)]!r} at index {bad}")
@@ -104,8 +105,8 @@ class Simulator:
             for i, rng in zip(envs, rngs):
                 self.rngs[i] = rng
         shape = (k, self.n_vessels, 3)
-        eta = np.zeros(shape) if eta is None else check_tau(eta, shape, "eta")
-        nu = np.zeros(shape) if nu is None else check_tau(nu, shape, "nu")
+        eta = np.zeros(shape) if eta is None else check_array(eta, shape, "eta")
+        nu = np.zeros(shape) if nu is None else check_array(nu, shape, "nu")
         self._eta[envs] = eta
         self._nu[envs] = nu
         self._t[envs] = 0.0
@@ -119,7 +120,7 @@ class Simulator:
 
         Raises ValueError for a wrong shape or a non-finite entry.
         """
-        tau = check_tau(tau, self.shape)
+        tau = check_array(tau, self.shape)
         self.step_unchecked(np.ascontiguousarray(tau).reshape(-1, 3), n_steps)
 
     def step_unchecked(self, tau_rows: np.ndarray, n_steps: int, active: np.ndarray | None = None,

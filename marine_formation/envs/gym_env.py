@@ -7,10 +7,11 @@ import gymnasium as gym
 from gymnasium import spaces
 
 from .config import FormationConfig
+from .rendering import RenderMixin
 from .task import OBS_CLIP, FormationTask
 
 
-class MarineFormationEnv(gym.Env):
+class MarineFormationEnv(RenderMixin, gym.Env):
     """The formation task of :class:`~marine_formation.envs.parallel.MarineFormationParallelEnv`
     as one Gymnasium agent controlling every vessel.
 
@@ -34,13 +35,11 @@ class MarineFormationEnv(gym.Env):
         self.observation_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (V * self.task.obs_dim,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (V * 3,), np.float32)
         self.render_mode = self.config.render_mode
-        self._renderer = None
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         self.task.reset(None, [self.np_random], options)
-        if self._renderer is not None:
-            self._renderer.reset()
+        self._reset_renderer()
         if self.render_mode == "human":
             self.render()
         return self.task.observations()[0].reshape(-1), self._info()
@@ -58,17 +57,3 @@ class MarineFormationEnv(gym.Env):
 
     def _info(self) -> dict:
         return {k: v[0] for k, v in self.task.infos().items()}
-
-    def render(self):
-        if self.render_mode is None:
-            return None
-        if self._renderer is None:
-            from .rendering import Renderer
-
-            self._renderer = Renderer(self.task, self.render_mode)
-        return self._renderer.render()
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None

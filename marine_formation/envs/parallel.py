@@ -8,10 +8,11 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from .config import FormationConfig
+from .rendering import RenderMixin
 from .task import OBS_CLIP, FormationTask
 
 
-class MarineFormationParallelEnv(ParallelEnv):
+class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     """Leader-follower formation of Fossen 3-DOF surface vessels under wind, waves and current.
 
     ## Description
@@ -129,7 +130,6 @@ class MarineFormationParallelEnv(ParallelEnv):
         state_dim = self.task.state().shape[1]
         self.state_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (state_dim,), np.float32)
         self.render_mode = self.config.render_mode
-        self._renderer = None
         self._np_random = None
 
     def observation_space(self, agent: str) -> spaces.Box:
@@ -149,8 +149,7 @@ class MarineFormationParallelEnv(ParallelEnv):
             self._np_random, _ = seeding.np_random(seed)
         self.task.reset(None, [self._np_random], options)
         self.agents = list(self.possible_agents)
-        if self._renderer is not None:
-            self._renderer.reset()
+        self._reset_renderer()
         if self.render_mode == "human":
             self.render()
         return self._obs(), self._infos()
@@ -203,17 +202,3 @@ class MarineFormationParallelEnv(ParallelEnv):
 
     def state(self) -> np.ndarray:
         return self.task.state()[0]
-
-    def render(self):
-        if self.render_mode is None:
-            return None
-        if self._renderer is None:
-            from .rendering import Renderer
-
-            self._renderer = Renderer(self.task, self.render_mode)
-        return self._renderer.render()
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None

@@ -20,6 +20,28 @@ def hull_outline(eta: np.ndarray, length: float, beam: float) -> np.ndarray:
     return np.stack([east, north], axis=-1)
 
 
+class RenderMixin:
+    """``render()`` and ``close()`` for env views that hold ``self.task`` and ``self.render_mode``."""
+
+    _renderer: "Renderer | None" = None
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            self._renderer = Renderer(self.task, self.render_mode)
+        return self._renderer.render()
+
+    def _reset_renderer(self) -> None:
+        if self._renderer is not None:
+            self._renderer.reset()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
 class Renderer:
     """Draws one env of a task: hulls to scale, trails, desired slots and the leader's path."""
 

@@ -15,7 +15,7 @@ from ..control.base import MEASUREMENT_DIM
 from ..control.expert import ESODSC
 from ..disturbances import NoiseBlocks
 from ..dynamics import wrap_angle
-from ..sim import Simulator
+from ..sim import Simulator, check_array
 from ..trajectories import Reference
 from .config import FormationConfig
 from .kernels import task_outputs
@@ -128,14 +128,7 @@ class FormationTask:
 
     # ----------------------------------------------------------------------- step
     def check_actions(self, actions) -> np.ndarray:
-        a = np.asarray(actions, dtype=np.float64)
-        shape = (self.n_envs, self.n_vessels, 3)
-        if a.shape != shape:
-            raise ValueError(f"actions must have shape {shape}, got {a.shape}")
-        if not np.isfinite(a).all():
-            bad = np.argwhere(~np.isfinite(a))[0].tolist()
-            raise ValueError(f"actions must be finite, got {a[tuple(bad)]!r} at index {bad}")
-        return a
+        return check_array(actions, (self.n_envs, self.n_vessels, 3), "actions")
 
     def step(self, actions, active: np.ndarray | None = None) -> None:
         """Advance every env one decision step with ``actions (n_envs, n_vessels, 3)`` in [-1, 1].

@@ -9,10 +9,11 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .config import FormationConfig
+from .rendering import RenderMixin
 from .task import OBS_CLIP, FormationTask
 
 
-class MarineFormationVectorEnv(VectorEnv):
+class MarineFormationVectorEnv(RenderMixin, VectorEnv):
     """``num_envs`` copies of :class:`~marine_formation.envs.gym_env.MarineFormationEnv`.
 
     Same observations, actions, rewards and episode ends as the single env; the
@@ -24,7 +25,7 @@ class MarineFormationVectorEnv(VectorEnv):
     returns this class for the registered ids.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}  # renders sub-env 0
 
     def __init__(self, num_envs: int = 1, config: FormationConfig | None = None, **kwargs):
         if int(num_envs) != num_envs or num_envs < 1:
@@ -40,7 +41,6 @@ class MarineFormationVectorEnv(VectorEnv):
         self.render_mode = self.config.render_mode
         self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
-        self._renderer = None
 
     def reset(self, *, seed: int | list | None = None, options: dict | None = None):
         if seed is not None:
@@ -81,16 +81,5 @@ class MarineFormationVectorEnv(VectorEnv):
         out.update({f"_{k}": mask for k in info})
         return out
 
-    def render(self):
-        if self.render_mode is None:
-            return None
-        if self._renderer is None:
-            from .rendering import Renderer
-
-            self._renderer = Renderer(self.task, self.render_mode, env_index=0)
-        return self._renderer.render()
-
     def close_extras(self, **kwargs):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        RenderMixin.close(self)
