@@ -142,6 +142,18 @@ class Simulator:
             self.advance_disturbance(self.dt * n_steps, active)
         self._guard(eta_before, nu_before)
 
+    def compiled_step(self, run, advance_dt: float, active: np.ndarray | None = None) -> None:
+        """Let a compiled closed loop built on ``rk4_kernel`` integrate in place.
+
+        ``run(eta_rows, nu_rows, t, model_args, field)`` must advance ``t`` by the
+        time it integrates; then the loads evolve over ``advance_dt`` and the
+        divergence guard runs, as after :meth:`step`.
+        """
+        eta_before, nu_before = self._flat_eta.copy(), self._flat_nu.copy()
+        run(self._flat_eta, self._flat_nu, self._t, self._model_args, self.disturbance.field)
+        self.advance_disturbance(advance_dt, active)
+        self._guard(eta_before, nu_before)
+
     def advance_disturbance(self, dt: float, active: np.ndarray | None = None) -> None:
         """Evolve the stochastic loads (bias, varying current) over ``dt`` seconds."""
         if self.disturbance.stochastic:

@@ -10,7 +10,8 @@ import math
 
 from numba import njit
 
-from ..control.kernels import wrap
+from ..control.kernels import eso_dsc_kernel, wrap
+from ..dynamics import rk4_kernel
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
@@ -86,3 +87,56 @@ def task_outputs(eta_m, nu_m, eta, ref, ref_dot, tau_applied, tau_expert, action
             mean /= V
             for i in range(V):
                 rew[e, i] = mean
+
+
+@njit(**_JIT)
+def control_steps(n_ctrl, n_phys, dt, t_env, ctrl_index, ref_table, ref_dot_table, actions, residual, scale,
+                  limit, has_limit, rate_step, has_rate, eta, nu, t_rows, eta_meas, nu_meas, tau_applied,
+                  tau_expert, tau_expert_used, ref_rows, ref_dot_rows, v_meas, expert_state, expert_fresh,
+                  M, M_inv, beta, alpha, delta, paper_inner, imex, observer, Lambda1, T, K_D,
+                  Dk, fb, fa, fw, fp, fbias, fcur):
+    """One decision step of ``n_ctrl`` control periods without measurement noise, in one call.
+
+    Each period: (residual) the expert reads the measurement and the reference at
+    its control index; ``tau = sat(base + scale * a)`` (base: the expert's command
+    or 0), rate-limited; ``n_phys`` RK4 steps; the measurement is the new state.
+    The same kernels as the Python path (``eso_dsc_kernel``, ``rk4_kernel``), the
+    same order of operations, so both give identical results. ``t_env (E,)`` is
+    advanced in place.
+    """
+    E = t_env.shape[0]
+    V = eta.shape[0] // E
+    for k in range(n_ctrl + (1 if residual else 0)):
+        if residual and k > 0:
+            for e in range(E):
+                idx = ctrl_index[e] + k
+                for i in range(V):
+                    row = e * V + i
+                    t_rows[row] = t_env[e]
+                    for j in range(3):
+                        ref_rows[row, j] = ref_table[idx, i, j]
+                        ref_dot_rows[row, j] = ref_dot_table[idx, i, j]
+            eso_dsc_kernel(t_rows, eta_meas, v_meas, tau_applied, ref_rows, ref_dot_rows, M, M_inv, beta, alpha,
+                           delta, paper_inner, imex, observer, Lambda1, T, K_D, expert_state, expert_fresh,
+                           tau_expert)
+        if k == n_ctrl:
+            break
+        for row in range(eta.shape[0]):
+            t_rows[row] = t_env[row // V]
+            for j in range(3):
+                x = scale[j] * actions[row, j]
+                if residual:
+                    x += tau_expert[row, j]
+                    tau_expert_used[row, j] = tau_expert[row, j]
+                if has_limit:
+                    x = min(max(x, -limit[j]), limit[j])
+                if has_rate:
+                    x = min(max(x, tau_applied[row, j] - rate_step[j]), tau_applied[row, j] + rate_step[j])
+                tau_applied[row, j] = x
+        rk4_kernel(eta, nu, tau_applied, t_rows, dt, n_phys, M, M_inv, Dk, fb, fa, fw, fp, fbias, fcur)
+        for e in range(E):
+            t_env[e] += dt * n_phys
+        for row in range(eta.shape[0]):
+            for j in range(3):
+                eta_meas[row, j] = eta[row, j]
+                nu_meas[row, j] = nu[row, j]

@@ -18,7 +18,7 @@ from ..dynamics import wrap_angle
 from ..sim import Simulator, check_array
 from ..trajectories import Reference
 from .config import FormationConfig
-from .kernels import task_outputs
+from .kernels import control_steps, task_outputs
 
 OBS_CLIP = 10.0
 
@@ -62,6 +62,7 @@ class FormationTask:
         self.collided = np.zeros((E, V), dtype=bool)
         self.action_clipped = np.zeros((E, V), dtype=bool)
         self.diverged = np.zeros(E, dtype=bool)
+        self._fused = None
         self._all = np.arange(E)
         self._obs = np.zeros((E, V, self.obs_dim), dtype=np.float32)
         self._rew = np.zeros((E, V))
@@ -143,7 +144,9 @@ class FormationTask:
         self.action_clipped[:] = np.any(clipped != a, axis=-1)
         self.last_action[:] = clipped
         n_phys = c.n_physics_per_control
-        if not self.residual and c.thrust_rate_limit is None:
+        if not self._noisy and (self.residual or c.thrust_rate_limit is not None):
+            self._compiled_control_steps(clipped, active)
+        elif not self.residual and c.thrust_rate_limit is None:
             self.tau_applied[:] = self._saturate(self._action_scale * clipped)
             self.sim.step_unchecked(self.tau_applied.reshape(-1, 3), n_phys * c.n_control_per_decision, active)
             self._measure(envs)
@@ -169,6 +172,35 @@ class FormationTask:
         self.steps += 1
         self._update_outputs()
         self._episode_ends()
+
+    def _compiled_control_steps(self, clipped: np.ndarray, active) -> None:
+        """The control-period loop below (``else`` branch of ``step``) in one compiled call."""
+        c, n = self.config, self.n_envs * self.n_vessels
+        if self._fused is None:
+            ex = self.expert
+            expert_args = (ex._state, ex._fresh, *ex._args) if ex is not None else (
+                np.zeros((n, 20)), np.zeros(n, dtype=bool), *ESODSC(c.model, c.mission, self.n_envs)._args)
+            scale = c.residual_gain * self._action_scale if self.residual else self._action_scale
+            limit = self._limit if self._limit is not None else np.zeros(3)
+            rate = c.thrust_rate_limit * c.control_dt if c.thrust_rate_limit is not None else np.zeros(3)
+            self._fused = (scale, limit, self._limit is not None, rate, c.thrust_rate_limit is not None, expert_args,
+                           np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)))
+        scale, limit, has_limit, rate, has_rate, expert_args, t_rows, ref_rows, ref_dot_rows, v_meas = self._fused
+        ctrl_index = self._control_index()
+        flat = lambda x: x.reshape(n, 3)
+
+        def run(eta, nu, t, model_args, field):
+            M, M_inv, Dk = model_args
+            state, fresh, _M, _M_inv, *gains = expert_args
+            control_steps(c.n_control_per_decision, c.n_physics_per_control, c.physics_dt, t, ctrl_index,
+                          self._ref.eta, self._ref.eta_dot, flat(clipped), self.residual, scale, limit, has_limit,
+                          rate, has_rate, eta, nu, t_rows, flat(self.eta_meas), flat(self.nu_meas),
+                          flat(self.tau_applied), flat(self.tau_expert), flat(self.tau_expert_used), ref_rows,
+                          ref_dot_rows, v_meas, state, fresh, M, M_inv, *gains, Dk, *field)
+
+        self.sim.compiled_step(run, c.decision_dt, active)
+        if active is not None:  # envs about to be reset keep measurements of their own
+            self._measure(active)
 
     def _saturate(self, tau):
         return tau if self._limit is None else np.clip(tau, -self._limit, self._limit)
