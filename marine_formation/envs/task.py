@@ -45,8 +45,8 @@ class FormationTask:
         self._scales = c.scales
         self._action_scale = c.action_scale
         self._limit = c.thrust_limit
-        n_ctrl_total = (c.max_episode_steps + 1) * c.n_control_per_decision
-        self._ref = c.mission.reference(np.arange(n_ctrl_total + 1) * c.control_dt)
+        self._ref = None
+        self._ensure_reference((c.max_episode_steps + 1) * c.n_control_per_decision)
         self._noise_std = np.repeat(c.measurement_noise[[0, 0, 1, 2, 2, 3]][None, :], V, axis=0)
         self._noisy = bool(np.any(c.measurement_noise > 0))
         self._meas_noise = NoiseBlocks(E, (V, 6))
@@ -77,6 +77,14 @@ class FormationTask:
 
     def _control_index(self) -> np.ndarray:
         return np.rint(self.sim.t / self.config.control_dt).astype(np.int64)
+
+    def _ensure_reference(self, last_index: int) -> None:
+        """Tabulate the slot references at every control instant up to ``last_index``; an env
+        stepped past its episode length (allowed, if unusual) grows the table."""
+        if self._ref is not None and last_index < self._ref.eta.shape[0]:
+            return
+        n = max(last_index + 1, 2 * (0 if self._ref is None else self._ref.eta.shape[0]))
+        self._ref = self.mission.reference(np.arange(n) * self.config.control_dt)
 
     # ---------------------------------------------------------------------- reset
     def reset(self, envs: Sequence[int] | None, rngs: Sequence[np.random.Generator], options: dict | None = None):
@@ -140,6 +148,7 @@ class FormationTask:
         c = self.config
         a = self.check_actions(actions)
         envs = self._all if active is None else active
+        self._ensure_reference(int(self.steps.max() + 2) * c.n_control_per_decision)
         clipped = np.clip(a, -1.0, 1.0)
         self.action_clipped[:] = np.any(clipped != a, axis=-1)
         self.last_action[:] = clipped
