@@ -165,10 +165,18 @@ class BiasLoad(Component):
         state["std"][env] = std
         state["value"][env] = mean + std * rng.standard_normal((n, 3))
         state["T"][env] = self.time_constant * model.speed_scale
+        state.pop("dt", None)  # the discretisation cache follows T and std
 
     def advance(self, state, dt, noise):
-        a = np.exp(-dt / state["T"])
-        state["value"][:] = state["mean"] + (state["value"] - state["mean"]) * a + state["std"] * np.sqrt(1 - a * a) * noise
+        # exact discretisation: b <- b0 + (b - b0) a + std sqrt(1 - a^2) w, a = exp(-dt / T)
+        if state.get("dt") != dt:
+            a = np.exp(-dt / state["T"])
+            state["a"], state["gain"], state["dt"] = a, state["std"] * np.sqrt(1 - a * a), dt
+        value = state["value"]
+        value -= state["mean"]
+        value *= state["a"]
+        value += state["mean"]
+        value += state["gain"] * noise
 
     def contribute(self, state, field, k0):
         field["ned_bias"] += state["value"]
@@ -380,6 +388,7 @@ class NoiseBlocks:
         self.shape, self.block = tuple(shape), block
         self._buf = np.zeros((n_envs, block) + self.shape)
         self._pos = np.full(n_envs, block)
+        self._rows = np.arange(n_envs)
 
     def reset(self, env: int) -> None:
         self._pos[env] = self.block
@@ -387,7 +396,11 @@ class NoiseBlocks:
     def take(self, rngs: Sequence[np.random.Generator], envs: np.ndarray | None = None) -> np.ndarray:
         """The next normals of each env in ``envs`` (default all); other rows are zero and keep their place."""
         pos = self._pos
-        rows = np.arange(len(pos)) if envs is None else np.asarray(envs, dtype=np.int64)
+        if envs is None and pos.max() < self.block:
+            out = self._buf[self._rows, pos]
+            pos += 1
+            return out
+        rows = self._rows if envs is None else np.asarray(envs, dtype=np.int64)
         for i in rows[pos[rows] >= self.block]:
             self._buf[i] = rngs[i].standard_normal((self.block,) + self.shape)
             pos[i] = 0

@@ -17,19 +17,22 @@ _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
 
 @njit(**_JIT)
-def task_outputs(eta_m, nu_m, eta, ref, ref_dot, tau_applied, tau_expert, action_scale, neighbours,
-                 pos_scale, speed_scale, yaw_scale, spacing, obs_clip, w_pos, w_head, w_effort, w_collision,
-                 team, safety_distance, residual, obs, rew, pos_err, head_err, collided):
-    """Fill ``obs (E, V, D)``, ``rew``, ``pos_err``, ``head_err``, ``collided`` (E, V)."""
+def task_outputs(eta_m, nu_m, eta, ref_table, ref_dot_table, ctrl_index, tau_applied, tau_expert, action_scale,
+                 neighbours, pos_scale, speed_scale, yaw_scale, spacing, obs_clip, w_pos, w_head, w_effort,
+                 w_collision, team, safety_distance, residual, obs, rew, pos_err, head_err, collided):
+    """Fill ``obs (E, V, D)``, ``rew``, ``pos_err``, ``head_err``, ``collided`` (E, V); the
+    references are rows ``ctrl_index (E,)`` of the tables ``(K, V, 3)``."""
     E, V = eta.shape[0], eta.shape[1]
     K = neighbours.shape[1]
     for e in range(E):
+        ref = ref_table[ctrl_index[e]]
+        ref_dot = ref_dot_table[ctrl_index[e]]
         for i in range(V):
             # true errors (rewards and episode ends)
-            dn = eta[e, i, 0] - ref[e, i, 0]
-            de = eta[e, i, 1] - ref[e, i, 1]
+            dn = eta[e, i, 0] - ref[i, 0]
+            de = eta[e, i, 1] - ref[i, 1]
             pos_err[e, i] = math.sqrt(dn * dn + de * de)
-            head_err[e, i] = wrap(eta[e, i, 2] - ref[e, i, 2])
+            head_err[e, i] = wrap(eta[e, i, 2] - ref[i, 2])
             hit = False
             if safety_distance > 0.0:
                 for j in range(V):
@@ -47,23 +50,23 @@ def task_outputs(eta_m, nu_m, eta, ref, ref_dot, tau_applied, tau_expert, action
                           + w_effort * effort / 3.0 + (w_collision if hit else 0.0))
             # observation, from measurements
             c, s = math.cos(eta_m[e, i, 2]), math.sin(eta_m[e, i, 2])
-            en = ref[e, i, 0] - eta_m[e, i, 0]
-            ee = ref[e, i, 1] - eta_m[e, i, 1]
+            en = ref[i, 0] - eta_m[e, i, 0]
+            ee = ref[i, 1] - eta_m[e, i, 1]
             o = obs[e, i]
             o[0] = (c * en + s * ee) / pos_scale
             o[1] = (-s * en + c * ee) / pos_scale
-            o[2] = wrap(ref[e, i, 2] - eta_m[e, i, 2]) / math.pi
+            o[2] = wrap(ref[i, 2] - eta_m[e, i, 2]) / math.pi
             o[3] = nu_m[e, i, 0] / speed_scale
             o[4] = nu_m[e, i, 1] / speed_scale
             o[5] = nu_m[e, i, 2] / yaw_scale
-            o[6] = (c * ref_dot[e, i, 0] + s * ref_dot[e, i, 1]) / speed_scale
-            o[7] = (-s * ref_dot[e, i, 0] + c * ref_dot[e, i, 1]) / speed_scale
-            o[8] = ref_dot[e, i, 2] / yaw_scale
+            o[6] = (c * ref_dot[i, 0] + s * ref_dot[i, 1]) / speed_scale
+            o[7] = (-s * ref_dot[i, 0] + c * ref_dot[i, 1]) / speed_scale
+            o[8] = ref_dot[i, 2] / yaw_scale
             p = 9
             for k in range(K):
                 j = neighbours[i, k]
-                rn = (eta_m[e, j, 0] - eta_m[e, i, 0]) - (ref[e, j, 0] - ref[e, i, 0])
-                re = (eta_m[e, j, 1] - eta_m[e, i, 1]) - (ref[e, j, 1] - ref[e, i, 1])
+                rn = (eta_m[e, j, 0] - eta_m[e, i, 0]) - (ref[j, 0] - ref[i, 0])
+                re = (eta_m[e, j, 1] - eta_m[e, i, 1]) - (ref[j, 1] - ref[i, 1])
                 dn = eta_m[e, j, 0] - eta_m[e, i, 0]
                 de = eta_m[e, j, 1] - eta_m[e, i, 1]
                 o[p] = (c * rn + s * re) / pos_scale
@@ -106,7 +109,10 @@ def control_steps(n_ctrl, n_phys, dt, t_env, ctrl_index, ref_table, ref_dot_tabl
     """
     E = t_env.shape[0]
     V = eta.shape[0] // E
-    for k in range(n_ctrl + (1 if residual else 0)):
+    held = not residual and not has_rate  # the command is the same in every period: one RK4 call
+    n_periods = 1 if held else n_ctrl
+    n_steps = n_phys * n_ctrl if held else n_phys
+    for k in range(n_periods + (1 if residual else 0)):
         if residual and k > 0:
             for e in range(E):
                 idx = ctrl_index[e] + k
@@ -119,7 +125,7 @@ def control_steps(n_ctrl, n_phys, dt, t_env, ctrl_index, ref_table, ref_dot_tabl
             eso_dsc_kernel(t_rows, eta_meas, v_meas, tau_applied, ref_rows, ref_dot_rows, M, M_inv, beta, alpha,
                            delta, paper_inner, imex, observer, Lambda1, T, K_D, expert_state, expert_fresh,
                            tau_expert)
-        if k == n_ctrl:
+        if k == n_periods:
             break
         for row in range(eta.shape[0]):
             t_rows[row] = t_env[row // V]
@@ -133,9 +139,9 @@ def control_steps(n_ctrl, n_phys, dt, t_env, ctrl_index, ref_table, ref_dot_tabl
                 if has_rate:
                     x = min(max(x, tau_applied[row, j] - rate_step[j]), tau_applied[row, j] + rate_step[j])
                 tau_applied[row, j] = x
-        rk4_kernel(eta, nu, tau_applied, t_rows, dt, n_phys, M, M_inv, Dk, fb, fa, fw, fp, fbias, fcur)
+        rk4_kernel(eta, nu, tau_applied, t_rows, dt, n_steps, M, M_inv, Dk, fb, fa, fw, fp, fbias, fcur)
         for e in range(E):
-            t_env[e] += dt * n_phys
+            t_env[e] += dt * n_steps
         for row in range(eta.shape[0]):
             for j in range(3):
                 eta_meas[row, j] = eta[row, j]

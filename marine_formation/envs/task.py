@@ -153,7 +153,7 @@ class FormationTask:
         self.action_clipped[:] = np.any(clipped != a, axis=-1)
         self.last_action[:] = clipped
         n_phys = c.n_physics_per_control
-        if not self._noisy and (self.residual or c.thrust_rate_limit is not None):
+        if not self._noisy:
             self._compiled_control_steps(clipped, active)
         elif not self.residual and c.thrust_rate_limit is None:
             self.tau_applied[:] = self._saturate(self._action_scale * clipped)
@@ -232,8 +232,7 @@ class FormationTask:
         c, sc, w = self.config, self._scales, self.config.reward_weights
         idx = self._control_index()
         task_outputs(
-            self.eta_meas, self.nu_meas, self.sim.eta, self._ref.eta[idx], self._ref.eta_dot[idx],
-            self.tau_applied, self.tau_expert, self._action_scale, self.neighbours,
+            self.eta_meas, self.nu_meas, self.sim.eta, self._ref.eta, self._ref.eta_dot, idx, self.tau_applied, self.tau_expert, self._action_scale, self.neighbours,
             sc["position"], sc["speed"], sc["yaw_rate"], c.spacing, OBS_CLIP,
             w.position, w.heading, w.effort, w.collision, c.team_reward, c.safety_distance, self.residual,
             self._obs, self._rew, self._pos_err, self._head_err, self.collided,
