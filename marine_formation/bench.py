@@ -143,7 +143,8 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
     for n in (64, 1024):
         rate = vector_rate(t, n)
         results[f"vector_{n}"] = rate
-        print(f"{n:5d} envs x 3 vessels: {rate:8,.0f} batch-steps/s = {rate * n * 3:12,.0f} vessel-steps/s")
+        print(f"{n:5d} envs x 3 vessels: {rate:8,.0f} batch-steps/s = {rate * n * 3:12,.0f} vessel-steps/s "
+              f"({rate * n * 3 * 5:12,.0f} vessel RK4 substeps/s)")
 
     rtf, wall = paper_real_time_factor()
     results["paper_rtf"] = rtf

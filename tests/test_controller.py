@@ -53,7 +53,7 @@ def test_K_hat_converges_to_the_true_K_under_a_constant_load():
     r = _constant_load_run()
     err = np.abs(r.estimates["K_hat"] - r.K_true)[r.t >= 300.0]
     scale = np.abs(r.K_true[r.t >= 300.0]).max(axis=0)
-    # measured: below 1e-7 of the load's own size after 300 s
+    # measured: 1.2e-8 of the load's own size after 300 s (north), smaller in east and yaw
     assert np.all(err.max(axis=0) < 1e-4 * scale + 1e-12)
 
 
