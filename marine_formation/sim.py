@@ -123,23 +123,18 @@ class Simulator:
         tau = check_array(tau, self.shape)
         self.step_unchecked(np.ascontiguousarray(tau).reshape(-1, 3), n_steps)
 
-    def step_unchecked(self, tau_rows: np.ndarray, n_steps: int, active: np.ndarray | None = None,
-                       advance: bool = True) -> None:
+    def step_unchecked(self, tau_rows: np.ndarray, n_steps: int, active: np.ndarray | None = None) -> None:
         """``step`` for callers that have validated ``tau`` (rows ``(n_envs*n_vessels, 3)``).
 
         ``active``: indices of the envs whose randomness advances (default all); the
         others are integrated too but are about to be reset by the caller.
-        ``advance``: evolve the stochastic loads over the step; a caller that makes
-        several short calls per period may pass False and call
-        :meth:`advance_disturbance` once.
         """
         eta_before, nu_before = self._flat_eta.copy(), self._flat_nu.copy()
         self._t_rows.reshape(self.n_envs, self.n_vessels)[:] = self._t[:, None]
         rk4_kernel(self._flat_eta, self._flat_nu, tau_rows, self._t_rows, self.dt, n_steps,
                    *self._model_args, *self.disturbance.field)
         self._t += self.dt * n_steps
-        if advance:
-            self.advance_disturbance(self.dt * n_steps, active)
+        self.advance_disturbance(self.dt * n_steps, active)
         self._guard(eta_before, nu_before)
 
     def compiled_step(self, run, advance_dt: float, active: np.ndarray | None = None) -> None:

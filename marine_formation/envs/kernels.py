@@ -94,18 +94,19 @@ def task_outputs(eta_m, nu_m, eta, ref_table, ref_dot_table, ctrl_index, tau_app
 
 @njit(**_JIT)
 def control_steps(n_ctrl, n_phys, dt, t_env, ctrl_index, ref_table, ref_dot_table, actions, residual, scale,
-                  limit, has_limit, rate_step, has_rate, eta, nu, t_rows, eta_meas, nu_meas, tau_applied,
+                  limit, has_limit, rate_step, has_rate, noise, noise_std, eta, nu, t_rows, eta_meas, nu_meas, tau_applied,
                   tau_expert, tau_expert_used, ref_rows, ref_dot_rows, v_meas, expert_state, expert_fresh,
                   M, M_inv, beta, alpha, delta, paper_inner, imex, observer, Lambda1, T, K_D,
                   Dk, fb, fa, fw, fp, fbias, fcur):
-    """One decision step of ``n_ctrl`` control periods without measurement noise, in one call.
+    """One decision step of ``n_ctrl`` control periods, in one call.
 
     Each period: (residual) the expert reads the measurement and the reference at
     its control index; ``tau = sat(base + scale * a)`` (base: the expert's command
-    or 0), rate-limited; ``n_phys`` RK4 steps; the measurement is the new state.
-    The same kernels as the Python path (``eso_dsc_kernel``, ``rk4_kernel``), the
-    same order of operations, so both give identical results. ``t_env (E,)`` is
-    advanced in place.
+    or 0), rate-limited; ``n_phys`` RK4 steps; the measurement is the new state
+    plus ``noise[period] * noise_std`` (standard normals ``(periods, N, 6)``). With a
+    held command (force mode, no rate limit) the periods collapse into one RK4 call
+    and one measurement. After the last period the expert computes its next
+    command. ``t_env (E,)`` is advanced in place.
     """
     E = t_env.shape[0]
     V = eta.shape[0] // E
@@ -144,5 +145,5 @@ def control_steps(n_ctrl, n_phys, dt, t_env, ctrl_index, ref_table, ref_dot_tabl
             t_env[e] += dt * n_steps
         for row in range(eta.shape[0]):
             for j in range(3):
-                eta_meas[row, j] = eta[row, j]
-                nu_meas[row, j] = nu[row, j]
+                eta_meas[row, j] = eta[row, j] + noise[k, row, j] * noise_std[j]
+                nu_meas[row, j] = nu[row, j] + noise[k, row, 3 + j] * noise_std[3 + j]

@@ -152,67 +152,43 @@ class FormationTask:
         clipped = np.clip(a, -1.0, 1.0)
         self.action_clipped[:] = np.any(clipped != a, axis=-1)
         self.last_action[:] = clipped
-        n_phys = c.n_physics_per_control
-        if not self._noisy:
-            self._compiled_control_steps(clipped, active)
-        elif not self.residual and c.thrust_rate_limit is None:
-            self.tau_applied[:] = self._saturate(self._action_scale * clipped)
-            self.sim.step_unchecked(self.tau_applied.reshape(-1, 3), n_phys * c.n_control_per_decision, active)
-            self._measure(envs)
-        else:
-            for k in range(c.n_control_per_decision):
-                if k > 0 and self.residual:
-                    self._expert_act()
-                base = self.tau_expert if self.residual else 0.0
-                scale = c.residual_gain * self._action_scale if self.residual else self._action_scale
-                tau = self._saturate(base + scale * clipped)
-                if c.thrust_rate_limit is not None:
-                    step = c.thrust_rate_limit * c.control_dt
-                    tau = np.clip(tau, self.tau_applied - step, self.tau_applied + step)
-                self.tau_applied[:] = tau
-                if self.residual:
-                    self.tau_expert_used[:] = self.tau_expert
-                # the slowly varying loads evolve once per decision step, as in force mode
-                self.sim.step_unchecked(self.tau_applied.reshape(-1, 3), n_phys, active, advance=False)
-                self._measure(envs)
-            self.sim.advance_disturbance(c.decision_dt, active)
-            if self.residual:
-                self._expert_act()
+        self._control_periods(clipped, active)
         self.steps += 1
         self._update_outputs()
         self._episode_ends()
 
-    def _compiled_control_steps(self, clipped: np.ndarray, active) -> None:
-        """The control-period loop below (``else`` branch of ``step``) in one compiled call."""
+    def _control_periods(self, clipped: np.ndarray, active) -> None:
+        """The decision step's control periods, compiled in one call (``envs.kernels.control_steps``):
+        (residual) expert, ``tau = sat(base + scale a)``, rate limit, RK4, measurement."""
         c, n = self.config, self.n_envs * self.n_vessels
         if self._fused is None:
-            ex = self.expert
-            expert_args = (ex._state, ex._fresh, *ex._args) if ex is not None else (
-                np.zeros((n, 20)), np.zeros(n, dtype=bool), *ESODSC(c.model, c.mission, self.n_envs)._args)
+            ex = self.expert if self.expert is not None else ESODSC(c.model, c.mission, self.n_envs)  # unused
             scale = c.residual_gain * self._action_scale if self.residual else self._action_scale
             limit = self._limit if self._limit is not None else np.zeros(3)
             rate = c.thrust_rate_limit * c.control_dt if c.thrust_rate_limit is not None else np.zeros(3)
-            self._fused = (scale, limit, self._limit is not None, rate, c.thrust_rate_limit is not None, expert_args,
-                           np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)))
-        scale, limit, has_limit, rate, has_rate, expert_args, t_rows, ref_rows, ref_dot_rows, v_meas = self._fused
+            self._fused = (scale, limit, self._limit is not None, rate, c.thrust_rate_limit is not None,
+                           (ex._state, ex._fresh, *ex._args[2:]), np.zeros(n), np.zeros((n, 3)),
+                           np.zeros((n, 3)), np.zeros((n, 3)), self._noise_std[0])
+        scale, limit, has_limit, rate, has_rate, expert, t_rows, ref_rows, ref_dot_rows, v_meas, std = self._fused
+        held = not self.residual and c.thrust_rate_limit is None
+        periods = 1 if held else c.n_control_per_decision
+        if self._noisy:
+            noise = np.stack([self._meas_noise.take(self.sim.rngs, active) for _ in range(periods)])
+        else:
+            noise = np.zeros((periods, self.n_envs, self.n_vessels, 6))
         ctrl_index = self._control_index()
         flat = lambda x: x.reshape(n, 3)
 
         def run(eta, nu, t, model_args, field):
             M, M_inv, Dk = model_args
-            state, fresh, _M, _M_inv, *gains = expert_args
             control_steps(c.n_control_per_decision, c.n_physics_per_control, c.physics_dt, t, ctrl_index,
                           self._ref.eta, self._ref.eta_dot, flat(clipped), self.residual, scale, limit, has_limit,
-                          rate, has_rate, eta, nu, t_rows, flat(self.eta_meas), flat(self.nu_meas),
-                          flat(self.tau_applied), flat(self.tau_expert), flat(self.tau_expert_used), ref_rows,
-                          ref_dot_rows, v_meas, state, fresh, M, M_inv, *gains, Dk, *field)
+                          rate, has_rate, noise.reshape(periods, n, 6), std, eta, nu, t_rows, flat(self.eta_meas),
+                          flat(self.nu_meas), flat(self.tau_applied), flat(self.tau_expert),
+                          flat(self.tau_expert_used), ref_rows, ref_dot_rows, v_meas, *expert[:2], M, M_inv,
+                          *expert[2:], Dk, *field)
 
         self.sim.compiled_step(run, c.decision_dt, active)
-        if active is not None:  # envs about to be reset keep measurements of their own
-            self._measure(active)
-
-    def _saturate(self, tau):
-        return tau if self._limit is None else np.clip(tau, -self._limit, self._limit)
 
     def _expert_act(self) -> None:
         ref = self.reference(self._control_index())
