@@ -31,8 +31,11 @@ def settling_time(t, error, threshold: float) -> np.ndarray:
     return out
 
 
+_trapezoid = getattr(np, "trapezoid", None) or np.trapz  # numpy < 2 names it trapz
+
+
 def _integral(t, y):
-    return np.trapezoid(y, t, axis=0) if t.size > 1 else np.zeros(y.shape[1:])
+    return _trapezoid(y, t, axis=0) if t.size > 1 else np.zeros(y.shape[1:])
 
 
 def formation_metrics(t, eta, eta_ref, tau, tau_max, settle_after: float = 400.0,

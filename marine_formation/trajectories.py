@@ -14,7 +14,7 @@ derivatives include ``R_dot(psi_d) l_i = R(psi_d) S(psi_d_dot) l_i``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -48,6 +48,20 @@ class Path:
     """A leader path: ``position(t)`` returns ``(p, p_dot, p_ddot, p_dddot)``, each ``(..., 2)``."""
 
     heading_branch: float = 0.0
+    _lengths: tuple[str, ...] = ()  # fields in m, m/s and s, for Froude scaling
+    _speeds: tuple[str, ...] = ()
+    _times: tuple[str, ...] = ()
+
+    def froude_scaled(self, length_scale: float) -> "Path":
+        """The same path for a geometrically similar vessel ``length_scale`` times as long
+        (lengths times ``s``, speeds and times times ``sqrt(s)``)."""
+        if length_scale == 1.0:
+            return self
+        root = math.sqrt(length_scale)
+        changes = {k: np.multiply(getattr(self, k), length_scale) for k in self._lengths}
+        changes.update({k: getattr(self, k) * root for k in self._speeds + self._times})
+        changes = {k: tuple(v) if np.ndim(v) else float(v) for k, v in changes.items()}
+        return replace(self, **changes)
 
     def position(self, t: np.ndarray):
         raise NotImplementedError
@@ -93,6 +107,8 @@ class PaperPath(Path):
     amplitude: float = 1000.0
     time_scale: float = 600.0
 
+    _lengths, _speeds, _times = ("amplitude",), ("speed",), ("time_scale",)
+
     def __post_init__(self):
         _positive("PaperPath", "speed", self.speed)
         _finite("PaperPath", "amplitude", self.amplitude)
@@ -114,6 +130,8 @@ class StraightLine(Path):
     speed: float = 1.0
     course: float = 0.0
     start: tuple[float, float] = (0.0, 0.0)
+
+    _lengths, _speeds = ("start",), ("speed",)
 
     def __post_init__(self):
         _positive("StraightLine", "speed", self.speed)
@@ -140,6 +158,8 @@ class Circle(Path):
     speed: float = 1.0
     center: tuple[float, float] = (0.0, 0.0)
     clockwise: bool = True
+
+    _lengths, _speeds = ("radius", "center"), ("speed",)
 
     def __post_init__(self):
         _positive("Circle", "radius", self.radius)
@@ -177,6 +197,7 @@ class FigureEight(Path):
     speed: float = 1.0
 
     heading_branch = -math.pi / 2
+    _lengths, _speeds = ("size",), ("speed",)
 
     def __post_init__(self):
         _positive("FigureEight", "size", self.size)
@@ -193,13 +214,14 @@ class FigureEight(Path):
 PATHS = {"paper": PaperPath, "straight": StraightLine, "circle": Circle, "figure_eight": FigureEight}
 
 
-def make_path(spec) -> Path:
-    """A :class:`Path` from an instance or a name in ``PATHS``."""
+def make_path(spec, length_scale: float = 1.0) -> Path:
+    """A :class:`Path` from an instance (used as given) or a name in ``PATHS``; a named path's
+    full-scale defaults are Froude-scaled by ``length_scale`` (1/70 for a 1:70 model ship)."""
     if isinstance(spec, Path):
         return spec
     if spec not in PATHS:
         raise ValueError(f"unknown path {spec!r}; choose one of {sorted(PATHS)} or pass a Path")
-    return PATHS[spec]()
+    return PATHS[spec]().froude_scaled(length_scale)
 
 
 # --------------------------------------------------------------------------- formations

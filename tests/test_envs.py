@@ -169,3 +169,18 @@ def test_residual_with_zero_action_is_the_expert():
         assert np.allclose(info["tau_applied"], np.clip(info["tau_expert"], -env.config.thrust_limit,
                                                         env.config.thrust_limit))
     assert info["position_error"].max() < 1.0  # measured: ~0.03 m after 200 s under the default disturbance
+
+
+@pytest.mark.parametrize("config", [
+    dict(n_vessels=50, formation="circle", spacing=400.0),
+    dict(model="cybership2", path="figure_eight", n_vessels=3, action_mode="residual"),
+    dict(model="fss_supply", formation="column", n_vessels=4, disturbance="paper"),
+])
+def test_large_fleets_and_other_models_run_and_stay_finite(config):
+    env = marine_formation.parallel_env(max_episode_steps=30, **config)
+    obs, _ = env.reset(seed=0)
+    assert len(obs) == env.config.n_vessels
+    while env.agents:
+        obs, rewards, *_ = env.step({a: np.zeros(3) for a in env.agents})
+        assert all(np.isfinite(o).all() and env.observation_space(a).contains(o) for a, o in obs.items())
+        assert all(np.isfinite(r) for r in rewards.values())

@@ -77,3 +77,14 @@ def test_formation_shapes_have_distinct_slots(shape, n):
 def test_bad_geometry_is_rejected(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+def test_named_paths_are_froude_scaled_for_model_ships():
+    lam = 70.0
+    full, model = make_path("paper"), make_path("paper", 1 / lam)
+    t = np.linspace(0.0, 3000.0, 7)
+    # the model path at the scaled time is the full path shrunk by 1/lam; speeds shrink by 1/sqrt(lam)
+    assert np.allclose(model.leader(t / np.sqrt(lam)).eta[:, :2], full.leader(t).eta[:, :2] / lam)
+    assert np.allclose(model.leader(t / np.sqrt(lam)).eta[:, 2], full.leader(t).eta[:, 2])
+    assert model.speed == pytest.approx(1 / np.sqrt(lam))
+    assert make_path(Circle(radius=3.0), 1 / lam).radius == 3.0  # an instance is used as given

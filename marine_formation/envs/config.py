@@ -102,7 +102,7 @@ class FormationConfig:
             offsets = formation_offsets(self.formation, self.n_vessels, self.spacing)
         else:
             offsets = check_offsets(self.formation, self.n_vessels)
-        set_("mission", Mission(make_path(self.path), offsets))
+        set_("mission", Mission(make_path(self.path, length_scale), offsets))
         set_("disturbance", as_components(self.disturbance))
         self._rates()
         if int(self.max_episode_steps) != self.max_episode_steps or self.max_episode_steps < 1:

@@ -84,8 +84,8 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     |---|---|---|
     | ``n_vessels`` | 3 | number of vessels (>= 1) |
     | ``formation`` | ``"line_abreast"`` | ``line_abreast``, ``column``, ``wedge``, ``diamond``, ``circle`` or offsets ``(n, 3)`` |
-    | ``spacing`` | 100 m | distance between slots |
-    | ``path`` | ``"paper"`` | ``paper``, ``straight``, ``circle``, ``figure_eight`` or a ``Path`` |
+    | ``spacing`` | 100 m (Froude-scaled) | distance between slots |
+    | ``path`` | ``"paper"`` | ``paper``, ``straight``, ``circle``, ``figure_eight`` (Froude-scaled to the model) or a ``Path`` |
     | ``model`` | ``"northern_clipper"`` | vessel preset name or ``VesselModel`` |
     | ``disturbance`` | ``"default"`` | ``none``, ``paper`` (exact eq. 35), ``default`` or components |
     | ``physics_dt`` / ``control_dt`` / ``decision_dt`` | 0.1 / 0.1 / 0.5 s | RK4 step, controller period, RL step (whole multiples) |
