@@ -18,11 +18,10 @@ from .params import VesselModel, get_vessel_model
 
 
 def check_array(value, shape: tuple[int, ...], name: str = "tau") -> np.ndarray:
-    """``value`` as a finite float64 array of ``shape`` (n_envs, n_vessels, 3), or a ValueError
-    naming what is wrong."""
+    """``value`` as a finite float64 array of ``shape``, or a ValueError naming what is wrong."""
     arr = np.asarray(value, dtype=np.float64)
     if arr.shape != shape:
-        raise ValueError(f"{name} must have shape {shape} (n_envs, n_vessels, 3), got {arr.shape}")
+        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
     if not np.isfinite(arr).all():
         bad = np.argwhere(~np.isfinite(arr))[0].tolist()
         raise ValueError(f"{name} must be finite, got {arr[tuple(bad)]!r} at index {bad}")

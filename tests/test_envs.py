@@ -184,3 +184,17 @@ def test_large_fleets_and_other_models_run_and_stay_finite(config):
         obs, rewards, *_ = env.step({a: np.zeros(3) for a in env.agents})
         assert all(np.isfinite(o).all() and env.observation_space(a).contains(o) for a, o in obs.items())
         assert all(np.isfinite(r) for r in rewards.values())
+
+
+def test_reset_clears_the_previous_episode_and_checks_its_options():
+    env = marine_formation.parallel_env(max_position_error=60.0, init_position_range=0.0)
+    env.reset(seed=0)
+    while env.agents:
+        _, _, term, _, infos = env.step({a: np.array([-1.0, 1.0, 0.0]) for a in env.agents})
+    assert infos["vessel_0"]["diverged"]
+    _, infos = env.reset(seed=1)
+    assert not infos["vessel_0"]["diverged"] and not infos["vessel_0"]["collision"]
+    with pytest.raises(ValueError, match=r"reset option 'eta' must have shape \(3, 3\)"):
+        env.reset(options={"eta": np.zeros((2, 3))})
+    with pytest.raises(ValueError, match="finite"):
+        env.reset(options={"nu": np.full((3, 3), np.inf)})

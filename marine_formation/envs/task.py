@@ -112,9 +112,9 @@ class FormationTask:
             nu0[k, :, 2] = vd[:, 2]
             nu0[k, :, :2] += rng.uniform(-1.0, 1.0, size=(V, 2)) * c.init_speed_range
         if "eta" in options:
-            eta0[:] = np.asarray(options["eta"], dtype=np.float64).reshape(V, 3)
+            eta0[:] = check_array(options["eta"], (V, 3), "reset option 'eta'")
         if "nu" in options:
-            nu0[:] = np.asarray(options["nu"], dtype=np.float64).reshape(V, 3)
+            nu0[:] = check_array(options["nu"], (V, 3), "reset option 'nu'")
         self.sim.reset(envs, rngs=list(rngs), eta=eta0, nu=nu0)
         for i in envs:
             self._meas_noise.reset(int(i))
@@ -127,6 +127,7 @@ class FormationTask:
         self.truncated[envs] = False
         self.collided[envs] = False
         self.action_clipped[envs] = False
+        self.diverged[envs] = False
         self._measure(envs)
         if self.expert is not None:
             mask = np.zeros(self.n_envs, dtype=bool)
