@@ -54,7 +54,6 @@ class FormationTask:
         self.tau_applied = np.zeros((E, V, 3))
         self.tau_expert = np.zeros((E, V, 3))  # the expert's command for the next interval
         self.tau_expert_used = np.zeros((E, V, 3))  # the one combined into tau_applied
-        self.last_action = np.zeros((E, V, 3))
         self.eta_meas = np.zeros((E, V, 3))
         self.nu_meas = np.zeros((E, V, 3))
         self.terminated = np.zeros(E, dtype=bool)
@@ -122,7 +121,6 @@ class FormationTask:
         self.tau_applied[envs] = 0.0
         self.tau_expert[envs] = 0.0
         self.tau_expert_used[envs] = 0.0
-        self.last_action[envs] = 0.0
         self.terminated[envs] = False
         self.truncated[envs] = False
         self.collided[envs] = False
@@ -152,7 +150,6 @@ class FormationTask:
         self._ensure_reference(int(self.steps.max() + 2) * c.n_control_per_decision)
         clipped = np.clip(a, -1.0, 1.0)
         self.action_clipped[:] = np.any(clipped != a, axis=-1)
-        self.last_action[:] = clipped
         self._control_periods(clipped, active)
         self.steps += 1
         self._update_outputs()
@@ -209,8 +206,9 @@ class FormationTask:
         c, sc, w = self.config, self._scales, self.config.reward_weights
         idx = self._control_index()
         task_outputs(
-            self.eta_meas, self.nu_meas, self.sim.eta, self._ref.eta, self._ref.eta_dot, idx, self.tau_applied, self.tau_expert, self._action_scale, self.neighbours,
-            sc["position"], sc["speed"], sc["yaw_rate"], c.spacing, OBS_CLIP,
+            self.eta_meas, self.nu_meas, self.sim.eta, self._ref.eta, self._ref.eta_dot, idx, self.tau_applied,
+            self.tau_expert, self._action_scale, self.neighbours, sc["position"], sc["speed"], sc["yaw_rate"],
+            c.spacing, OBS_CLIP,
             w.position, w.heading, w.effort, w.collision, c.team_reward, c.safety_distance, self.residual,
             self._obs, self._rew, self._pos_err, self._head_err, self.collided,
         )
@@ -253,8 +251,9 @@ class FormationTask:
         return info
 
     def state(self) -> np.ndarray:
-        """Global state for a centralised critic: true ``eta`` (heading wrapped), ``nu``, slot
-        errors and time, scaled, ``(n_envs, n_vessels * 9 + 1)`` float32."""
+        """Global state for a centralised critic, from the true state, scaled like the observations:
+        per vessel the NED slot error ``eta - eta_d`` (heading wrapped), ``nu`` and
+        ``tau_applied / tau_max``, then the episode's elapsed fraction; ``(n_envs, 9 n_vessels + 1)``."""
         sc = self._scales
         ref = self._ref.eta[self._control_index()]
         e = self.sim.eta - ref
