@@ -146,6 +146,18 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
         print(f"{n:5d} envs x 3 vessels: {rate:8,.0f} batch-steps/s = {rate * n * 3:12,.0f} vessel-steps/s "
               f"({rate * n * 3 * 5:12,.0f} vessel RK4 substeps/s)")
 
+    from .envs.sb3 import SharedPolicyVecEnv
+
+    print("\nSB3 SharedPolicyVecEnv (one SB3 env per vessel), residual mode")
+    for fleets in (8, 256):
+        venv = SharedPolicyVecEnv(n_fleets=fleets, action_mode="residual")
+        venv.seed(0)
+        venv.reset()
+        a = np.zeros((venv.num_envs, 3), dtype=np.float32)
+        rate = _rate(lambda: venv.step(a), t)
+        results[f"sb3_{fleets}"] = rate
+        print(f"{fleets:5d} fleets x 3 vessels: {rate:8,.0f} steps/s = {rate * venv.num_envs:12,.0f} vessel-steps/s")
+
     rtf, wall = paper_real_time_factor()
     results["paper_rtf"] = rtf
     print(f"\nPaper's formation scenario (3 vessels, 2000 s, ESO+DSC at 0.1 s, RK4 at 0.1 s): "

@@ -13,7 +13,9 @@ vessel receives its own observation and reward (see the parallel env's tables);
 a fleet's episode ends for all its vessels at once and the fleet is reset in the
 same step (SB3 semantics), the last observation kept in
 ``info["terminal_observation"]`` and ``info["TimeLimit.truncated"]`` set on
-truncation. The residual expert runs batched over all fleets.
+truncation. Per-step diagnostics (errors, applied thrust, the measurement) are in
+``venv.task.infos()``, not in SB3's info dicts. The residual expert runs batched
+over all fleets.
 """
 
 from __future__ import annotations
@@ -79,16 +81,13 @@ class SharedPolicyVecEnv(VecEnv):
         rewards = task.rewards().reshape(-1).astype(np.float32)
         done_fleets = task.terminated | task.truncated
         dones = np.repeat(done_fleets, self.n_vessels)
-        info = task.infos()
-        infos: list[dict[str, Any]] = []
-        for f in range(self.n_fleets):
+        # per-step diagnostics stay in ``self.task.infos()``: thousands of dicts a step would cost
+        # more than the physics; SB3 only needs the episode-end entries
+        infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        for f in np.flatnonzero(done_fleets):
             for v in range(self.n_vessels):
-                d = {"position_error": float(info["position_error"][f, v]),
-                     "tau_applied": info["tau_applied"][f, v], "action_clipped": bool(info["action_clipped"][f, v])}
-                if done_fleets[f]:
-                    d["terminal_observation"] = obs[f, v].copy()
-                    d["TimeLimit.truncated"] = bool(task.truncated[f])
-                infos.append(d)
+                infos[f * self.n_vessels + v] = {"terminal_observation": obs[f, v].copy(),
+                                                 "TimeLimit.truncated": bool(task.truncated[f])}
         finished = np.flatnonzero(done_fleets)
         if finished.size:
             task.reset(finished, [self._rngs[f] for f in finished])
