@@ -19,9 +19,11 @@ _JIT = dict(cache=True, nogil=True, error_model="numpy")
 @njit(**_JIT)
 def task_outputs(eta_m, nu_m, eta, ref_table, ref_dot_table, ctrl_index, tau_applied, tau_expert, action_scale,
                  neighbours, pos_scale, speed_scale, yaw_scale, spacing, obs_clip, w_pos, w_head, w_effort,
-                 w_collision, team, safety_distance, residual, obs, rew, pos_err, head_err, collided):
-    """Fill ``obs (E, V, D)``, ``rew``, ``pos_err``, ``head_err``, ``collided`` (E, V); the
-    references are rows ``ctrl_index (E,)`` of the tables ``(K, V, 3)``."""
+                 w_collision, team, safety_distance, residual, sim_diverged, max_position_error, steps, max_steps,
+                 obs, rew, pos_err, head_err, collided, diverged, terminated, truncated):
+    """Fill ``obs (E, V, D)``, ``rew``, ``pos_err``, ``head_err``, ``collided`` (E, V) and the
+    episode ends ``diverged``, ``terminated``, ``truncated`` (E,); the references are rows
+    ``ctrl_index (E,)`` of the tables ``(K, V, 3)``."""
     E, V = eta.shape[0], eta.shape[1]
     K = neighbours.shape[1]
     for e in range(E):
@@ -90,10 +92,17 @@ def task_outputs(eta_m, nu_m, eta, ref_table, ref_dot_table, ctrl_index, tau_app
             mean /= V
             for i in range(V):
                 rew[e, i] = mean
+        lost, hit = sim_diverged[e], False
+        for i in range(V):
+            lost = lost or pos_err[e, i] > max_position_error
+            hit = hit or collided[e, i]
+        diverged[e] = lost
+        terminated[e] = lost or hit
+        truncated[e] = steps[e] >= max_steps and not terminated[e]
 
 
 @njit(**_JIT)
-def control_steps(n_ctrl, n_phys, dt, t_env, ctrl_index, ref_table, ref_dot_table, actions, residual, scale,
+def control_steps(n_ctrl, n_phys, dt, t_env, ctrl_index, ref_table, ref_dot_table, actions, clipped, residual, scale,
                   limit, has_limit, rate_step, has_rate, noise, noise_std, eta, nu, t_rows, eta_meas, nu_meas, tau_applied,
                   tau_expert, tau_expert_used, ref_rows, ref_dot_rows, v_meas, expert_state, expert_fresh,
                   M, M_inv, beta, alpha, delta, paper_inner, imex, observer, Lambda1, T, K_D,
@@ -102,7 +111,8 @@ def control_steps(n_ctrl, n_phys, dt, t_env, ctrl_index, ref_table, ref_dot_tabl
 
     Each period: (residual) the expert reads the measurement and the reference at
     its control index; ``tau = sat(base + scale * a)`` (base: the expert's command
-    or 0), rate-limited; ``n_phys`` RK4 steps; the measurement is the new state
+    or 0) with ``a`` the action clipped to [-1, 1] (``clipped (N,)`` flags rows that were
+    outside), rate-limited; ``n_phys`` RK4 steps; the measurement is the new state
     plus ``noise[period] * noise_std`` (standard normals ``(periods, N, 6)``). With a
     held command (force mode, no rate limit) the periods collapse into one RK4 call
     and one measurement. After the last period the expert computes its next
@@ -110,6 +120,14 @@ def control_steps(n_ctrl, n_phys, dt, t_env, ctrl_index, ref_table, ref_dot_tabl
     """
     E = t_env.shape[0]
     V = eta.shape[0] // E
+    for row in range(eta.shape[0]):
+        flag = False
+        for j in range(3):
+            x = actions[row, j]
+            if x > 1.0 or x < -1.0:
+                flag = True
+                actions[row, j] = min(max(x, -1.0), 1.0)
+        clipped[row] = flag
     held = not residual and not has_rate  # the command is the same in every period: one RK4 call
     n_periods = 1 if held else n_ctrl
     n_steps = n_phys * n_ctrl if held else n_phys

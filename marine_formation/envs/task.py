@@ -145,17 +145,13 @@ class FormationTask:
         to be reset by the caller, so their randomness must not advance.
         """
         c = self.config
-        a = self.check_actions(actions)
-        envs = self._all if active is None else active
+        a = self.check_actions(actions).copy()  # clipped to [-1, 1] in place by the kernel
         self._ensure_reference(int(self.steps.max() + 2) * c.n_control_per_decision)
-        clipped = np.clip(a, -1.0, 1.0)
-        self.action_clipped[:] = np.any(clipped != a, axis=-1)
-        self._control_periods(clipped, active)
+        self._control_periods(a, active)
         self.steps += 1
         self._update_outputs()
-        self._episode_ends()
 
-    def _control_periods(self, clipped: np.ndarray, active) -> None:
+    def _control_periods(self, actions: np.ndarray, active) -> None:
         """The decision step's control periods, compiled in one call (``envs.kernels.control_steps``):
         (residual) expert, ``tau = sat(base + scale a)``, rate limit, RK4, measurement."""
         c, n = self.config, self.n_envs * self.n_vessels
@@ -180,7 +176,8 @@ class FormationTask:
         def run(eta, nu, t, model_args, field):
             M, M_inv, Dk = model_args
             control_steps(c.n_control_per_decision, c.n_physics_per_control, c.physics_dt, t, ctrl_index,
-                          self._ref.eta, self._ref.eta_dot, flat(clipped), self.residual, scale, limit, has_limit,
+                          self._ref.eta, self._ref.eta_dot, flat(actions), self.action_clipped.reshape(n),
+                          self.residual, scale, limit, has_limit,
                           rate, has_rate, noise.reshape(periods, n, 6), std, eta, nu, t_rows, flat(self.eta_meas),
                           flat(self.nu_meas), flat(self.tau_applied), flat(self.tau_expert),
                           flat(self.tau_expert_used), ref_rows, ref_dot_rows, v_meas, *expert[:2], M, M_inv,
@@ -210,13 +207,10 @@ class FormationTask:
             self.tau_expert, self._action_scale, self.neighbours, sc["position"], sc["speed"], sc["yaw_rate"],
             c.spacing, OBS_CLIP,
             w.position, w.heading, w.effort, w.collision, c.team_reward, c.safety_distance, self.residual,
-            self._obs, self._rew, self._pos_err, self._head_err, self.collided,
+            self.sim.diverged, c.max_position_error, self.steps, c.max_episode_steps,
+            self._obs, self._rew, self._pos_err, self._head_err, self.collided, self.diverged, self.terminated,
+            self.truncated,
         )
-
-    def _episode_ends(self) -> None:
-        self.diverged = self.sim.diverged | np.any(self._pos_err > self.config.max_position_error, axis=1)
-        self.terminated[:] = self.collided.any(axis=1) | self.diverged
-        self.truncated[:] = (self.steps >= self.config.max_episode_steps) & ~self.terminated
 
     def errors(self):
         """True position error norm [m] and wrapped heading error [rad] ``(n_envs, n_vessels)``."""
