@@ -75,6 +75,36 @@ def parallel_env_rate(min_seconds: float, **config) -> float:
     return _rate(step, min_seconds)
 
 
+def step_breakdown(min_seconds: float, **config) -> dict[str, float]:
+    """Microseconds per step: the PettingZoo view, the batched core (``FormationTask.step``
+    with observations, rewards and episode ends), and the compiled decision step alone
+    (physics, loads, guard). Episodes are restarted every 1000 steps."""
+    from . import parallel_env
+
+    env = parallel_env(max_episode_steps=1000, **config)
+    env.reset(seed=0)
+    task = env.task
+    actions = {a: np.zeros(3, dtype=np.float32) for a in env.possible_agents}
+    a = np.zeros((1, env.config.n_vessels, 3))
+
+    def restarting(step):
+        def run():
+            if task.steps[0] >= 1000 or task.terminated[0]:
+                env.reset()
+            step()
+        return run
+
+    def decision_only():
+        task._control_periods(a.copy(), None)
+        task.steps += 1
+
+    return {
+        "parallel env step": 1e6 / _rate(restarting(lambda: env.step(actions)), min_seconds),
+        "FormationTask.step": 1e6 / _rate(restarting(lambda: task.step(a)), min_seconds),
+        "compiled decision step": 1e6 / _rate(restarting(decision_only), min_seconds),
+    }
+
+
 def mpe_rate(min_seconds: float) -> float | None:
     try:
         from mpe2 import simple_spread_v3
@@ -138,6 +168,11 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
             continue
         ratio = f"{rate / mpe:6.1f}" if mpe else "   n/a"
         print(f"{name:>40} | {rate:10,.0f} | {ratio}")
+
+    for mode in ("force", "residual"):
+        parts = step_breakdown(t, action_mode=mode)
+        results[f"breakdown_{mode}"] = parts
+        print(f"  {mode:8s} us/step: " + ", ".join(f"{k} {v:.1f}" for k, v in parts.items()))
 
     print("\nVector env (MarineFormationVectorEnv, force mode, observations and rewards included)")
     for n in (64, 1024):

@@ -198,3 +198,14 @@ def test_reset_clears_the_previous_episode_and_checks_its_options():
         env.reset(options={"eta": np.zeros((2, 3))})
     with pytest.raises(ValueError, match="finite"):
         env.reset(options={"nu": np.full((3, 3), np.inf)})
+
+
+def test_long_episodes_tabulate_the_reference_on_demand():
+    env = marine_formation.parallel_env(max_episode_steps=10**9)  # no up-front table of 10^9 steps
+    env.reset(seed=0)
+    n0 = env.task._ref.eta.shape[0]
+    for _ in range(n0 // 5 + 3):
+        env.step({a: np.zeros(3) for a in env.agents})
+    assert env.task._ref.eta.shape[0] > n0
+    slot = env.task.reference(env.task._control_index()).eta[0]
+    assert np.allclose(slot, env.config.mission.reference(env.task.sim.t[0]).eta)

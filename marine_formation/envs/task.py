@@ -46,7 +46,8 @@ class FormationTask:
         self._action_scale = c.action_scale
         self._limit = c.thrust_limit
         self._ref = None
-        self._ensure_reference((c.max_episode_steps + 1) * c.n_control_per_decision)
+        # tabulated ahead for one episode (at most 8192 control instants, then grown on demand)
+        self._ensure_reference(min((c.max_episode_steps + 1) * c.n_control_per_decision, 8192))
         self._noise_std = np.repeat(c.measurement_noise[[0, 0, 1, 2, 2, 3]][None, :], V, axis=0)
         self._noisy = bool(np.any(c.measurement_noise > 0))
         self._meas_noise = NoiseBlocks(E, (V, 6))
@@ -146,7 +147,6 @@ class FormationTask:
         """
         c = self.config
         a = self.check_actions(actions).copy()  # clipped to [-1, 1] in place by the kernel
-        self._ensure_reference(int(self.steps.max() + 2) * c.n_control_per_decision)
         self._control_periods(a, active)
         self.steps += 1
         self._update_outputs()
@@ -171,6 +171,7 @@ class FormationTask:
         else:
             noise = np.zeros((periods, self.n_envs, self.n_vessels, 6))
         ctrl_index = self._control_index()
+        self._ensure_reference(int(ctrl_index.max()) + c.n_control_per_decision + 1)  # the kernel reads up to here
         flat = lambda x: x.reshape(n, 3)
 
         def run(eta, nu, t, model_args, field):
@@ -202,6 +203,7 @@ class FormationTask:
         """Observations, rewards, errors and collisions of every env, in one compiled pass."""
         c, sc, w = self.config, self._scales, self.config.reward_weights
         idx = self._control_index()
+        self._ensure_reference(int(idx.max()))  # compiled code does not check bounds
         task_outputs(
             self.eta_meas, self.nu_meas, self.sim.eta, self._ref.eta, self._ref.eta_dot, idx, self.tau_applied,
             self.tau_expert, self._action_scale, self.neighbours, sc["position"], sc["speed"], sc["yaw_rate"],
