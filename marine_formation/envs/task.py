@@ -7,7 +7,7 @@ Arrays are ``(n_envs, n_vessels, ...)``; the views only reshape them.
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
@@ -21,6 +21,18 @@ from .config import FormationConfig
 from .kernels import control_steps, task_outputs
 
 OBS_CLIP = 10.0
+
+
+class _KernelArgs(NamedTuple):
+    """Fixed arguments of ``control_steps``, in its order (see its signature)."""
+
+    rates: tuple
+    actuation: tuple
+    noise_std: np.ndarray
+    buffers: tuple
+    gains: tuple
+    periods: int
+    zero_noise: np.ndarray
 
 
 def neighbour_indices(n_vessels: int, n_neighbours: int) -> np.ndarray:
@@ -62,7 +74,7 @@ class FormationTask:
         self.collided = np.zeros((E, V), dtype=bool)
         self.action_clipped = np.zeros((E, V), dtype=bool)
         self.diverged = np.zeros(E, dtype=bool)
-        self._fused = None
+        self._kernel_args: _KernelArgs | None = None
         self._all = np.arange(E)
         self._obs = np.zeros((E, V, self.obs_dim), dtype=np.float32)
         self._rew = np.zeros((E, V))
@@ -153,38 +165,45 @@ class FormationTask:
 
     def _control_periods(self, actions: np.ndarray, active) -> None:
         """The decision step's control periods, compiled in one call (``envs.kernels.control_steps``):
-        (residual) expert, ``tau = sat(base + scale a)``, rate limit, RK4, measurement."""
+        action clipping, (residual) expert, ``tau = sat(base + scale a)``, rate limit, RK4, measurement."""
         c, n = self.config, self.n_envs * self.n_vessels
-        if self._fused is None:
-            ex = self.expert if self.expert is not None else ESODSC(c.model, c.mission, self.n_envs)  # unused
-            scale = c.residual_gain * self._action_scale if self.residual else self._action_scale
-            limit = self._limit if self._limit is not None else np.zeros(3)
-            rate = c.thrust_rate_limit * c.control_dt if c.thrust_rate_limit is not None else np.zeros(3)
-            self._fused = (scale, limit, self._limit is not None, rate, c.thrust_rate_limit is not None,
-                           (ex._state, ex._fresh, *ex._args[2:]), np.zeros(n), np.zeros((n, 3)),
-                           np.zeros((n, 3)), np.zeros((n, 3)), self._noise_std[0])
-        scale, limit, has_limit, rate, has_rate, expert, t_rows, ref_rows, ref_dot_rows, v_meas, std = self._fused
-        held = not self.residual and c.thrust_rate_limit is None
-        periods = 1 if held else c.n_control_per_decision
+        if self._kernel_args is None:
+            self._kernel_args = self._compiled_arguments()
+        k = self._kernel_args
         if self._noisy:
-            noise = np.stack([self._meas_noise.take(self.sim.rngs, active) for _ in range(periods)])
+            noise = np.stack([self._meas_noise.take(self.sim.rngs, active)
+                              for _ in range(k.periods)]).reshape(k.periods, n, 6)
         else:
-            noise = np.zeros((periods, self.n_envs, self.n_vessels, 6))
+            noise = k.zero_noise
         ctrl_index = self._control_index()
         self._ensure_reference(int(ctrl_index.max()) + c.n_control_per_decision + 1)  # the kernel reads up to here
-        flat = lambda x: x.reshape(n, 3)
 
         def run(eta, nu, t, model_args, field):
             M, M_inv, Dk = model_args
-            control_steps(c.n_control_per_decision, c.n_physics_per_control, c.physics_dt, t, ctrl_index,
-                          self._ref.eta, self._ref.eta_dot, flat(actions), self.action_clipped.reshape(n),
-                          self.residual, scale, limit, has_limit,
-                          rate, has_rate, noise.reshape(periods, n, 6), std, eta, nu, t_rows, flat(self.eta_meas),
-                          flat(self.nu_meas), flat(self.tau_applied), flat(self.tau_expert),
-                          flat(self.tau_expert_used), ref_rows, ref_dot_rows, v_meas, *expert[:2], M, M_inv,
-                          *expert[2:], Dk, *field)
+            control_steps(*k.rates, t, ctrl_index, self._ref.eta, self._ref.eta_dot, actions.reshape(n, 3),
+                          *k.actuation, noise, k.noise_std, eta, nu, *k.buffers, M, M_inv, *k.gains, Dk, *field)
 
         self.sim.compiled_step(run, c.decision_dt, active)
+
+    def _compiled_arguments(self) -> "_KernelArgs":
+        """The arguments of ``control_steps`` that never change, grouped around the ones that do."""
+        c, n = self.config, self.n_envs * self.n_vessels
+        ex = self.expert if self.expert is not None else ESODSC(c.model, c.mission, self.n_envs)  # unused
+        scale = c.residual_gain * self._action_scale if self.residual else self._action_scale
+        limit = self._limit if self._limit is not None else np.zeros(3)
+        rate = c.thrust_rate_limit * c.control_dt if c.thrust_rate_limit is not None else np.zeros(3)
+        flat = lambda x: x.reshape(n, 3)  # views of the task's own arrays
+        periods = 1 if (not self.residual and c.thrust_rate_limit is None) else c.n_control_per_decision
+        return _KernelArgs(
+            rates=(c.n_control_per_decision, c.n_physics_per_control, c.physics_dt),
+            actuation=(self.action_clipped.reshape(n), self.residual, scale, limit, self._limit is not None, rate,
+                       c.thrust_rate_limit is not None),
+            noise_std=self._noise_std[0],
+            buffers=(np.zeros(n), flat(self.eta_meas), flat(self.nu_meas), flat(self.tau_applied),
+                     flat(self.tau_expert), flat(self.tau_expert_used), np.zeros((n, 3)), np.zeros((n, 3)),
+                     np.zeros((n, 3)), ex._state, ex._fresh),
+            gains=ex._args[2:], periods=periods, zero_noise=np.zeros((periods, n, 6)),
+        )
 
     def _expert_act(self) -> None:
         ref = self.reference(self._control_index())
