@@ -6,7 +6,8 @@
 The dataset holds, per step, the env's learning observation, the expert's
 action (``clip(tau / tau_max, -1, 1)``), reward, ``terminated``, ``truncated``
 (the fields of a Minari episode). With ``--minari`` it is written through
-``minari.DataCollector`` instead (the ``[datasets]`` extra).
+``minari.DataCollector`` instead (the ``[datasets]`` extra; Minari needs jax to
+write datasets, which is why that path is not part of the default test run).
 ``behaviour_cloning`` fits an MLP to it (torch, the ``[rl]`` extra).
 """
 
