@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from numba import njit
 
 from .dynamics import LoadField
 from .params import VesselModel
@@ -54,6 +55,16 @@ def _check_positive(owner: str, name: str, value) -> float:
     if not (np.isfinite(value) and value > 0):
         raise ValueError(f"{owner}.{name} must be a finite positive number, got {value!r}")
     return value
+
+
+@njit(cache=True, nogil=True)
+def _relax(value, mean, a, gain, noise):
+    """In place, per env e: ``value = mean + (value - mean) a[e] + gain noise`` (arrays (E, V, 3))."""
+    for e in range(value.shape[0]):
+        ae = a[e, 0, 0]
+        for i in range(value.shape[1]):
+            for j in range(value.shape[2]):
+                value[e, i, j] = (value[e, i, j] - mean[e, i, j]) * ae + mean[e, i, j] + gain[e, i, j] * noise[e, i, j]
 
 
 class Component:
@@ -172,11 +183,7 @@ class BiasLoad(Component):
         if state.get("dt") != dt:
             a = np.exp(-dt / state["T"])
             state["a"], state["gain"], state["dt"] = a, state["std"] * np.sqrt(1 - a * a), dt
-        value = state["value"]
-        value -= state["mean"]
-        value *= state["a"]
-        value += state["mean"]
-        value += state["gain"] * noise
+        _relax(state["value"], state["mean"], state["a"], state["gain"], noise)
 
     def contribute(self, state, field, k0):
         field["ned_bias"] += state["value"]

@@ -8,9 +8,11 @@ them where they are compared.
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
+from numba import njit
 
 from .disturbances import DisturbanceProcess, NoiseBlocks
 from .dynamics import evaluate_load, rk4_kernel
@@ -26,6 +28,20 @@ def check_array(value, shape: tuple[int, ...], name: str = "tau") -> np.ndarray:
         bad = np.argwhere(~np.isfinite(arr))[0].tolist()
         raise ValueError(f"{name} must be finite, got {arr[tuple(bad)]!r} at index {bad}")
     return arr
+
+
+@njit(cache=True, nogil=True)
+def _guard_kernel(eta, nu, eta_before, nu_before, max_speed2, n_vessels, diverged):
+    """Restore rows whose state is not finite or faster than allowed; flag their envs."""
+    for i in range(eta.shape[0]):
+        ok = nu[i, 0] * nu[i, 0] + nu[i, 1] * nu[i, 1] <= max_speed2  # False for NaN
+        for j in range(3):
+            ok = ok and math.isfinite(eta[i, j]) and math.isfinite(nu[i, j])
+        if not ok:
+            for j in range(3):
+                eta[i, j] = eta_before[i, j]
+                nu[i, j] = nu_before[i, j]
+            diverged[i // n_vessels] = True
 
 
 class Simulator:
@@ -65,6 +81,8 @@ class Simulator:
         self._t_rows = np.zeros(self.n_envs * self.n_vessels)
         self._flat_eta = self._eta.reshape(-1, 3)
         self._flat_nu = self._nu.reshape(-1, 3)
+        self._eta_before = np.zeros_like(self._flat_eta)
+        self._nu_before = np.zeros_like(self._flat_nu)
         self.diverged = np.zeros(self.n_envs, dtype=bool)
         self.rngs: list[np.random.Generator] = [np.random.default_rng(i) for i in range(self.n_envs)]
         self._model_args = (self.model.M, self.model.M_inv, self.model.damping_stack)
@@ -128,7 +146,7 @@ class Simulator:
         ``active``: indices of the envs whose randomness advances (default all); the
         others are integrated too but are about to be reset by the caller.
         """
-        eta_before, nu_before = self._flat_eta.copy(), self._flat_nu.copy()
+        eta_before, nu_before = self._snapshot()
         self._t_rows.reshape(self.n_envs, self.n_vessels)[:] = self._t[:, None]
         rk4_kernel(self._flat_eta, self._flat_nu, tau_rows, self._t_rows, self.dt, n_steps,
                    *self._model_args, *self.disturbance.field)
@@ -143,7 +161,7 @@ class Simulator:
         time it integrates; then the loads evolve over ``advance_dt`` and the
         divergence guard runs, as after :meth:`step`.
         """
-        eta_before, nu_before = self._flat_eta.copy(), self._flat_nu.copy()
+        eta_before, nu_before = self._snapshot()
         run(self._flat_eta, self._flat_nu, self._t, self._model_args, self.disturbance.field)
         self.advance_disturbance(advance_dt, active)
         self._guard(eta_before, nu_before)
@@ -153,17 +171,14 @@ class Simulator:
         if self.disturbance.stochastic:
             self.disturbance.advance(dt, self._noise.take(self.rngs, active))
 
+    def _snapshot(self):
+        np.copyto(self._eta_before, self._flat_eta)
+        np.copyto(self._nu_before, self._flat_nu)
+        return self._eta_before, self._nu_before
+
     def _guard(self, eta_before: np.ndarray, nu_before: np.ndarray) -> None:
-        speed2 = self._nu[..., 0] ** 2 + self._nu[..., 1] ** 2
-        if speed2.max() <= self.max_speed ** 2 and np.isfinite(self._flat_eta).all():
-            return  # NaN speeds fail the first test
-        bad_rows = ~(np.isfinite(self._eta).all(axis=-1) & np.isfinite(self._nu).all(axis=-1)
-                     & (speed2 <= self.max_speed ** 2))
-        if bad_rows.any():
-            flat = bad_rows.reshape(-1)
-            self._flat_eta[flat] = eta_before[flat]
-            self._flat_nu[flat] = nu_before[flat]
-            self.diverged |= bad_rows.any(axis=1)
+        _guard_kernel(self._flat_eta, self._flat_nu, eta_before, nu_before, self.max_speed ** 2, self.n_vessels,
+                      self.diverged)
 
     # evaluation helpers -----------------------------------------------------
     def environmental_load(self) -> np.ndarray:

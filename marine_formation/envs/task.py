@@ -88,7 +88,8 @@ class FormationTask:
         return Reference(self._ref.eta[i], self._ref.eta_dot[i], self._ref.eta_ddot[i])
 
     def _control_index(self) -> np.ndarray:
-        return np.rint(self.sim.t / self.config.control_dt).astype(np.int64)
+        """Each env's control instant since its reset (its time is ``steps * decision_dt``)."""
+        return self.steps * self.config.n_control_per_decision
 
     def _ensure_reference(self, last_index: int) -> None:
         """Tabulate the slot references at every control instant up to ``last_index``; an env
