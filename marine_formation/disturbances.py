@@ -346,6 +346,8 @@ class DisturbanceProcess:
         self.stochastic = any(c.stochastic for c in self.components)
         self._stochastic_fields = tuple({f for c in self.components if c.stochastic for f in c.fields})
         self._states = [c.allocate(n_envs, n_vessels) for c in self.components]
+        offsets = np.cumsum([0] + [c.n_sinusoids for c in self.components])
+        self._writers = list(zip(self.components, self._states, offsets[:-1].tolist()))
         E, V, K = n_envs, n_vessels, self.n_sinusoids
         self._grid = {
             "body_const": np.zeros((E, V, 3)), "amp": np.zeros((E, V, K, 3)), "omega": np.zeros((E, V, K)),
@@ -376,11 +378,9 @@ class DisturbanceProcess:
         names = tuple(self._grid) if names is None else names
         for name in names:
             self._grid[name][...] = 0.0
-        k0 = 0
-        for c, s in zip(self.components, self._states):
+        for c, s, k0 in self._writers:
             if any(f in names for f in c.fields):
                 c.contribute(s, self._grid, k0)
-            k0 += c.n_sinusoids
 
 
 class NoiseBlocks:

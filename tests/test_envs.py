@@ -77,7 +77,7 @@ def test_bad_actions_are_reported_clearly():
         env.step({k: v for k, v in zero.items() if k != "vessel_2"})
     with pytest.raises(ValueError, match=r"unexpected \['vessel_9'\]"):
         env.step({**zero, "vessel_9": np.zeros(3)})
-    with pytest.raises(ValueError, match=r"shape \(3,\)"):
+    with pytest.raises(ValueError, match=r"shape \(3,\); got \{.vessel_0.: \(2,\)\}"):
         env.step({**zero, "vessel_0": np.zeros(2)})
     with pytest.raises(ValueError, match="finite"):
         env.step({**zero, "vessel_1": np.array([0.0, np.nan, 0.0])})

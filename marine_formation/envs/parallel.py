@@ -157,16 +157,17 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     def step(self, actions: dict):
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset() first")
-        missing = [a for a in self.agents if a not in actions]
-        extra = [a for a in actions if a not in self._index or a not in self.agents]
-        if missing or extra:
+        if len(actions) != len(self.agents) or any(ag not in actions for ag in self.agents):
+            missing = [ag for ag in self.agents if ag not in actions]
+            extra = [ag for ag in actions if ag not in self.agents]
             raise ValueError(f"actions must have one entry per live agent; missing {missing}, unexpected {extra}")
-        a = np.empty((1, self.config.n_vessels, 3))
-        for agent, act in actions.items():
-            arr = np.asarray(act, dtype=np.float64)
-            if arr.shape != (3,):
-                raise ValueError(f"action of {agent!r} must have shape (3,), got {arr.shape}")
-            a[0, self._index[agent]] = arr
+        try:
+            a = np.array([actions[ag] for ag in self.possible_agents], dtype=np.float64)[None]
+        except ValueError:  # ragged
+            a = None
+        if a is None or a.shape != (1, self.config.n_vessels, 3):
+            bad = {ag: np.shape(act) for ag, act in actions.items() if np.shape(act) != (3,)}
+            raise ValueError(f"each action must have shape (3,); got {bad}")
         self.task.step(a)
         obs, infos = self._obs(), self._infos()
         r = self.task.rewards()[0]
