@@ -59,7 +59,9 @@ def _check_positive(owner: str, name: str, value) -> float:
 
 @njit(cache=True, nogil=True)
 def _relax(value, mean, a, gain, noise):
-    """In place, per env e: ``value = mean + (value - mean) a[e] + gain noise`` (arrays (E, V, 3))."""
+    """One exact step of a first-order Gauss-Markov process, in place, per env ``e``:
+    ``value = mean + (value - mean) a[e] + gain noise`` with ``a = exp(-dt/T)`` and
+    ``gain = std sqrt(1 - a^2)`` (arrays ``(E, V, k)``, ``a (E, 1, 1)``)."""
     for e in range(value.shape[0]):
         ae = a[e, 0, 0]
         for i in range(value.shape[1]):
@@ -284,9 +286,8 @@ class OceanCurrent(Component):
 
     def advance(self, state, dt, noise):
         a = np.exp(-dt / state["T"])
-        value = state["mean"] + (state["value"] - state["mean"]) * a + state["sigma"] * np.sqrt(1 - a * a) * noise[:, :1, :]
-        value[..., 0] = np.abs(value[..., 0])
-        state["value"][:] = value
+        _relax(state["value"], state["mean"], a, state["sigma"] * np.sqrt(1 - a * a), np.ascontiguousarray(noise[:, :1, :]))
+        np.abs(state["value"][..., 0], out=state["value"][..., 0])  # a speed stays a speed
 
     def contribute(self, state, field, k0):
         speed = state["value"][..., 0] * state["scale"][..., 0]

@@ -107,3 +107,21 @@ def test_global_numpy_rng_is_never_used():
 def test_invalid_disturbances_fail_at_construction(make, message):
     with pytest.raises(ValueError, match=message):
         make()
+
+
+def test_varying_current_has_its_stationary_statistics():
+    spec = OceanCurrent(speed_range=(0.5, 0.5), direction_range=(1.0, 1.0), time_constant=50.0,
+                        speed_sigma=0.05, direction_sigma=0.2)
+    proc = DisturbanceProcess(spec, northern_clipper(), 300, 1)
+    rng = np.random.default_rng(4)
+    for i in range(300):
+        proc.sample(i, rng)
+    speeds, directions = [], []
+    for _ in range(300):
+        proc.advance(10.0, rng.standard_normal((300, 1, 2)))
+        c = proc.field.current
+        speeds.append(np.hypot(c[:, 0], c[:, 1]))
+        directions.append(np.arctan2(c[:, 1], c[:, 0]))
+    speeds, directions = np.array(speeds)[100:], np.array(directions)[100:]
+    assert speeds.mean() == pytest.approx(0.5, abs=0.01) and speeds.std() == pytest.approx(0.05, rel=0.1)
+    assert directions.mean() == pytest.approx(1.0, abs=0.02) and directions.std() == pytest.approx(0.2, rel=0.1)
