@@ -209,3 +209,20 @@ def test_long_episodes_tabulate_the_reference_on_demand():
     assert env.task._ref.eta.shape[0] > n0
     slot = env.task.reference(env.task._control_index()).eta[0]
     assert np.allclose(slot, env.config.mission.reference(env.task.sim.t[0]).eta)
+
+
+def test_thrust_rate_limit_bounds_the_change_per_control_period():
+    rate = np.array([1e5, 5e4, 1e6])
+    env = marine_formation.parallel_env(thrust_rate_limit=rate, decision_dt=0.1)  # one control period a step
+    env.reset(seed=0)
+    previous, history = np.zeros((3, 3)), []
+    for k in range(30):
+        sign = 1.0 if (k // 10) % 2 == 0 else -1.0
+        _, _, _, _, infos = env.step({a: np.full(3, sign) for a in env.agents})
+        tau = np.stack([infos[a]["tau_applied"] for a in env.possible_agents])
+        assert np.all(np.abs(tau - previous) <= rate * 0.1 * (1 + 1e-12))
+        previous = tau
+        history.append(tau)
+    # full demand far above what the rate allows: a ramp at exactly the rate, up then down
+    assert np.allclose(history[9][:, 0], 10 * rate[0] * 0.1)
+    assert np.allclose(history[19][:, 0], 0.0, atol=1e-6)
