@@ -207,7 +207,7 @@ def test_long_episodes_tabulate_the_reference_on_demand():
     for _ in range(n0 // 5 + 3):
         env.step({a: np.zeros(3) for a in env.agents})
     assert env.task._ref.eta.shape[0] > n0
-    slot = env.task.reference(env.task._control_index()).eta[0]
+    slot = env.task.slots().eta[0]
     assert np.allclose(slot, env.config.mission.reference(env.task.sim.t[0]).eta)
 
 

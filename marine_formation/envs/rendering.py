@@ -63,7 +63,7 @@ class Renderer:
         self.trail = self.trail[-TRAIL:]
         ax.clear()
         ax.plot(self.leader_path[:, 1], self.leader_path[:, 0], color="0.7", lw=1, ls="--", label="leader path")
-        slots = task.reference(task._control_index()).eta[i]
+        slots = task.slots().eta[i]
         m = task.model
         for k in range(task.n_vessels):
             colour = f"C{k % 10}"

@@ -87,6 +87,10 @@ class FormationTask:
         i = control_index
         return Reference(self._ref.eta[i], self._ref.eta_dot[i], self._ref.eta_ddot[i])
 
+    def slots(self) -> Reference:
+        """Each vessel's desired pose ``eta_di`` and its derivatives now, ``(n_envs, n_vessels, 3)``."""
+        return self.reference(self._control_index())
+
     def _control_index(self) -> np.ndarray:
         """Each env's control instant since its reset (its time is ``steps * decision_dt``)."""
         return self.steps * self.config.n_control_per_decision
