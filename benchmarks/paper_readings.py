@@ -13,7 +13,7 @@ import dataclasses
 
 import numpy as np
 
-from marine_formation.control.gains import DSCGains, ESODSCGains, ESOGains
+from marine_formation.control.gains import ESODSCGains
 from marine_formation.metrics import tracking_errors
 from marine_formation.reproduce import run_scenario
 from marine_formation.scenarios import paper_formation_test

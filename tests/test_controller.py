@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from marine_formation.control import DSCWithoutESO, ESODSC, ESOGains, NonlinearPD
+from marine_formation.control import ESODSC, ESOGains
 from marine_formation.control.gains import DSCGains, ESODSCGains
 from marine_formation.control.kernels import fal, solve_injection
 from marine_formation.disturbances import BiasLoad

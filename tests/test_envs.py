@@ -9,7 +9,6 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 
 import marine_formation
-from marine_formation.envs import FormationConfig, MarineFormationParallelEnv
 
 CONFIGS = [
     dict(),

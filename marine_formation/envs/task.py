@@ -162,7 +162,6 @@ class FormationTask:
         ``active``: indices of envs that really step (default all); the others are about
         to be reset by the caller, so their randomness must not advance.
         """
-        c = self.config
         a = self.check_actions(actions).copy()  # clipped to [-1, 1] in place by the kernel
         self._control_periods(a, active)
         self.steps += 1
