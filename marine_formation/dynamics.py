@@ -218,6 +218,17 @@ def rotation_matrix(psi) -> np.ndarray:
     return R
 
 
+def body_to_ned(psi, v) -> np.ndarray:
+    """``R(psi) v`` for body-frame vectors ``v (..., 3)`` at headings ``psi (...)``: e.g. ``eta_dot``
+    from ``nu``."""
+    return np.einsum("...ij,...j->...i", rotation_matrix(psi), v)
+
+
+def ned_to_body(psi, v) -> np.ndarray:
+    """``R(psi)^T v`` for NED vectors ``v (..., 3)`` at headings ``psi (...)``."""
+    return np.einsum("...ji,...j->...i", rotation_matrix(psi), v)
+
+
 def _rows(x, name: str) -> np.ndarray:
     arr = np.ascontiguousarray(x, dtype=np.float64)
     if arr.shape[-1:] != (3,):

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 
-from .dynamics import rotation_matrix
+from .dynamics import ned_to_body
 from .runner import Rollout
 
 
@@ -32,10 +31,6 @@ def _save(fig, path: Path) -> Path:
 
     plt.close(fig)
     return path
-
-
-def _to_body(eta, v_n):
-    return np.einsum("...ji,...j->...i", rotation_matrix(eta[..., 2]), v_n)
 
 
 def _three_panels(plt, t, truth, estimate, legend, ylabels, title, path: Path) -> Path:
@@ -67,7 +62,7 @@ def eso_figures(r: Rollout, out: Path) -> list[Path]:
                                ["north n [m]", "east e [m]", "heading psi [rad]"],
                                "Fig. 3: practical and estimated positions", out / "fig03_eso_positions.png"))
 
-    nu_hat = _to_body(r.eta, est["v_hat"])
+    nu_hat = ned_to_body(r.eta[..., 2], est["v_hat"])
     paths.append(_three_panels(plt, r.t, r.nu[:, 0], nu_hat[:, 0], ("practical", "estimated (R^T v_hat)"),
                                ["surge u [m/s]", "sway v [m/s]", "yaw rate r [rad/s]"],
                                "Fig. 4: practical and estimated velocities", out / "fig04_eso_velocities.png"))

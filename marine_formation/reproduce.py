@@ -10,6 +10,7 @@ import numpy as np
 
 from .control import make_controller
 from .control.gains import get_gains
+from .dynamics import body_to_ned
 from .metrics import fleet_summary, formation_metrics, observer_metrics
 from .runner import Rollout, rollout
 from .scenarios import Scenario, paper_eso_test, paper_formation_test
@@ -86,7 +87,7 @@ def reproduce(out: str | Path = "results", gains="default", progress: bool = Tru
     figures = eso_figures(eso_r, out)
     rows = _rows(eso_s, "eso_dsc", eso_r)
     obs = observer_metrics(eso_r.t, eso_r.eta, eso_r.estimates["eta_hat"],
-                           _eta_dot(eso_r), eso_r.estimates["v_hat"], eso_r.K_true, eso_r.estimates["K_hat"],
+                           body_to_ned(eso_r.eta[..., 2], eso_r.nu), eso_r.estimates["v_hat"], eso_r.K_true, eso_r.estimates["K_hat"],
                            after=eso_s.settle_after)
     obs_rows = [{"quantity": f"{k} ({u})", "values": obs[k][0].tolist()} for k, u in
                 (("eta_err", "m, m, rad"), ("v_err", "m/s, m/s, rad/s"), ("K_err", "m/s^2, m/s^2, rad/s^2"))]
@@ -101,9 +102,3 @@ def reproduce(out: str | Path = "results", gains="default", progress: bool = Tru
     elapsed = time.perf_counter() - start
     return {"figures": figures, "tables": tables, "rows": rows, "observer": obs, "seconds": elapsed,
             "rollouts": results}
-
-
-def _eta_dot(r: Rollout) -> np.ndarray:
-    from .dynamics import rotation_matrix
-
-    return np.einsum("...ij,...j->...i", rotation_matrix(r.eta[..., 2]), r.nu)

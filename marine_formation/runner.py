@@ -13,7 +13,7 @@ import numpy as np
 
 from .control.base import Controller
 from .control.expert import ESODSC
-from .dynamics import nu_dot, rotation_matrix
+from .dynamics import body_to_ned, nu_dot
 from .sim import Simulator
 from .trajectories import Mission, Reference
 
@@ -46,7 +46,7 @@ def lumped_disturbance(model, eta, nu, tau, tau_d, current) -> np.ndarray:
     acc[..., 0] -= r * nu[..., 1]
     acc[..., 1] += r * nu[..., 0]
     acc -= np.einsum("ij,...j->...i", model.M_inv, tau)
-    return np.einsum("...ij,...j->...i", rotation_matrix(eta[..., 2]), acc)
+    return body_to_ned(eta[..., 2], acc)
 
 
 def check_rates(physics_dt: float, control_dt: float) -> int:

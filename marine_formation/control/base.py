@@ -45,8 +45,6 @@ class Controller:
             of an env in ``force`` mode; otherwise it returns ``tau`` [N, N, N m].
     """
 
-    uses_velocity = False
-
     def __init__(self, model: str | VesselModel, mission: Mission, n_envs: int = 1, action_scale=None):
         self.model = get_vessel_model(model)
         if not isinstance(mission, Mission):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..dynamics import nu_dot, rotation_matrix, wrap_angle
+from ..dynamics import body_to_ned, ned_to_body, nu_dot, wrap_angle
 from ..trajectories import Mission, Reference
 from .base import Controller
 from .gains import ESODSCGains, get_gains
@@ -38,7 +38,6 @@ class ESODSC(Controller):
         self.gains: ESODSCGains = get_gains(gains)
         self.observer = bool(observer)
         self.use_velocity = bool(use_velocity) or not self.observer
-        self.uses_velocity = not self.observer
         eso, dsc = self.gains.eso, self.gains.dsc
         self._args = (
             self.model.M, self.model.M_inv, np.array(eso.beta), np.array(eso.alpha), float(eso.delta),
@@ -66,10 +65,10 @@ class ESODSC(Controller):
         if not self.observer:
             if nu is None:
                 raise ValueError("DSC without the ESO needs the measured velocity nu")
-            v_meas = ned_velocity(eta_rows, np.asarray(nu, dtype=np.float64).reshape(n, 3))
+            v_meas = body_to_ned(eta_rows[:, 2], np.asarray(nu, dtype=np.float64).reshape(n, 3))
         elif self.use_velocity and nu is not None and self._fresh.any():
             f = self._fresh
-            self._state[f, 3:6] = ned_velocity(eta_rows[f], np.asarray(nu, dtype=np.float64).reshape(n, 3)[f])
+            self._state[f, 3:6] = body_to_ned(eta_rows[f, 2], np.asarray(nu, dtype=np.float64).reshape(n, 3)[f])
         eso_dsc_kernel(
             self._t_rows, eta_rows, v_meas, np.ascontiguousarray(tau_applied, dtype=np.float64).reshape(n, 3),
             np.ascontiguousarray(reference.eta, dtype=np.float64).reshape(n, 3),
@@ -85,11 +84,6 @@ class ESODSC(Controller):
 
     def get_state(self) -> np.ndarray:
         return np.concatenate([self._state, self._fresh[:, None]], axis=1)
-
-
-def ned_velocity(eta_rows: np.ndarray, nu_rows: np.ndarray) -> np.ndarray:
-    """``eta_dot = R(psi) nu`` for rows ``(N, 3)``."""
-    return np.einsum("nij,nj->ni", rotation_matrix(eta_rows[:, 2]), nu_rows)
 
 
 def DSCWithoutESO(model, mission: Mission, n_envs: int = 1, gains="default", action_scale=None) -> ESODSC:
@@ -113,8 +107,6 @@ class NonlinearPD(Controller):
     ``omega = 0.1 rad/s`` (full scale, Froude-scaled).
     """
 
-    uses_velocity = True
-
     def __init__(self, model, mission: Mission, n_envs: int = 1, omega: float | None = None, action_scale=None):
         super().__init__(model, mission, n_envs, action_scale)
         w = 0.1 / self.model.speed_scale if omega is None else float(omega)
@@ -129,12 +121,11 @@ class NonlinearPD(Controller):
         if nu is None:
             raise ValueError("NonlinearPD needs the measured velocity nu")
         eta, nu = np.asarray(eta, dtype=np.float64), np.asarray(nu, dtype=np.float64)
-        R = rotation_matrix(eta[..., 2])
-        eta_dot = np.einsum("...ij,...j->...i", R, nu)
+        eta_dot = body_to_ned(eta[..., 2], nu)
         e = eta - reference.eta
         e[..., 2] = wrap_angle(e[..., 2])
         cmd = reference.eta_ddot - self.Kd * (eta_dot - reference.eta_dot) - self.Kp * e
-        body = np.einsum("...ji,...j->...i", R, cmd)
+        body = ned_to_body(eta[..., 2], cmd)
         r = nu[..., 2]
         body[..., 0] += r * nu[..., 1]  # - S(r) nu = [r v, -r u, 0]
         body[..., 1] -= r * nu[..., 0]
