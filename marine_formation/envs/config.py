@@ -104,7 +104,8 @@ class FormationConfig:
             offsets = check_offsets(self.formation, self.n_vessels)
         set_("mission", Mission(make_path(self.path, length_scale), offsets))
         set_("disturbance", as_components(self.disturbance))
-        self._rates()
+        set_("n_physics_per_control", check_rates(self.physics_dt, self.control_dt))
+        set_("n_control_per_decision", check_rates(self.control_dt, self.decision_dt))
         if int(self.max_episode_steps) != self.max_episode_steps or self.max_episode_steps < 1:
             raise ValueError(f"max_episode_steps must be a positive integer, got {self.max_episode_steps!r}")
         if self.action_mode not in ACTION_MODES:
@@ -146,12 +147,6 @@ class FormationConfig:
             raise ValueError(f"render_mode must be None, 'human' or 'rgb_array', got {self.render_mode!r}")
         if self.action_mode == "force" and self.thrust_limit is None:
             raise ValueError("action_mode='force' scales actions by thrust_limit; it cannot be None")
-
-    def _rates(self):
-        check_rates(self.physics_dt, self.control_dt)
-        check_rates(self.control_dt, self.decision_dt)
-        object.__setattr__(self, "n_physics_per_control", check_rates(self.physics_dt, self.control_dt))
-        object.__setattr__(self, "n_control_per_decision", check_rates(self.control_dt, self.decision_dt))
 
     @property
     def action_scale(self) -> np.ndarray:
