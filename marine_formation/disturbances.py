@@ -357,11 +357,13 @@ class DisturbanceProcess:
         g = self._grid
         self.field = LoadField(*(g[k].reshape((E * V,) + g[k].shape[2:]) for k in LoadField._fields))
 
-    def sample(self, env: int, rng: np.random.Generator) -> None:
-        """Draw new parameters for env ``env`` from its generator."""
-        for c, s in zip(self.components, self._states):
-            c.sample(s, env, rng, self.model)
-        self._rebuild()
+    def sample(self, env: int | Sequence[int], rng: np.random.Generator | Sequence[np.random.Generator]) -> None:
+        """Draw new parameters for env ``env`` (or each of several envs, one generator each)."""
+        envs, rngs = ([env], [rng]) if np.ndim(env) == 0 else (env, rng)
+        for e, g in zip(envs, rngs):
+            for c, s in zip(self.components, self._states):
+                c.sample(s, int(e), g, self.model)
+        self._rebuild()  # once for all the envs: a batch reset costs one pass, not one per env
 
     def advance(self, dt: float, noise: np.ndarray | None) -> None:
         """Evolve the stochastic parts by ``dt`` [s]; ``noise (E, V, noise_dim)`` standard normals."""

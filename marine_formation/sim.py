@@ -128,8 +128,8 @@ class Simulator:
         self._nu[envs] = nu
         self._t[envs] = 0.0
         self.diverged[envs] = False
+        self.disturbance.sample(envs, [self.rngs[i] for i in envs])
         for i in envs:
-            self.disturbance.sample(i, self.rngs[i])
             self._noise.reset(i)
 
     def step(self, tau, n_steps: int = 1) -> None:
