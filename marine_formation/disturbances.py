@@ -1,10 +1,12 @@
 """Environmental loads (wind, waves, current) with explicit state and RNG.
 
 A disturbance is a tuple of components, each a frozen dataclass that says how
-to sample its parameters at reset and, for the stochastic ones, how they evolve.
-:class:`DisturbanceProcess` binds them to a vessel model and a batch
-``(n_envs, n_vessels)`` and writes the :class:`~marine_formation.dynamics.LoadField`
-that the compiled dynamics evaluate at every Runge-Kutta stage.
+to sample its parameters at reset. :class:`DisturbanceProcess` binds them to a
+vessel model and a batch ``(n_envs, n_vessels)`` and owns the loads stage of the
+closed loop: the :class:`~marine_formation.dynamics.LoadField` that the compiled
+dynamics evaluate at every Runge-Kutta stage, and the Gauss-Markov channels
+(bias, varying current) whose exact update and field write are compiled
+(:func:`advance_loads_env`).
 
 Randomness comes only from the ``numpy.random.Generator`` passed in, one per
 env, so an env seeded alike reproduces its loads exactly whether it runs alone
@@ -31,67 +33,111 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 from numba import njit
 
+from . import _checks
+from ._jit import JIT
 from .dynamics import LoadField
 from .params import VesselModel
 
-
-def _check_range(owner: str, name: str, value, low=-math.inf, high=math.inf) -> tuple[float, float]:
-    try:
-        lo, hi = (float(x) for x in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{owner}.{name} must be a (low, high) pair, got {value!r}") from None
-    if not (np.isfinite(lo) and np.isfinite(hi) and low <= lo <= hi <= high):
-        raise ValueError(f"{owner}.{name} must satisfy {low} <= low <= high <= {high}, got {value!r}")
-    return lo, hi
+# Kinds of Gauss-Markov channel: what a channel's value adds to the load field.
+BIAS_N, BIAS_E, BIAS_YAW, CURRENT_SPEED, CURRENT_DIRECTION = range(5)
 
 
-def _check_positive(owner: str, name: str, value) -> float:
-    value = float(value)
-    if not (np.isfinite(value) and value > 0):
-        raise ValueError(f"{owner}.{name} must be a finite positive number, got {value!r}")
-    return value
+class GaussMarkov(NamedTuple):
+    """First-order Gauss-Markov channels, ``(N, G)`` rows ``env * n_vessels + vessel``:
+    ``value``, stationary ``mean`` and ``std``, time constant ``T`` [s] (``inf``: constant), and ``kinds (G,)``.
+
+    Over ``dt`` each channel takes the exact step ``x <- m + (x - m) a + std sqrt(1 - a^2) w``,
+    ``a = exp(-dt / T)``, ``w`` a standard normal; current channels use the env's first vessel's
+    normal, so the vessels of one env share one current.
+    """
+
+    value: np.ndarray
+    mean: np.ndarray
+    std: np.ndarray
+    T: np.ndarray
+    kinds: np.ndarray
 
 
-@njit(cache=True, nogil=True)
-def _relax(value, mean, a, gain, noise):
-    """One exact step of a first-order Gauss-Markov process, in place, per env ``e``:
-    ``value = mean + (value - mean) a[e] + gain noise`` with ``a = exp(-dt/T)`` and
-    ``gain = std sqrt(1 - a^2)`` (arrays ``(E, V, k)``, ``a (E, 1, 1)``)."""
-    for e in range(value.shape[0]):
-        ae = a[e, 0, 0]
-        for i in range(value.shape[1]):
-            for j in range(value.shape[2]):
-                value[e, i, j] = (value[e, i, j] - mean[e, i, j]) * ae + mean[e, i, j] + gain[e, i, j] * noise[e, i, j]
+@njit(**JIT)
+def write_field_env(e, n_vessels, gm, field):
+    """Write the Gauss-Markov channels of env ``e`` into the field's ``ned_bias`` and ``current``."""
+    value, kinds = gm[0], gm[4]
+    ned_bias, current = field[4], field[5]
+    for v in range(n_vessels):
+        i = e * n_vessels + v
+        bn = be = bm = cn = ce = 0.0
+        for g in range(kinds.shape[0]):
+            k = kinds[g]
+            x = value[i, g]
+            if k == BIAS_N:
+                bn += x
+            elif k == BIAS_E:
+                be += x
+            elif k == BIAS_YAW:
+                bm += x
+            elif k == CURRENT_SPEED:
+                cn += x * math.cos(value[i, g + 1])
+                ce += x * math.sin(value[i, g + 1])
+        ned_bias[i, 0], ned_bias[i, 1], ned_bias[i, 2] = bn, be, bm
+        current[i, 0], current[i, 1] = cn, ce
+
+
+@njit(**JIT)
+def advance_loads_env(e, n_vessels, dt, normals, gm, field):
+    """The loads stage of env ``e`` over ``dt`` seconds: every Gauss-Markov channel takes its exact step with
+    ``normals[e] (n_vessels, G)``, then the field is rewritten. A speed channel stays >= 0 (reflected)."""
+    value, mean, std, T, kinds = gm
+    for v in range(n_vessels):
+        i = e * n_vessels + v
+        for g in range(kinds.shape[0]):
+            a = math.exp(-dt / T[i, g])
+            w = normals[e, 0 if kinds[g] >= CURRENT_SPEED else v, g]
+            x = mean[i, g] + (value[i, g] - mean[i, g]) * a + std[i, g] * math.sqrt(1.0 - a * a) * w
+            value[i, g] = abs(x) if kinds[g] == CURRENT_SPEED else x
+    write_field_env(e, n_vessels, gm, field)
+
+
+@njit(**JIT)
+def _advance_all(n_envs, n_vessels, dt, normals, gm, field):
+    for e in range(n_envs):
+        advance_loads_env(e, n_vessels, dt, normals, gm, field)
+
+
+@njit(**JIT)
+def _write_all(envs, n_vessels, gm, field):
+    for e in envs:
+        write_field_env(e, n_vessels, gm, field)
 
 
 class Component:
-    """Interface of a disturbance component (see module doc)."""
+    """Interface of a disturbance component (see module doc).
+
+    A component writes time-only parts of the field (``contribute``) and/or owns Gauss-Markov
+    channels of the kinds ``gm_kinds``, whose parameters it draws in ``sample``.
+    """
 
     n_sinusoids: int = 0
-    noise_dim: int = 0  # standard normals per vessel per step
-    fields: tuple[str, ...] = ()  # the LoadField entries it writes
+    gm_kinds: tuple[int, ...] = ()
 
     @property
     def stochastic(self) -> bool:
-        """Whether ``advance`` changes anything."""
+        """Whether its Gauss-Markov channels have noise."""
         return False
 
     def allocate(self, n_envs: int, n_vessels: int) -> dict[str, np.ndarray]:
         return {}
 
-    def sample(self, state, env: int, rng: np.random.Generator, model: VesselModel) -> None:
+    def sample(self, state, env: int, rng: np.random.Generator, model: VesselModel, gm: GaussMarkov) -> None:
+        """Draw env ``env``'s parameters; ``gm`` holds this component's channels, ``(n_vessels, k)`` each."""
         raise NotImplementedError
-
-    def advance(self, state, dt: float, noise: np.ndarray) -> None:
-        """Evolve stochastic parts over ``dt`` with standard normals ``noise (E, V, noise_dim)``."""
 
     def contribute(self, state, field: dict[str, np.ndarray], k0: int) -> None:
-        raise NotImplementedError
+        """Add the time-only parts to the field grids ``(n_envs, n_vessels, ...)``; sinusoids from ``k0``."""
 
 
 _PAPER_AMP = np.array([0.05, 0.03, 0.01])
@@ -111,15 +157,16 @@ class PaperLoad(Component):
     random_phase: bool = False
 
     n_sinusoids = 1
-    fields = ("body_const", "amp", "omega", "phase")
 
     def __post_init__(self):
-        object.__setattr__(self, "amplitude_range", _check_range("PaperLoad", "amplitude_range", self.amplitude_range, 0.0))
+        object.__setattr__(self, "amplitude_range",
+                           _checks.value_range("PaperLoad", "amplitude_range", self.amplitude_range, 0.0))
+        _checks.boolean("PaperLoad.random_phase", self.random_phase)
 
     def allocate(self, n_envs, n_vessels):
         return {"gain": np.ones((n_envs, n_vessels, 3)), "phase": np.zeros((n_envs, n_vessels))}
 
-    def sample(self, state, env, rng, model):
+    def sample(self, state, env, rng, model, gm):
         n = state["phase"].shape[1]
         factor = rng.uniform(*self.amplitude_range, size=(n, 1))
         state["gain"][env] = factor * model.disturbance_scale
@@ -148,47 +195,31 @@ class BiasLoad(Component):
     sigma: float = 0.01
     time_constant: float = 300.0
 
-    noise_dim = 3
-    fields = ("ned_bias",)
+    gm_kinds = (BIAS_N, BIAS_E, BIAS_YAW)
 
     @property
     def stochastic(self) -> bool:
         return self.sigma > 0
 
     def __post_init__(self):
-        object.__setattr__(self, "mean_range", _check_range("BiasLoad", "mean_range", self.mean_range, 0.0))
-        object.__setattr__(self, "mean_moment_range", _check_range("BiasLoad", "mean_moment_range", self.mean_moment_range, 0.0))
-        if not (np.isfinite(self.sigma) and self.sigma >= 0):
-            raise ValueError(f"BiasLoad.sigma must be a finite number >= 0, got {self.sigma!r}")
-        _check_positive("BiasLoad", "time_constant", self.time_constant)
+        object.__setattr__(self, "mean_range", _checks.value_range("BiasLoad", "mean_range", self.mean_range, 0.0))
+        object.__setattr__(self, "mean_moment_range",
+                           _checks.value_range("BiasLoad", "mean_moment_range", self.mean_moment_range, 0.0))
+        _checks.number("BiasLoad.sigma", self.sigma, 0.0)
+        _checks.positive("BiasLoad.time_constant", self.time_constant)
 
-    def allocate(self, n_envs, n_vessels):
-        z = np.zeros((n_envs, n_vessels, 3))
-        return {"mean": z, "value": z.copy(), "std": z.copy(), "T": np.full((n_envs, 1, 1), self.time_constant)}
-
-    def sample(self, state, env, rng, model):
-        n = state["mean"].shape[1]
+    def sample(self, state, env, rng, model, gm):
+        n = gm.value.shape[0]
         scale = model.disturbance_scale
         mag = rng.uniform(*self.mean_range, size=n) * scale[0]
         angle = rng.uniform(-math.pi, math.pi, size=n)
         moment = rng.uniform(*self.mean_moment_range, size=n) * scale[2] * rng.choice([-1.0, 1.0], size=n)
         mean = np.stack([mag * np.cos(angle), mag * np.sin(angle), moment], axis=-1)
         std = self.sigma * scale
-        state["mean"][env] = mean
-        state["std"][env] = std
-        state["value"][env] = mean + std * rng.standard_normal((n, 3))
-        state["T"][env] = self.time_constant * model.speed_scale
-        state.pop("dt", None)  # the discretisation cache follows T and std
-
-    def advance(self, state, dt, noise):
-        # exact discretisation: b <- b0 + (b - b0) a + std sqrt(1 - a^2) w, a = exp(-dt / T)
-        if state.get("dt") != dt:
-            a = np.exp(-dt / state["T"])
-            state["a"], state["gain"], state["dt"] = a, state["std"] * np.sqrt(1 - a * a), dt
-        _relax(state["value"], state["mean"], state["a"], state["gain"], noise)
-
-    def contribute(self, state, field, k0):
-        field["ned_bias"] += state["value"]
+        gm.mean[:] = mean
+        gm.std[:] = std
+        gm.value[:] = mean + std * rng.standard_normal((n, 3))
+        gm.T[:] = self.time_constant * model.speed_scale
 
 
 @dataclass(frozen=True)
@@ -204,14 +235,11 @@ class WaveLoad(Component):
     amplitude: float = 0.02
     period_range: tuple[float, float] = (6.0, 14.0)
 
-    fields = ("amp", "omega", "phase")
-
     def __post_init__(self):
-        if int(self.n_components) != self.n_components or self.n_components < 1:
-            raise ValueError(f"WaveLoad.n_components must be a positive integer, got {self.n_components!r}")
-        if not (np.isfinite(self.amplitude) and self.amplitude >= 0):
-            raise ValueError(f"WaveLoad.amplitude must be a finite number >= 0, got {self.amplitude!r}")
-        object.__setattr__(self, "period_range", _check_range("WaveLoad", "period_range", self.period_range, 1e-6))
+        _checks.integer("WaveLoad.n_components", self.n_components, 1)
+        _checks.number("WaveLoad.amplitude", self.amplitude, 0.0)
+        object.__setattr__(self, "period_range",
+                           _checks.value_range("WaveLoad", "period_range", self.period_range, 1e-6))
 
     @property
     def n_sinusoids(self) -> int:  # type: ignore[override]
@@ -222,7 +250,7 @@ class WaveLoad(Component):
         return {"amp": np.zeros((n_envs, n_vessels, k, 3)), "omega": np.zeros((n_envs, n_vessels, k)),
                 "phase": np.zeros((n_envs, n_vessels, k, 3))}
 
-    def sample(self, state, env, rng, model):
+    def sample(self, state, env, rng, model, gm):
         n, k = state["omega"].shape[1:]
         tscale = math.sqrt(model.froude_scale)
         periods = rng.uniform(*self.period_range, size=(n, k)) / tscale
@@ -254,46 +282,30 @@ class OceanCurrent(Component):
     speed_sigma: float = 0.05
     direction_sigma: float = 0.2
 
-    noise_dim = 2
-    fields = ("current",)
+    gm_kinds = (CURRENT_SPEED, CURRENT_DIRECTION)
 
     @property
     def stochastic(self) -> bool:
         return self.time_constant is not None
 
     def __post_init__(self):
-        object.__setattr__(self, "speed_range", _check_range("OceanCurrent", "speed_range", self.speed_range, 0.0))
-        object.__setattr__(self, "direction_range", _check_range("OceanCurrent", "direction_range", self.direction_range))
-        if self.time_constant is not None:
-            _check_positive("OceanCurrent", "time_constant", self.time_constant)
-        for name in ("speed_sigma", "direction_sigma"):
-            if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
-                raise ValueError(f"OceanCurrent.{name} must be a finite number >= 0, got {getattr(self, name)!r}")
+        object.__setattr__(self, "speed_range", _checks.value_range("OceanCurrent", "speed_range", self.speed_range, 0.0))
+        object.__setattr__(self, "direction_range",
+                           _checks.value_range("OceanCurrent", "direction_range", self.direction_range))
+        _checks.positive("OceanCurrent.time_constant", self.time_constant, allow_none=True)
+        _checks.number("OceanCurrent.speed_sigma", self.speed_sigma, 0.0)
+        _checks.number("OceanCurrent.direction_sigma", self.direction_sigma, 0.0)
 
-    def allocate(self, n_envs, n_vessels):
-        z = np.zeros((n_envs, 1, 2))
-        return {"mean": z, "value": z.copy(), "sigma": z.copy(), "T": np.ones((n_envs, 1, 1)),
-                "scale": np.ones((n_envs, 1, 1))}
-
-    def sample(self, state, env, rng, model):
-        speed = rng.uniform(*self.speed_range)
+    def sample(self, state, env, rng, model, gm):
+        speed = rng.uniform(*self.speed_range) * model.speed_scale
         direction = rng.uniform(*self.direction_range)
-        state["mean"][env] = (speed, direction)
-        state["value"][env] = (speed, direction)
-        state["sigma"][env] = (self.speed_sigma, self.direction_sigma)
-        state["scale"][env] = model.speed_scale
-        state["T"][env] = (self.time_constant or 1.0) * model.speed_scale
-
-    def advance(self, state, dt, noise):
-        a = np.exp(-dt / state["T"])
-        _relax(state["value"], state["mean"], a, state["sigma"] * np.sqrt(1 - a * a), np.ascontiguousarray(noise[:, :1, :]))
-        np.abs(state["value"][..., 0], out=state["value"][..., 0])  # a speed stays a speed
-
-    def contribute(self, state, field, k0):
-        speed = state["value"][..., 0] * state["scale"][..., 0]
-        direction = state["value"][..., 1]
-        field["current"][..., 0] += speed * np.cos(direction)
-        field["current"][..., 1] += speed * np.sin(direction)
+        gm.mean[:] = gm.value[:] = (speed, direction)
+        if self.stochastic:
+            gm.std[:] = (self.speed_sigma * model.speed_scale, self.direction_sigma)
+            gm.T[:] = self.time_constant * model.speed_scale
+        else:
+            gm.std[:] = 0.0
+            gm.T[:] = math.inf
 
 
 def paper_disturbance() -> tuple[Component, ...]:
@@ -324,7 +336,10 @@ def as_components(spec) -> tuple[Component, ...]:
         return DISTURBANCE_PRESETS[spec]()
     if isinstance(spec, Component):
         return (spec,)
-    components = tuple(spec)
+    try:
+        components = tuple(spec)
+    except TypeError:
+        components = (spec,)
     for c in components:
         if not isinstance(c, Component):
             raise ValueError(f"disturbance components must be PaperLoad, BiasLoad, WaveLoad or OceanCurrent, got {c!r}")
@@ -332,10 +347,11 @@ def as_components(spec) -> tuple[Component, ...]:
 
 
 class DisturbanceProcess:
-    """The state of a disturbance for a batch ``(n_envs, n_vessels)``.
+    """The loads stage for a batch ``(n_envs, n_vessels)``.
 
-    ``field`` is the flat :class:`LoadField` (rows ``env * n_vessels + vessel``)
-    handed to the dynamics kernels.
+    ``field`` is the flat :class:`LoadField` (rows ``env * n_vessels + vessel``) handed to the
+    dynamics kernels; ``gm`` the :class:`GaussMarkov` channels. Only base arrays are stored
+    (no views), so a deep copy or a pickle round trip keeps them connected.
     """
 
     def __init__(self, spec, model: VesselModel, n_envs: int, n_vessels: int):
@@ -343,81 +359,44 @@ class DisturbanceProcess:
         self.model = model
         self.n_envs, self.n_vessels = n_envs, n_vessels
         self.n_sinusoids = sum(c.n_sinusoids for c in self.components)
-        self.noise_dim = sum(c.noise_dim for c in self.components)
+        kinds = [k for c in self.components for k in c.gm_kinds]
+        self.noise_dim = len(kinds)
         self.stochastic = any(c.stochastic for c in self.components)
-        self._stochastic_fields = tuple({f for c in self.components if c.stochastic for f in c.fields})
         self._states = [c.allocate(n_envs, n_vessels) for c in self.components]
         offsets = np.cumsum([0] + [c.n_sinusoids for c in self.components])
-        self._writers = list(zip(self.components, self._states, offsets[:-1].tolist()))
-        E, V, K = n_envs, n_vessels, self.n_sinusoids
-        self._grid = {
-            "body_const": np.zeros((E, V, 3)), "amp": np.zeros((E, V, K, 3)), "omega": np.zeros((E, V, K)),
-            "phase": np.zeros((E, V, K, 3)), "ned_bias": np.zeros((E, V, 3)), "current": np.zeros((E, V, 2)),
-        }
-        g = self._grid
-        self.field = LoadField(*(g[k].reshape((E * V,) + g[k].shape[2:]) for k in LoadField._fields))
+        channels = np.cumsum([0] + [len(c.gm_kinds) for c in self.components])
+        self._layout = list(zip(self.components, self._states, offsets[:-1].tolist(), channels[:-1].tolist(),
+                                channels[1:].tolist()))
+        N, K, G = n_envs * n_vessels, self.n_sinusoids, self.noise_dim
+        self.field = LoadField(np.zeros((N, 3)), np.zeros((N, K, 3)), np.zeros((N, K)), np.zeros((N, K, 3)),
+                               np.zeros((N, 3)), np.zeros((N, 2)))
+        self.gm = GaussMarkov(np.zeros((N, G)), np.zeros((N, G)), np.zeros((N, G)), np.full((N, G), math.inf),
+                              np.array(kinds, dtype=np.int64))
+
+    def _grid(self, name: str) -> np.ndarray:
+        a = getattr(self.field, name)
+        return a.reshape((self.n_envs, self.n_vessels) + a.shape[1:])
 
     def sample(self, env: int | Sequence[int], rng: np.random.Generator | Sequence[np.random.Generator]) -> None:
         """Draw new parameters for env ``env`` (or each of several envs, one generator each)."""
-        envs, rngs = ([env], [rng]) if np.ndim(env) == 0 else (env, rng)
+        envs, rngs = ([env], [rng]) if np.ndim(env) == 0 else (list(env), list(rng))
+        V = self.n_vessels
+        gm_rows = [GaussMarkov(*(a.reshape(self.n_envs, V, -1) for a in self.gm[:4]), self.gm.kinds)]
         for e, g in zip(envs, rngs):
-            for c, s in zip(self.components, self._states):
-                c.sample(s, int(e), g, self.model)
-        self._rebuild()  # once for all the envs: a batch reset costs one pass, not one per env
+            e = int(e)
+            for c, s, _, j0, j1 in self._layout:
+                c.sample(s, e, g, self.model, GaussMarkov(*(a[e, :, j0:j1] for a in gm_rows[0][:4]), None))
+        grids = {name: self._grid(name) for name in ("body_const", "amp", "omega", "phase")}
+        for g in grids.values():
+            g[...] = 0.0
+        for c, s, k0, _, _ in self._layout:
+            c.contribute(s, grids, k0)
+        _write_all(np.asarray(envs, dtype=np.int64), V, self.gm, self.field)
 
-    def advance(self, dt: float, noise: np.ndarray | None) -> None:
-        """Evolve the stochastic parts by ``dt`` [s]; ``noise (E, V, noise_dim)`` standard normals."""
-        if not self.stochastic:
+    def advance(self, dt: float, normals: np.ndarray | None) -> None:
+        """Evolve every env's Gauss-Markov channels by ``dt`` [s]; ``normals (E, V, noise_dim)``."""
+        if self.noise_dim == 0:
             return
-        j = 0
-        for c, s in zip(self.components, self._states):
-            if c.stochastic:
-                c.advance(s, dt, noise[..., j:j + c.noise_dim])
-            j += c.noise_dim
-        self._rebuild(self._stochastic_fields)
-
-    def _rebuild(self, names=None) -> None:
-        """Rewrite the field entries ``names`` (default all) from every component that writes them."""
-        names = tuple(self._grid) if names is None else names
-        for name in names:
-            self._grid[name][...] = 0.0
-        for c, s, k0 in self._writers:
-            if any(f in names for f in c.fields):
-                c.contribute(s, self._grid, k0)
-
-
-class NoiseBlocks:
-    """Per-env standard normals drawn in blocks, so a batch costs no Python loop per step.
-
-    Row ``i`` comes only from ``rngs[i]`` and is drawn at the same step counts
-    whatever the batch size, so an env alone and the same env in a batch see
-    the same numbers.
-    """
-
-    def __init__(self, n_envs: int, shape: tuple[int, ...], block: int = 64):
-        self.shape, self.block = tuple(shape), block
-        self._buf = np.zeros((n_envs, block) + self.shape)
-        self._pos = np.full(n_envs, block)
-        self._rows = np.arange(n_envs)
-
-    def reset(self, env: int) -> None:
-        self._pos[env] = self.block
-
-    def take(self, rngs: Sequence[np.random.Generator], envs: np.ndarray | None = None) -> np.ndarray:
-        """The next normals of each env in ``envs`` (default all); other rows are zero and keep their place."""
-        pos = self._pos
-        if envs is None and pos.max() < self.block:
-            out = self._buf[self._rows, pos]
-            pos += 1
-            return out
-        rows = self._rows if envs is None else np.asarray(envs, dtype=np.int64)
-        for i in rows[pos[rows] >= self.block]:
-            self._buf[i] = rngs[i].standard_normal((self.block,) + self.shape)
-            pos[i] = 0
-        if envs is None:
-            out = self._buf[rows, pos]
-        else:
-            out = np.zeros((len(pos),) + self.shape)
-            out[rows] = self._buf[rows, pos[rows]]
-        pos[rows] += 1
-        return out
+        if normals is None:
+            normals = np.zeros((self.n_envs, self.n_vessels, self.noise_dim))
+        _advance_all(self.n_envs, self.n_vessels, float(dt), normals, self.gm, self.field)

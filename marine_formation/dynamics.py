@@ -27,12 +27,19 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ._jit import FAST_JIT as _JIT
+from .frames import body_to_ned, ned_to_body, rotate, rotation_matrix, unrotate, wrap_angle
 from .params import VesselModel
 
-# Reassociation, contraction and approximate functions: +33 % RK4 throughput (bench). NaN and inf
-# keep their IEEE meaning ("nnan"/"ninf" are left out) so the simulator's divergence guard sees them.
-FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
-_JIT = dict(cache=True, nogil=True, error_model="numpy", fastmath=FASTMATH)
+__all__ = [
+    "LoadField", "plant_params", "rk4_row", "rk4_kernel", "body_acceleration", "nu_dot", "rk4_step", "coriolis_matrix",
+    "damping_matrix", "evaluate_load", "body_to_ned", "ned_to_body", "rotation_matrix", "wrap_angle",
+]
+
+
+def plant_params(model: VesselModel) -> tuple:
+    """The plant stage's record ``(M, M_inv, D_stack)`` of a vessel model, as the kernels take it."""
+    return (model.M, model.M_inv, model.damping_stack)
 
 
 class LoadField(NamedTuple):
@@ -95,16 +102,15 @@ def environmental_load(i, t, c, s, field_body, field_amp, field_omega, field_pha
     """``tau_d`` of vessel row ``i`` at time ``t``, heading ``psi`` given as ``c = cos psi, s = sin psi``:
     the time-only part plus the earth-fixed bias rotated into the body frame."""
     tx, ty, tn = time_load(i, t, field_body, field_amp, field_omega, field_phase)
-    bn, be = field_bias[i, 0], field_bias[i, 1]
-    return tx + c * bn + s * be, ty - s * bn + c * be, tn + field_bias[i, 2]
+    bx, by = unrotate(c, s, field_bias[i, 0], field_bias[i, 1])
+    return tx + bx, ty + by, tn + field_bias[i, 2]
 
 
 @njit(inline="always", **_JIT)
 def body_acceleration(c, s, u, v, r, X, Y, N, vcn, vce, M, M_inv, Dk):
     """``nu_dot`` at heading ``(c, s) = (cos psi, sin psi)`` for total body load ``(X, Y, N)``
     and NED current ``(vcn, vce)``."""
-    uc = c * vcn + s * vce
-    vc = -s * vcn + c * vce
+    uc, vc = unrotate(c, s, vcn, vce)
     ur = u - uc
     vr = v - vc
     c13, c23 = coriolis_coefficients(ur, vr, r, M)
@@ -124,52 +130,61 @@ def body_acceleration(c, s, u, v, r, X, Y, N, vcn, vce, M, M_inv, Dk):
 def _derivative(i, psi, u, v, r, lx, ly, ln, tau, M, M_inv, Dk, fbias, fcur):
     """State derivative, given the time-only load ``(lx, ly, ln)`` at this stage's time."""
     c, s = math.cos(psi), math.sin(psi)
-    bn, be = fbias[i, 0], fbias[i, 1]
+    bx, by = unrotate(c, s, fbias[i, 0], fbias[i, 1])
     du, dv, dr = body_acceleration(
-        c, s, u, v, r, tau[i, 0] + lx + c * bn + s * be, tau[i, 1] + ly - s * bn + c * be,
+        c, s, u, v, r, tau[i, 0] + lx + bx, tau[i, 1] + ly + by,
         tau[i, 2] + ln + fbias[i, 2], fcur[i, 0], fcur[i, 1], M, M_inv, Dk,
     )
-    return c * u - s * v, s * u + c * v, r, du, dv, dr
+    dn, de = rotate(c, s, u, v)
+    return dn, de, r, du, dv, dr
 
 
 # ----------------------------------------------------------------------------- kernels
 
 
 @njit(**_JIT)
-def rk4_kernel(eta, nu, tau, t0, dt, n_steps, M, M_inv, Dk, fb, fa, fw, fp, fbias, fcur):
-    """Advance rows ``eta, nu`` (N, 3) in place by ``n_steps`` RK4 steps of ``dt``.
+def rk4_row(i, eta, nu, tau, t0, dt, n_steps, plant, field):
+    """Advance row ``i`` of ``eta, nu`` (N, 3) in place by ``n_steps`` RK4 steps of ``dt`` from time ``t0``,
+    with ``tau[i]`` held; ``plant = (M, M_inv, D_stack)``, ``field`` a :class:`LoadField`.
 
-    ``tau`` (N, 3) is held over the steps; ``t0`` (N,) is each row's start time.
-    The time-only load is evaluated at ``t``, ``t + dt/2`` and ``t + dt``; the two
-    middle stages share one value and each step reuses the last one of the step before.
+    The time-only load is evaluated at ``t``, ``t + dt/2`` and ``t + dt``; the two middle
+    stages share one value and each step reuses the last one of the step before.
     """
+    M, M_inv, Dk = plant
+    fb, fa, fw, fp, fbias, fcur = field
     h2 = 0.5 * dt
     h6 = dt / 6.0
+    n, e, p = eta[i, 0], eta[i, 1], eta[i, 2]
+    u, v, r = nu[i, 0], nu[i, 1], nu[i, 2]
+    t = t0
+    l0x, l0y, l0n = time_load(i, t, fb, fa, fw, fp)
+    for _ in range(n_steps):
+        lhx, lhy, lhn = time_load(i, t + h2, fb, fa, fw, fp)
+        l1x, l1y, l1n = time_load(i, t + dt, fb, fa, fw, fp)
+        a0, a1, a2, a3, a4, a5 = _derivative(i, p, u, v, r, l0x, l0y, l0n, tau, M, M_inv, Dk, fbias, fcur)
+        b0, b1, b2, b3, b4, b5 = _derivative(i, p + h2 * a2, u + h2 * a3, v + h2 * a4, r + h2 * a5,
+                                             lhx, lhy, lhn, tau, M, M_inv, Dk, fbias, fcur)
+        c0, c1, c2, c3, c4, c5 = _derivative(i, p + h2 * b2, u + h2 * b3, v + h2 * b4, r + h2 * b5,
+                                             lhx, lhy, lhn, tau, M, M_inv, Dk, fbias, fcur)
+        d0, d1, d2, d3, d4, d5 = _derivative(i, p + dt * c2, u + dt * c3, v + dt * c4, r + dt * c5,
+                                             l1x, l1y, l1n, tau, M, M_inv, Dk, fbias, fcur)
+        n += h6 * (a0 + 2.0 * (b0 + c0) + d0)
+        e += h6 * (a1 + 2.0 * (b1 + c1) + d1)
+        p += h6 * (a2 + 2.0 * (b2 + c2) + d2)
+        u += h6 * (a3 + 2.0 * (b3 + c3) + d3)
+        v += h6 * (a4 + 2.0 * (b4 + c4) + d4)
+        r += h6 * (a5 + 2.0 * (b5 + c5) + d5)
+        t += dt
+        l0x, l0y, l0n = l1x, l1y, l1n
+    eta[i, 0], eta[i, 1], eta[i, 2] = n, e, p
+    nu[i, 0], nu[i, 1], nu[i, 2] = u, v, r
+
+
+@njit(**_JIT)
+def rk4_kernel(eta, nu, tau, t0, dt, n_steps, plant, field):
+    """:func:`rk4_row` for every row; ``t0 (N,)`` is each row's start time."""
     for i in range(eta.shape[0]):
-        n, e, p = eta[i, 0], eta[i, 1], eta[i, 2]
-        u, v, r = nu[i, 0], nu[i, 1], nu[i, 2]
-        t = t0[i]
-        l0x, l0y, l0n = time_load(i, t, fb, fa, fw, fp)
-        for _ in range(n_steps):
-            lhx, lhy, lhn = time_load(i, t + h2, fb, fa, fw, fp)
-            l1x, l1y, l1n = time_load(i, t + dt, fb, fa, fw, fp)
-            a0, a1, a2, a3, a4, a5 = _derivative(i, p, u, v, r, l0x, l0y, l0n, tau, M, M_inv, Dk, fbias, fcur)
-            b0, b1, b2, b3, b4, b5 = _derivative(i, p + h2 * a2, u + h2 * a3, v + h2 * a4, r + h2 * a5,
-                                                 lhx, lhy, lhn, tau, M, M_inv, Dk, fbias, fcur)
-            c0, c1, c2, c3, c4, c5 = _derivative(i, p + h2 * b2, u + h2 * b3, v + h2 * b4, r + h2 * b5,
-                                                 lhx, lhy, lhn, tau, M, M_inv, Dk, fbias, fcur)
-            d0, d1, d2, d3, d4, d5 = _derivative(i, p + dt * c2, u + dt * c3, v + dt * c4, r + dt * c5,
-                                                 l1x, l1y, l1n, tau, M, M_inv, Dk, fbias, fcur)
-            n += h6 * (a0 + 2.0 * (b0 + c0) + d0)
-            e += h6 * (a1 + 2.0 * (b1 + c1) + d1)
-            p += h6 * (a2 + 2.0 * (b2 + c2) + d2)
-            u += h6 * (a3 + 2.0 * (b3 + c3) + d3)
-            v += h6 * (a4 + 2.0 * (b4 + c4) + d4)
-            r += h6 * (a5 + 2.0 * (b5 + c5) + d5)
-            t += dt
-            l0x, l0y, l0n = l1x, l1y, l1n
-        eta[i, 0], eta[i, 1], eta[i, 2] = n, e, p
-        nu[i, 0], nu[i, 1], nu[i, 2] = u, v, r
+        rk4_row(i, eta, nu, tau, t0[i], dt, n_steps, plant, field)
 
 
 @njit(**_JIT)
@@ -200,33 +215,6 @@ def _load_kernel(t, psi, fb, fa, fw, fp, fbias, out):
 
 
 # ----------------------------------------------------------------------------- numpy API
-
-
-def wrap_angle(angle):
-    """Wrap angles [rad] to (-pi, pi]."""
-    a = np.asarray(angle, dtype=np.float64)
-    wrapped = np.mod(a + np.pi, 2.0 * np.pi) - np.pi
-    return np.where(wrapped == -np.pi, np.pi, wrapped)
-
-
-def rotation_matrix(psi) -> np.ndarray:
-    """``R(psi)`` of eq. 3, body to NED, shape ``(..., 3, 3)``."""
-    psi = np.asarray(psi, dtype=np.float64)
-    c, s = np.cos(psi), np.sin(psi)
-    R = np.zeros(psi.shape + (3, 3))
-    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1], R[..., 2, 2] = c, -s, s, c, 1.0
-    return R
-
-
-def body_to_ned(psi, v) -> np.ndarray:
-    """``R(psi) v`` for body-frame vectors ``v (..., 3)`` at headings ``psi (...)``: e.g. ``eta_dot``
-    from ``nu``."""
-    return np.einsum("...ij,...j->...i", rotation_matrix(psi), v)
-
-
-def ned_to_body(psi, v) -> np.ndarray:
-    """``R(psi)^T v`` for NED vectors ``v (..., 3)`` at headings ``psi (...)``."""
-    return np.einsum("...ji,...j->...i", rotation_matrix(psi), v)
 
 
 def _rows(x, name: str) -> np.ndarray:
@@ -291,8 +279,7 @@ def rk4_step(eta, nu, tau, model: VesselModel, dt: float, substeps: int = 1, cur
     n = _rows(np.broadcast_to(nu, shape), "nu").copy()
     t = _rows(np.broadcast_to(tau, shape), "tau")
     field = LoadField.zeros(e.shape[0])._replace(current=_current_rows(current, shape))
-    rk4_kernel(e, n, t, np.zeros(e.shape[0]), float(dt), int(substeps), model.M, model.M_inv,
-               model.damping_stack, *field)
+    rk4_kernel(e, n, t, np.zeros(e.shape[0]), float(dt), int(substeps), plant_params(model), field)
     return e.reshape(shape), n.reshape(shape)
 
 

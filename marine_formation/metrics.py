@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dynamics import wrap_angle
+from .frames import wrap_angle
 
 
 def tracking_errors(eta, eta_ref):

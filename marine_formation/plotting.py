@@ -4,24 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-
-from .dynamics import ned_to_body
+from ._optional import require_matplotlib
+from .frames import ned_to_body
 from .runner import Rollout
 
-
-def require_matplotlib():
-    """``matplotlib.pyplot`` on the Agg backend, or an ImportError naming the extra."""
-    try:
-        import matplotlib
-
-        if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-            matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError as exc:  # pragma: no cover - depends on the install
-        raise ImportError(
-            "plotting needs matplotlib: pip install 'marine-formation[plot]'"
-        ) from exc
-    return plt
+__all__ = ["eso_figures", "formation_figures", "require_matplotlib"]
 
 
 def _save(fig, path: Path) -> Path:

@@ -10,7 +10,7 @@ import numpy as np
 
 from .control import make_controller
 from .control.gains import get_gains
-from .dynamics import body_to_ned
+from .frames import body_to_ned
 from .metrics import fleet_summary, formation_metrics, observer_metrics
 from .runner import Rollout, rollout
 from .scenarios import Scenario, paper_eso_test, paper_formation_test

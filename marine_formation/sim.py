@@ -1,47 +1,71 @@
-"""The batched simulator: state, time, loads and randomness of ``(n_envs, n_vessels)`` vessels.
+"""The batched simulator: the plant and loads stages of ``(n_envs, n_vessels)`` vessels.
 
-It knows nothing of rewards, observations or controllers: ``step(tau)``
-applies a body-frame thrust ``tau`` [N, N, N m] held for ``n_steps`` RK4 steps
-of ``dt`` seconds. Headings are integrated continuously (not wrapped); wrap
-them where they are compared.
+It knows nothing of rewards, observations or controllers. It owns the plant state
+(:attr:`Simulator.state`, the record the closed loop integrates), the loads
+(:class:`~marine_formation.disturbances.DisturbanceProcess`), one random generator
+per env and the divergence guard. ``step(tau)`` applies a body-frame thrust ``tau``
+[N, N, N m] held for ``n_steps`` RK4 steps of ``dt`` seconds; the closed loop
+(:mod:`marine_formation.closed_loop`) runs the same plant and loads stages with
+sensors, a controller and actuators around them. Headings are integrated
+continuously (not wrapped); wrap them where they are compared.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 from numba import njit
 
-from .disturbances import DisturbanceProcess, NoiseBlocks
-from .dynamics import evaluate_load, rk4_kernel
+from . import _checks
+from ._jit import JIT
+from .disturbances import DisturbanceProcess
+from .dynamics import evaluate_load, plant_params, rk4_row
+from .noise import NoiseBlocks
 from .params import VesselModel, get_vessel_model
 
 
-def check_array(value, shape: tuple[int, ...], name: str = "tau") -> np.ndarray:
-    """``value`` as a finite float64 array of ``shape``, or a ValueError naming what is wrong."""
-    arr = np.asarray(value, dtype=np.float64)
-    if arr.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    if not np.isfinite(arr).all():
-        bad = np.argwhere(~np.isfinite(arr))[0].tolist()
-        raise ValueError(f"{name} must be finite, got {arr[tuple(bad)]!r} at index {bad}")
-    return arr
+class PlantState(NamedTuple):
+    """Rows ``env * n_vessels + vessel``: ``eta (N, 3)`` [m, m, rad], ``nu (N, 3)`` [m/s, m/s, rad/s];
+    ``t (n_envs,)`` [s], the one clock of each env."""
+
+    eta: np.ndarray
+    nu: np.ndarray
+    t: np.ndarray
 
 
-@njit(cache=True, nogil=True)
-def _guard_kernel(eta, nu, eta_before, nu_before, max_speed2, n_vessels, diverged):
-    """Restore rows whose state is not finite or faster than allowed; flag their envs."""
-    for i in range(eta.shape[0]):
-        ok = nu[i, 0] * nu[i, 0] + nu[i, 1] * nu[i, 1] <= max_speed2  # False for NaN
+@njit(inline="always", **JIT)
+def state_ok(r0, n, eta, nu, max_speed2):
+    """Whether rows ``r0 .. r0 + n - 1`` are finite and no faster than ``sqrt(max_speed2)``."""
+    for i in range(r0, r0 + n):
+        if not nu[i, 0] * nu[i, 0] + nu[i, 1] * nu[i, 1] <= max_speed2:  # also False for NaN
+            return False
         for j in range(3):
-            ok = ok and math.isfinite(eta[i, j]) and math.isfinite(nu[i, j])
-        if not ok:
+            if not (math.isfinite(eta[i, j]) and math.isfinite(nu[i, j])):
+                return False
+    return True
+
+
+@njit(**JIT)
+def _integrate(plant, state, field, tau, dt, n_steps, n_vessels, max_speed2, diverged, snapshot):
+    """``step``: each env's rows integrated with ``tau`` held; a diverging env keeps its last finite state."""
+    eta, nu, t = state
+    for e in range(t.shape[0]):
+        r0 = e * n_vessels
+        for i in range(r0, r0 + n_vessels):
             for j in range(3):
-                eta[i, j] = eta_before[i, j]
-                nu[i, j] = nu_before[i, j]
-            diverged[i // n_vessels] = True
+                snapshot[i, 0, j] = eta[i, j]
+                snapshot[i, 1, j] = nu[i, j]
+            rk4_row(i, eta, nu, tau, t[e], dt, n_steps, plant, field)
+        if state_ok(r0, n_vessels, eta, nu, max_speed2):
+            t[e] += dt * n_steps
+        else:
+            for i in range(r0, r0 + n_vessels):
+                for j in range(3):
+                    eta[i, j] = snapshot[i, 0, j]
+                    nu[i, j] = snapshot[i, 1, j]
+            diverged[e] = True
 
 
 class Simulator:
@@ -53,8 +77,8 @@ class Simulator:
         dt: RK4 step [s].
         disturbance: a preset name, component(s) (see ``disturbances``) or None.
         max_speed: a row whose speed exceeds this [m/s, full scale, Froude-scaled]
-            or whose state is not finite is flagged ``diverged`` and its state is
-            kept at its last finite value.
+            or whose state is not finite is flagged ``diverged`` and its env is
+            kept at its last finite state.
 
     State (read-only views): ``eta (n_envs, n_vessels, 3)`` [m, m, rad],
     ``nu (n_envs, n_vessels, 3)`` [m/s, m/s, rad/s], ``t (n_envs,)`` [s].
@@ -63,48 +87,37 @@ class Simulator:
     def __init__(self, model: str | VesselModel = "northern_clipper", n_envs: int = 1, n_vessels: int = 1,
                  dt: float = 0.1, disturbance=None, max_speed: float = 50.0):
         self.model = get_vessel_model(model)
-        for name, value in (("n_envs", n_envs), ("n_vessels", n_vessels)):
-            if int(value) != value or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
-        if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a finite positive number of seconds, got {dt!r}")
-        if not (np.isfinite(max_speed) and max_speed > 0):
-            raise ValueError(f"max_speed must be a finite positive number [m/s], got {max_speed!r}")
-        self.n_envs, self.n_vessels, self.dt = int(n_envs), int(n_vessels), float(dt)
+        self.n_envs = _checks.integer("n_envs", n_envs, 1)
+        self.n_vessels = _checks.integer("n_vessels", n_vessels, 1)
+        self.dt = _checks.positive("dt [s]", dt)
         self.shape = (self.n_envs, self.n_vessels, 3)
-        self.max_speed = float(max_speed) * self.model.speed_scale
+        self.max_speed = _checks.positive("max_speed [m/s]", max_speed) * self.model.speed_scale
+        self.plant = plant_params(self.model)
         self.disturbance = DisturbanceProcess(disturbance, self.model, self.n_envs, self.n_vessels)
-        self._noise = NoiseBlocks(self.n_envs, (self.n_vessels, self.disturbance.noise_dim))
-        self._eta = np.zeros(self.shape)
-        self._nu = np.zeros(self.shape)
-        self._t = np.zeros(self.n_envs)
-        self._t_rows = np.zeros(self.n_envs * self.n_vessels)
-        self._flat_eta = self._eta.reshape(-1, 3)
-        self._flat_nu = self._nu.reshape(-1, 3)
-        self._eta_before = np.zeros_like(self._flat_eta)
-        self._nu_before = np.zeros_like(self._flat_nu)
+        self.load_noise = NoiseBlocks(self.n_envs, (self.n_vessels, self.disturbance.noise_dim))
+        N = self.n_envs * self.n_vessels
+        self.state = PlantState(np.zeros((N, 3)), np.zeros((N, 3)), np.zeros(self.n_envs))
         self.diverged = np.zeros(self.n_envs, dtype=bool)
         self.rngs: list[np.random.Generator] = [np.random.default_rng(i) for i in range(self.n_envs)]
-        self._model_args = (self.model.M, self.model.M_inv, self.model.damping_stack)
+        self._snapshot = np.zeros((N, 2, 3))
 
     # state views -------------------------------------------------------------
-    @property
-    def eta(self) -> np.ndarray:
-        v = self._eta.view()
+    def _view(self, a: np.ndarray, shape) -> np.ndarray:
+        v = a.reshape(shape)
         v.flags.writeable = False
         return v
+
+    @property
+    def eta(self) -> np.ndarray:
+        return self._view(self.state.eta, self.shape)
 
     @property
     def nu(self) -> np.ndarray:
-        v = self._nu.view()
-        v.flags.writeable = False
-        return v
+        return self._view(self.state.nu, self.shape)
 
     @property
     def t(self) -> np.ndarray:
-        v = self._t.view()
-        v.flags.writeable = False
-        return v
+        return self._view(self.state.t, (self.n_envs,))
 
     # reset / step ------------------------------------------------------------
     def reset(self, envs: Sequence[int] | None = None, *, rngs: Sequence[np.random.Generator] | None = None,
@@ -114,7 +127,7 @@ class Simulator:
         ``rngs``: one generator per listed env; it becomes that env's source of
         randomness. Disturbance parameters are drawn from it now.
         """
-        envs = list(range(self.n_envs)) if envs is None else [int(i) for i in envs]
+        envs = np.arange(self.n_envs) if envs is None else np.asarray(envs, dtype=np.int64).reshape(-1)
         k = len(envs)
         if rngs is not None:
             if len(rngs) != k:
@@ -122,69 +135,43 @@ class Simulator:
             for i, rng in zip(envs, rngs):
                 self.rngs[i] = rng
         shape = (k, self.n_vessels, 3)
-        eta = np.zeros(shape) if eta is None else check_array(eta, shape, "eta")
-        nu = np.zeros(shape) if nu is None else check_array(nu, shape, "nu")
-        self._eta[envs] = eta
-        self._nu[envs] = nu
-        self._t[envs] = 0.0
+        eta = np.zeros(shape) if eta is None else _checks.finite_array(eta, shape, "eta")
+        nu = np.zeros(shape) if nu is None else _checks.finite_array(nu, shape, "nu")
+        rows = (envs[:, None] * self.n_vessels + np.arange(self.n_vessels)).reshape(-1)
+        self.state.eta[rows] = eta.reshape(-1, 3)
+        self.state.nu[rows] = nu.reshape(-1, 3)
+        self.state.t[envs] = 0.0
         self.diverged[envs] = False
         self.disturbance.sample(envs, [self.rngs[i] for i in envs])
-        for i in envs:
-            self._noise.reset(i)
+        self.load_noise.reset(envs)
 
     def step(self, tau, n_steps: int = 1) -> None:
-        """Apply ``tau (n_envs, n_vessels, 3)`` for ``n_steps`` RK4 steps of ``dt``.
+        """Apply ``tau (n_envs, n_vessels, 3)`` for ``n_steps`` RK4 steps of ``dt``, then let the loads evolve
+        over that time. Raises ValueError for a wrong shape or a non-finite entry."""
+        tau = _checks.finite_array(tau, self.shape, "tau")
+        self.step_unchecked(np.ascontiguousarray(tau).reshape(-1, 3), _checks.integer("n_steps", n_steps, 1))
 
-        Raises ValueError for a wrong shape or a non-finite entry.
-        """
-        tau = check_array(tau, self.shape)
-        self.step_unchecked(np.ascontiguousarray(tau).reshape(-1, 3), n_steps)
+    def step_unchecked(self, tau_rows: np.ndarray, n_steps: int) -> None:
+        """``step`` for callers that have validated ``tau`` (rows ``(n_envs*n_vessels, 3)``)."""
+        _integrate(self.plant, self.state, self.disturbance.field, tau_rows, self.dt, n_steps, self.n_vessels,
+                   self.max_speed ** 2, self.diverged, self._snapshot)
+        self.advance_disturbance(self.dt * n_steps)
 
-    def step_unchecked(self, tau_rows: np.ndarray, n_steps: int, active: np.ndarray | None = None) -> None:
-        """``step`` for callers that have validated ``tau`` (rows ``(n_envs*n_vessels, 3)``).
+    def load_normals(self, envs: np.ndarray | None = None) -> np.ndarray | None:
+        """The next normals of the loads' Gauss-Markov channels ``(n_envs, n_vessels, G)``, None if noise-free."""
+        if not self.disturbance.stochastic:
+            return None
+        return self.load_noise.take(self.rngs, envs)
 
-        ``active``: indices of the envs whose randomness advances (default all); the
-        others are integrated too but are about to be reset by the caller.
-        """
-        eta_before, nu_before = self._snapshot()
-        self._t_rows.reshape(self.n_envs, self.n_vessels)[:] = self._t[:, None]
-        rk4_kernel(self._flat_eta, self._flat_nu, tau_rows, self._t_rows, self.dt, n_steps,
-                   *self._model_args, *self.disturbance.field)
-        self._t += self.dt * n_steps
-        self.advance_disturbance(self.dt * n_steps, active)
-        self._guard(eta_before, nu_before)
-
-    def compiled_step(self, run, advance_dt: float, active: np.ndarray | None = None) -> None:
-        """Let a compiled closed loop built on ``rk4_kernel`` integrate in place.
-
-        ``run(eta_rows, nu_rows, t, model_args, field)`` must advance ``t`` by the
-        time it integrates; then the loads evolve over ``advance_dt`` and the
-        divergence guard runs, as after :meth:`step`.
-        """
-        eta_before, nu_before = self._snapshot()
-        run(self._flat_eta, self._flat_nu, self._t, self._model_args, self.disturbance.field)
-        self.advance_disturbance(advance_dt, active)
-        self._guard(eta_before, nu_before)
-
-    def advance_disturbance(self, dt: float, active: np.ndarray | None = None) -> None:
+    def advance_disturbance(self, dt: float) -> None:
         """Evolve the stochastic loads (bias, varying current) over ``dt`` seconds."""
-        if self.disturbance.stochastic:
-            self.disturbance.advance(dt, self._noise.take(self.rngs, active))
-
-    def _snapshot(self):
-        np.copyto(self._eta_before, self._flat_eta)
-        np.copyto(self._nu_before, self._flat_nu)
-        return self._eta_before, self._nu_before
-
-    def _guard(self, eta_before: np.ndarray, nu_before: np.ndarray) -> None:
-        _guard_kernel(self._flat_eta, self._flat_nu, eta_before, nu_before, self.max_speed ** 2, self.n_vessels,
-                      self.diverged)
+        self.disturbance.advance(dt, self.load_normals())
 
     # evaluation helpers -----------------------------------------------------
     def environmental_load(self) -> np.ndarray:
         """The current ``tau_d (n_envs, n_vessels, 3)`` [N, N, N m] at each vessel's heading."""
-        t = np.repeat(self._t, self.n_vessels)
-        return evaluate_load(self.disturbance.field, t, self._flat_eta[:, 2]).reshape(self.shape)
+        t = np.repeat(self.state.t, self.n_vessels)
+        return evaluate_load(self.disturbance.field, t, self.state.eta[:, 2]).reshape(self.shape)
 
     def current(self) -> np.ndarray:
         """NED current velocity ``(n_envs, n_vessels, 2)`` [m/s]."""

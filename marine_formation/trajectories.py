@@ -18,8 +18,10 @@ from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
-from .dynamics import wrap_angle
+from ._jit import JIT
+from .frames import wrap_angle
 
 
 class Reference(NamedTuple):
@@ -318,3 +320,71 @@ class Mission:
     def reference(self, t) -> Reference:
         """Desired ``eta_di`` and derivatives, ``(..., n_vessels, 3)`` for times ``t (...)``."""
         return slot_reference(self.path.leader(t), self.offsets)
+
+
+# --------------------------------------------------------------------------- tabulated slots
+
+
+@njit(inline="always", **JIT)
+def slot_at(table, e, k):
+    """Env ``e``'s slots ``(eta_d, eta_d_dot, eta_d_ddot)``, each ``(n_vessels, 3)``, at control instant ``k``."""
+    eta, dot, ddot, w_eta, w_dot, w_ddot, w_start = table
+    if k < eta.shape[0]:
+        return eta[k], dot[k], ddot[k]
+    j = k - w_start[e]
+    return w_eta[e, j], w_dot[e, j], w_ddot[e, j]
+
+
+class ReferenceTable:
+    """The mission's slots at control instants ``k dt``, for compiled lookup (:func:`slot_at`).
+
+    A table shared by every env covers ``k < length`` (an episode, bounded by
+    ``max_bytes``); an env stepped beyond it reads from a window of its own,
+    ``window`` instants long, recomputed as it advances. Memory is therefore bounded
+    however long an env runs.
+    """
+
+    def __init__(self, mission: Mission, dt: float, n_envs: int, length: int, window: int = 256,
+                 max_bytes: float = 16e6):
+        self.mission, self.dt, self.n_envs = mission, float(dt), int(n_envs)
+        V = mission.n_vessels
+        cap = max(int(max_bytes // (V * 9 * 8)), 2 * window)
+        self.length = int(min(max(length, 2), cap))
+        self.window = int(window)
+        ref = mission.reference(np.arange(self.length) * self.dt)
+        self._shared = tuple(np.ascontiguousarray(x) for x in ref)
+        self._windows = tuple(np.zeros((self.n_envs, 0, V, 3)) for _ in range(3))
+        self._start = np.zeros(self.n_envs, dtype=np.int64)
+        self.record = self._shared + self._windows + (self._start,)
+
+    def ensure(self, first: np.ndarray, count: int) -> bool:
+        """Make instants ``first[e] .. first[e] + count`` readable for every env; True if ``record`` changed."""
+        last = first + count
+        if last.size == 0 or last.max() < self.length:
+            return False
+        if count >= self.window:
+            raise ValueError(f"a call spans {count} control instants; the reference window holds {self.window}")
+        changed = False
+        if self._windows[0].shape[1] == 0:
+            V = self.mission.n_vessels
+            self._windows = tuple(np.zeros((self.n_envs, self.window, V, 3)) for _ in range(3))
+            changed = True
+        for e in np.flatnonzero(last >= self.length):
+            k0 = int(first[e])
+            if self._start[e] <= k0 and last[e] < self._start[e] + self.window and not changed:
+                continue
+            ref = self.mission.reference((k0 + np.arange(self.window)) * self.dt)
+            for buf, x in zip(self._windows, ref):
+                buf[e] = x
+            self._start[e] = k0
+        if changed:
+            self.record = self._shared + self._windows + (self._start,)
+        return changed
+
+    def at(self, k: np.ndarray) -> Reference:
+        """Slots ``(n_envs, n_vessels, 3)`` at each env's instant ``k (n_envs,)`` (Python-side readers)."""
+        k = np.asarray(k)
+        inside = k < self.length
+        if inside.all():
+            return Reference(*(x[k] for x in self._shared))
+        return self.mission.reference(k * self.dt)

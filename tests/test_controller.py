@@ -7,7 +7,7 @@ import pytest
 
 from marine_formation.control import ESODSC, ESOGains
 from marine_formation.control.gains import DSCGains, ESODSCGains
-from marine_formation.control.kernels import fal, solve_injection
+from marine_formation.control.fal import fal, solve_injection
 from marine_formation.disturbances import BiasLoad
 from marine_formation.metrics import formation_metrics, observer_metrics
 from marine_formation.params import northern_clipper

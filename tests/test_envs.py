@@ -120,14 +120,15 @@ def test_collision_terminates_and_truncation_is_separate():
     assert all(trunc.values()) and not any(term.values())
 
 
-def test_divergence_terminates():
+def test_leaving_the_formation_terminates_and_is_not_called_divergence():
     env = marine_formation.parallel_env(max_position_error=60.0, init_position_range=0.0)
     env.reset(seed=0)
     for _ in range(400):
         _, _, term, _, infos = env.step({a: np.array([-1.0, 1.0, 0.0]) for a in env.agents})
         if any(term.values()):
             break
-    assert all(term.values()) and infos["vessel_0"]["diverged"]
+    assert all(term.values()) and infos["vessel_0"]["formation_lost"] and not infos["vessel_0"]["diverged"]
+    assert max(infos[a]["position_error"] for a in infos) > 60.0
 
 
 def test_team_reward_is_shared():
@@ -190,24 +191,28 @@ def test_reset_clears_the_previous_episode_and_checks_its_options():
     env.reset(seed=0)
     while env.agents:
         _, _, term, _, infos = env.step({a: np.array([-1.0, 1.0, 0.0]) for a in env.agents})
-    assert infos["vessel_0"]["diverged"]
+    assert infos["vessel_0"]["formation_lost"]
     _, infos = env.reset(seed=1)
-    assert not infos["vessel_0"]["diverged"] and not infos["vessel_0"]["collision"]
+    assert not infos["vessel_0"]["formation_lost"] and not infos["vessel_0"]["collision"]
     with pytest.raises(ValueError, match=r"reset option 'eta' must have shape \(3, 3\)"):
         env.reset(options={"eta": np.zeros((2, 3))})
     with pytest.raises(ValueError, match="finite"):
         env.reset(options={"nu": np.full((3, 3), np.inf)})
 
 
-def test_long_episodes_tabulate_the_reference_on_demand():
-    env = marine_formation.parallel_env(max_episode_steps=10**9)  # no up-front table of 10^9 steps
+def test_long_episodes_read_the_reference_beyond_the_shared_table():
+    # the expert (residual, a = 0) keeps the fleet in formation for the whole run
+    env = marine_formation.parallel_env(max_episode_steps=10**9, action_mode="residual")  # no table of 10^9 steps
     env.reset(seed=0)
-    n0 = env.task._ref.eta.shape[0]
-    for _ in range(n0 // 5 + 3):
+    table = env.task.loop.reference
+    assert table.length * 3 * 9 * 8 <= 16e6  # bounded
+    for _ in range(table.length // 5 + 3):
         env.step({a: np.zeros(3) for a in env.agents})
-    assert env.task._ref.eta.shape[0] > n0
+    assert env.task.loop.clock[0] > table.length
     slot = env.task.slots().eta[0]
     assert np.allclose(slot, env.config.mission.reference(env.task.sim.t[0]).eta)
+    obs, _ = env.reset(seed=0)  # the observation reads the same slot the mission gives
+    assert np.isfinite(obs["vessel_0"]).all()
 
 
 def test_thrust_rate_limit_bounds_the_change_per_control_period():

@@ -1,8 +1,10 @@
-"""Reference controllers: the paper's ESO + DSC expert and its rivals."""
+"""Reference controllers: the paper's ESO + DSC expert and its rivals, each a closed-loop stage."""
 
 from .base import MEASUREMENT_DIM, MEASUREMENT_FIELDS, Controller
-from .expert import ESODSC, DSCWithoutESO, NonlinearPD
+from .eso_dsc import ESODSC, DSCWithoutESO
 from .gains import DEFAULT_GAINS, PAPER_GAINS, DSCGains, ESODSCGains, ESOGains, get_gains
+from .pd import NonlinearPD
+from .stage import NoControlParams
 
 CONTROLLERS = {"eso_dsc": ESODSC, "dsc_no_eso": DSCWithoutESO, "pd": NonlinearPD}
 
@@ -16,6 +18,6 @@ def make_controller(name: str, model, mission, n_envs: int = 1, **kwargs) -> Con
 
 __all__ = [
     "Controller", "ESODSC", "DSCWithoutESO", "NonlinearPD", "ESOGains", "DSCGains", "ESODSCGains",
-    "DEFAULT_GAINS", "PAPER_GAINS", "get_gains", "make_controller", "CONTROLLERS",
+    "DEFAULT_GAINS", "PAPER_GAINS", "get_gains", "make_controller", "CONTROLLERS", "NoControlParams",
     "MEASUREMENT_FIELDS", "MEASUREMENT_DIM",
 ]

@@ -24,20 +24,33 @@ controller exactly like a learned policy.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
+from .. import _checks
 from ..params import VesselModel, get_vessel_model
 from ..trajectories import Mission, Reference
+from .stage import act_envs
 
 MEASUREMENT_FIELDS = ("t", "n", "e", "psi", "u", "v", "r", "X", "Y", "N")
 MEASUREMENT_DIM = len(MEASUREMENT_FIELDS)
 
 
+def _rows(x, n: int) -> np.ndarray:
+    return np.ascontiguousarray(x, dtype=np.float64).reshape(n, 3)
+
+
 class Controller:
-    """Base class: batching, reset masks and the SB3 ``predict`` protocol.
+    """Base class: the stage record, batching, reset masks and the SB3 ``predict`` protocol.
+
+    A subclass sets ``self.params`` (a NamedTuple registered with
+    :func:`marine_formation.control.stage.register`) and ``self.state``
+    ``(n_envs * n_vessels, STATE_DIM)``, and says what a reset row holds (:meth:`reset`).
 
     Arguments:
-        model: vessel model (or preset name) the controller is designed for.
+        model: vessel model (or preset name) the controller is designed for; it may differ
+            from the plant's (model mismatch).
         mission: leader path and formation; used by ``predict`` to build the reference.
         n_envs: batch size.
         action_scale: if given (``[X, Y, N]`` limits, e.g. ``model.tau_max``),
@@ -45,24 +58,47 @@ class Controller:
             of an env in ``force`` mode; otherwise it returns ``tau`` [N, N, N m].
     """
 
+    #: Whether ``act`` reads the measured velocity ``nu``.
+    needs_velocity = True
+    params: NamedTuple
+    state: np.ndarray
+
     def __init__(self, model: str | VesselModel, mission: Mission, n_envs: int = 1, action_scale=None):
         self.model = get_vessel_model(model)
         if not isinstance(mission, Mission):
             raise ValueError(f"mission must be a marine_formation.Mission, got {type(mission).__name__}")
-        if int(n_envs) != n_envs or n_envs < 1:
-            raise ValueError(f"n_envs must be a positive integer, got {n_envs!r}")
         self.mission = mission
-        self.n_envs, self.n_vessels = int(n_envs), mission.n_vessels
+        self.n_envs, self.n_vessels = _checks.integer("n_envs", n_envs, 1), mission.n_vessels
         self.shape = (self.n_envs, self.n_vessels, 3)
-        self.action_scale = None if action_scale is None else np.asarray(action_scale, dtype=np.float64)
+        self.action_scale = None if action_scale is None else _checks.vector("action_scale", action_scale, 3, 0.0,
+                                                                             strict=True)
+        self._tau = np.zeros((self.n_envs * self.n_vessels, 3))
+
+    @property
+    def stage(self) -> tuple:
+        """``(params, state)``: what the closed loop's controller stage runs on (shared, not copied)."""
+        return self.params, self.state
 
     def reset(self, mask=None) -> None:
         """Forget the state of the envs where ``mask (n_envs,)`` is true (all if None)."""
-        raise NotImplementedError
+        rows = np.repeat(self._mask(mask), self.n_vessels)
+        self.state[rows] = self.initial_state()
+
+    def initial_state(self) -> np.ndarray:
+        """The state row of a reset vessel, ``(STATE_DIM,)``."""
+        return np.zeros(self.state.shape[1])
 
     def act(self, t, eta, tau_applied, reference: Reference, nu=None) -> np.ndarray:
         """``tau (n_envs, n_vessels, 3)`` from measurements and the reference at ``t (n_envs,)``."""
-        raise NotImplementedError
+        n = self.n_envs * self.n_vessels
+        if nu is None and self.needs_velocity:
+            raise ValueError(f"{type(self).__name__} needs the measured velocity nu")
+        nu_rows = np.zeros((n, 3)) if nu is None else _rows(nu, n)
+        t = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=np.float64).reshape(-1), (self.n_envs,)))
+        ref = [np.ascontiguousarray(np.broadcast_to(x, self.shape), dtype=np.float64) for x in reference]
+        act_envs(self.params, self.state, t, self.n_vessels, _rows(eta, n), nu_rows, _rows(tau_applied, n),
+                 *ref, self._tau)
+        return self._tau.reshape(self.shape).copy()
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         """SB3-style: ``(action, state)`` from a measurement array ``(..., n_vessels, 10)``.

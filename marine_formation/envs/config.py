@@ -7,13 +7,14 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from .. import _checks
 from ..control.gains import get_gains
 from ..disturbances import as_components
 from ..params import VesselModel, get_vessel_model
-from ..runner import check_rates
 from ..trajectories import Mission, check_offsets, formation_offsets, make_path
 
 ACTION_MODES = ("force", "residual")
+BASE_CONTROLLERS = ("eso_dsc", "dsc_no_eso", "pd")
 
 
 @dataclass(frozen=True)
@@ -28,31 +29,7 @@ class RewardWeights:
 
     def __post_init__(self):
         for f in fields(self):
-            v = getattr(self, f.name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ValueError(f"reward weight {f.name!r} must be a finite number >= 0, got {v!r}")
-
-
-def _positive(name, value, allow_none=False):
-    if value is None and allow_none:
-        return None
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite positive number, got {value!r}") from None
-    if not (np.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a finite positive number, got {value!r}")
-    return v
-
-
-def _nonneg_vector(name, value, n):
-    try:
-        arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
-    except (TypeError, ValueError):
-        arr = None
-    if arr is None or not np.isfinite(arr).all() or np.any(arr < 0):
-        raise ValueError(f"{name} must be {n} finite numbers >= 0, got {value!r}")
-    return arr
+            object.__setattr__(self, f.name, _checks.number(f"reward weight {f.name!r}", getattr(self, f.name), 0.0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,62 +64,61 @@ class FormationConfig:
     team_reward: bool = False
     n_neighbours: int = 2
     expert_gains: object = "default"
+    base_controller: str = "eso_dsc"  # residual mode: the controller the action corrects
+    expert_model: object = None  # the base controller's vessel model (None: the plant's)
+    thrust_time_constant: object = None  # s, first-order thruster lag per channel, or None
     render_mode: str | None = None
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)
-        if isinstance(self.n_vessels, bool) or int(self.n_vessels) != self.n_vessels or self.n_vessels < 1:
-            raise ValueError(f"n_vessels must be a positive integer, got {self.n_vessels!r}")
-        set_("n_vessels", int(self.n_vessels))
+        set_("n_vessels", _checks.integer("n_vessels", self.n_vessels, 1))
         set_("model", get_vessel_model(self.model))
         model: VesselModel = self.model
         length_scale = 1.0 / model.froude_scale
-        set_("spacing", _positive("spacing", 100.0 * length_scale if self.spacing is None else self.spacing))
+        set_("spacing", _checks.positive("spacing", 100.0 * length_scale if self.spacing is None else self.spacing))
         if isinstance(self.formation, str):
             offsets = formation_offsets(self.formation, self.n_vessels, self.spacing)
         else:
             offsets = check_offsets(self.formation, self.n_vessels)
         set_("mission", Mission(make_path(self.path, length_scale), offsets))
         set_("disturbance", as_components(self.disturbance))
-        set_("n_physics_per_control", check_rates(self.physics_dt, self.control_dt))
-        set_("n_control_per_decision", check_rates(self.control_dt, self.decision_dt))
-        if int(self.max_episode_steps) != self.max_episode_steps or self.max_episode_steps < 1:
-            raise ValueError(f"max_episode_steps must be a positive integer, got {self.max_episode_steps!r}")
-        if self.action_mode not in ACTION_MODES:
-            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
-        set_("residual_gain", _positive("residual_gain", self.residual_gain))
+        set_("n_physics_per_control", _checks.rate_ratio("control_dt", self.control_dt, "physics_dt", self.physics_dt))
+        set_("n_control_per_decision", _checks.rate_ratio("decision_dt", self.decision_dt, "control_dt", self.control_dt))
+        set_("max_episode_steps", _checks.integer("max_episode_steps", self.max_episode_steps, 1))
+        _checks.choice("action_mode", self.action_mode, ACTION_MODES)
+        _checks.choice("base_controller", self.base_controller, BASE_CONTROLLERS)
+        set_("residual_gain", _checks.positive("residual_gain", self.residual_gain))
         if isinstance(self.thrust_limit, str):
             if self.thrust_limit != "model":
                 raise ValueError(f"thrust_limit must be 'model', None or 3 positive numbers, got {self.thrust_limit!r}")
             set_("thrust_limit", model.tau_max.copy())
         elif self.thrust_limit is not None:
-            lim = _nonneg_vector("thrust_limit", self.thrust_limit, 3)
-            if np.any(lim <= 0):
-                raise ValueError(f"thrust_limit must be 3 positive numbers [N, N, N m], got {self.thrust_limit!r}")
-            set_("thrust_limit", lim)
+            set_("thrust_limit", _checks.vector("thrust_limit", self.thrust_limit, 3, 0.0, strict=True, unit="[N, N, N m]"))
         if self.thrust_rate_limit is not None:
-            rate = _nonneg_vector("thrust_rate_limit", self.thrust_rate_limit, 3)
-            if np.any(rate <= 0):
-                raise ValueError(f"thrust_rate_limit must be 3 positive numbers [N/s, N/s, N m/s], got {self.thrust_rate_limit!r}")
-            set_("thrust_rate_limit", rate)
-        set_("measurement_noise", _nonneg_vector("measurement_noise", self.measurement_noise, 4))
-        set_("init_position_range", float(_nonneg_vector(
-            "init_position_range", 0.2 * self.spacing if self.init_position_range is None else self.init_position_range, 1)[0]))
-        set_("init_heading_range", float(_nonneg_vector("init_heading_range", self.init_heading_range, 1)[0]))
-        set_("init_speed_range", float(_nonneg_vector(
-            "init_speed_range", 0.2 * model.speed_scale if self.init_speed_range is None else self.init_speed_range, 1)[0]))
-        set_("safety_distance", float(_nonneg_vector(
-            "safety_distance", 0.25 * model.length if self.safety_distance is None else self.safety_distance, 1)[0]))
-        set_("max_position_error", _positive(
+            set_("thrust_rate_limit", _checks.vector("thrust_rate_limit", self.thrust_rate_limit, 3, 0.0, strict=True,
+                                                     unit="[N/s, N/s, N m/s]"))
+        if self.thrust_time_constant is not None:
+            set_("thrust_time_constant", _checks.vector("thrust_time_constant", self.thrust_time_constant, 3, 0.0,
+                                                        unit="[s]"))
+        set_("measurement_noise", _checks.vector("measurement_noise", self.measurement_noise, 4, 0.0,
+                                                 unit="[m, rad, m/s, rad/s]"))
+        set_("init_position_range", _checks.number(
+            "init_position_range", 0.2 * self.spacing if self.init_position_range is None else self.init_position_range, 0.0))
+        set_("init_heading_range", _checks.number("init_heading_range", self.init_heading_range, 0.0))
+        set_("init_speed_range", _checks.number(
+            "init_speed_range", 0.2 * model.speed_scale if self.init_speed_range is None else self.init_speed_range, 0.0))
+        set_("safety_distance", _checks.number(
+            "safety_distance", 0.25 * model.length if self.safety_distance is None else self.safety_distance, 0.0))
+        set_("max_position_error", _checks.positive(
             "max_position_error", 1000.0 * length_scale if self.max_position_error is None else self.max_position_error))
         if not isinstance(self.reward_weights, RewardWeights):
             if not isinstance(self.reward_weights, dict):
                 raise ValueError(f"reward_weights must be a RewardWeights or a dict, got {self.reward_weights!r}")
             set_("reward_weights", RewardWeights(**self.reward_weights))
-        if int(self.n_neighbours) != self.n_neighbours or self.n_neighbours < 0:
-            raise ValueError(f"n_neighbours must be an integer >= 0, got {self.n_neighbours!r}")
-        set_("n_neighbours", min(int(self.n_neighbours), self.n_vessels - 1))
+        set_("team_reward", _checks.boolean("team_reward", self.team_reward))
+        set_("n_neighbours", min(_checks.integer("n_neighbours", self.n_neighbours, 0), self.n_vessels - 1))
         set_("expert_gains", get_gains(self.expert_gains))
+        set_("expert_model", model if self.expert_model is None else get_vessel_model(self.expert_model))
         if self.render_mode not in (None, "human", "rgb_array"):
             raise ValueError(f"render_mode must be None, 'human' or 'rgb_array', got {self.render_mode!r}")
         if self.action_mode == "force" and self.thrust_limit is None:

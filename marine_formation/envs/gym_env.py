@@ -6,6 +6,7 @@ import numpy as np
 import gymnasium as gym
 from gymnasium import spaces
 
+from .. import _checks
 from .config import FormationConfig
 from .rendering import RenderMixin
 from .task import OBS_CLIP, FormationTask
@@ -37,7 +38,7 @@ class MarineFormationEnv(RenderMixin, gym.Env):
         self.render_mode = self.config.render_mode
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+        super().reset(seed=_checks.seed(seed))
         self.task.reset(None, [self.np_random], options)
         self._reset_renderer()
         if self.render_mode == "human":

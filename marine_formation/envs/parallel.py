@@ -7,6 +7,7 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
+from .. import _checks
 from .config import FormationConfig
 from .rendering import RenderMixin
 from .task import OBS_CLIP, FormationTask
@@ -145,6 +146,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
             raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents}")
 
     def reset(self, seed: int | None = None, options: dict | None = None):
+        seed = _checks.seed(seed)
         if seed is not None or self._np_random is None:
             self._np_random, _ = seeding.np_random(seed)
         self.task.reset(None, [self._np_random], options)
@@ -156,7 +158,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
 
     def step(self, actions: dict):
         if not self.agents:
-            raise RuntimeError("step() called on a finished episode; call reset() first")
+            raise RuntimeError("step() called before reset() or on a finished episode; call reset() first")
         if len(actions) != len(self.agents) or any(ag not in actions for ag in self.agents):
             missing = [ag for ag in self.agents if ag not in actions]
             extra = [ag for ag in actions if ag not in self.agents]
@@ -187,15 +189,15 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
 
     def _infos(self) -> dict:
         task = self.task
-        tau, clipped = task.tau_applied[0].copy(), task.action_clipped[0]
-        meas, (pos, head) = task.measurements()[0], task.errors()
-        collision, diverged = bool(task.collided[0].any()), bool(task.diverged[0])
-        expert = task.tau_expert_used[0].copy() if task.residual else None
+        tau, meas = task.tau_applied[0].copy(), task.measurements()[0]
+        clipped, (pos, head) = task.action_clipped[0], task.errors()
+        shared = {"collision": bool(task.collided[0].any()), "diverged": bool(task.diverged[0]),
+                  "formation_lost": bool(task.lost[0])}
+        expert = task.tau_base_used[0].copy() if task.residual else None
         out = {}
         for ag, i in self._index.items():
             d = {"tau_applied": tau[i], "action_clipped": bool(clipped[i]), "measurement": meas[i],
-                 "position_error": float(pos[0, i]), "heading_error": float(head[0, i]),
-                 "collision": collision, "diverged": diverged}
+                 "position_error": float(pos[0, i]), "heading_error": float(head[0, i]), **shared}
             if expert is not None:
                 d["tau_expert"] = expert[i]
             out[ag] = d

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..plotting import require_matplotlib
+from .._optional import require_matplotlib
+from ..frames import rotate
 
 TRAIL = 400  # decision steps of trail kept
 
@@ -14,10 +15,8 @@ def hull_outline(eta: np.ndarray, length: float, beam: float) -> np.ndarray:
     x = np.array([0.5, 0.25, -0.5, -0.5, 0.25]) * length  # forward
     y = np.array([0.0, 0.5, 0.5, -0.5, -0.5]) * beam  # starboard
     psi = eta[..., 2:3]
-    c, s = np.cos(psi), np.sin(psi)
-    north = eta[..., 0:1] + c * x - s * y
-    east = eta[..., 1:2] + s * x + c * y
-    return np.stack([east, north], axis=-1)
+    dn, de = rotate(np.cos(psi), np.sin(psi), x, y)
+    return np.stack([eta[..., 1:2] + de, eta[..., 0:1] + dn], axis=-1)
 
 
 class RenderMixin:
@@ -40,6 +39,12 @@ class RenderMixin:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+    def __getstate__(self):
+        # a figure is not part of the env's state: a copy or an unpickled env draws a new one
+        state = dict(self.__dict__)
+        state["_renderer"] = None
+        return state
 
 
 class Renderer:

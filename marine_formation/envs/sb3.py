@@ -26,6 +26,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
 
+from .. import _checks
 from .config import FormationConfig
 from .task import OBS_CLIP, FormationTask
 
@@ -57,7 +58,7 @@ class SharedPolicyVecEnv(VecEnv):
         seeds = self._seeds[:: self.n_vessels]
         for f, s in enumerate(seeds):
             if s is not None:
-                self._rngs[f] = seeding.np_random(s)[0]
+                self._rngs[f] = seeding.np_random(_checks.seed(s))[0]
         self._reset_seeds()
 
     def reset(self):

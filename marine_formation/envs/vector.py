@@ -8,6 +8,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .. import _checks
 from .config import FormationConfig
 from .rendering import RenderMixin
 from .task import OBS_CLIP, FormationTask
@@ -44,7 +45,10 @@ class MarineFormationVectorEnv(RenderMixin, VectorEnv):
 
     def reset(self, *, seed: int | list | None = None, options: dict | None = None):
         if seed is not None:
-            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+            if np.ndim(seed) == 0:
+                seeds = [_checks.seed(seed) + i for i in range(self.num_envs)]
+            else:
+                seeds = [_checks.seed(s) for s in seed]
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed must be an int or {self.num_envs} seeds, got {len(seeds)}")
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
@@ -57,7 +61,7 @@ class MarineFormationVectorEnv(RenderMixin, VectorEnv):
         if a.shape != self.action_space.shape:
             raise ValueError(f"actions must have shape {self.action_space.shape}, got {a.shape}")
         resetting = np.flatnonzero(self._autoreset)
-        active = np.flatnonzero(~self._autoreset)
+        active = np.flatnonzero(~self._autoreset).astype(np.int64)
         self.task.step(a.reshape(self.num_envs, self.config.n_vessels, 3),
                        active=None if resetting.size == 0 else active)
         rewards = self.task.rewards().mean(axis=1)

@@ -1,0 +1,112 @@
+"""Validation of user input, in one place: each check names the bad value and what is allowed."""
+
+from __future__ import annotations
+
+import math
+from numbers import Integral, Real
+
+import numpy as np
+
+
+def integer(name: str, value, minimum: int | None = None) -> int:
+    """``value`` as an int (bools, NaN and non-whole numbers rejected), at least ``minimum``."""
+    ok = isinstance(value, (Integral, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if not ok and isinstance(value, (Real, np.floating)) and not isinstance(value, (bool, np.bool_)):
+        ok = math.isfinite(value) and float(value).is_integer()
+    if not ok or (minimum is not None and int(value) < minimum):
+        bound = "" if minimum is None else f" >= {minimum}"
+        raise ValueError(f"{name} must be an integer{bound}, got {value!r}")
+    return int(value)
+
+
+def boolean(name: str, value) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def number(name: str, value, minimum: float = -math.inf, strict: bool = False, allow_none: bool = False):
+    """A finite float ``> minimum`` (``strict``) or ``>= minimum``; None passes through if ``allow_none``."""
+    if value is None and allow_none:
+        return None
+    try:
+        ok = not isinstance(value, (bool, str, np.bool_)) and math.isfinite(float(value))
+    except (TypeError, ValueError):
+        ok = False
+    if ok:
+        v = float(value)
+        ok = v > minimum if strict else v >= minimum
+    if not ok:
+        rel = ">" if strict else ">="
+        bound = "" if minimum == -math.inf else f" {rel} {minimum}"
+        raise ValueError(f"{name} must be a finite number{bound}, got {value!r}")
+    return float(value)
+
+
+def positive(name: str, value, allow_none: bool = False):
+    return number(name, value, 0.0, strict=True, allow_none=allow_none)
+
+
+def vector(name: str, value, n: int, minimum: float = -math.inf, strict: bool = False, unit: str = "") -> np.ndarray:
+    """``n`` finite numbers (a scalar is broadcast) above ``minimum``, as a new float64 array."""
+    try:
+        if isinstance(value, str):
+            raise ValueError
+        arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
+        ok = np.isfinite(arr).all() and (np.all(arr > minimum) if strict else np.all(arr >= minimum))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        rel = ">" if strict else ">="
+        bound = "" if minimum == -math.inf else f" {rel} {minimum}"
+        raise ValueError(f"{name} must be {n} finite numbers{bound}{' ' + unit if unit else ''}, got {value!r}")
+    return arr
+
+
+def choice(name: str, value, options):
+    if not isinstance(value, str) or value not in options:
+        raise ValueError(f"{name} must be one of {list(options)}, got {value!r}")
+    return value
+
+
+def value_range(owner: str, name: str, value, low=-math.inf, high=math.inf) -> tuple[float, float]:
+    """A ``(low, high)`` pair inside ``[low, high]``."""
+    try:
+        lo, hi = (float(x) for x in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{owner}.{name} must be a (low, high) pair, got {value!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and low <= lo <= hi <= high):
+        raise ValueError(f"{owner}.{name} must satisfy {low} <= low <= high <= {high}, got {value!r}")
+    return lo, hi
+
+
+def finite_array(value, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """``value`` as a finite float64 array of ``shape``."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of numbers with shape {shape}, got {value!r}") from None
+    if arr.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
+    if not np.isfinite(arr).all():
+        bad = np.argwhere(~np.isfinite(arr))[0].tolist()
+        raise ValueError(f"{name} must be finite, got {arr[tuple(bad)]!r} at index {bad}")
+    return arr
+
+
+def rate_ratio(slow_name: str, slow: float, fast_name: str, fast: float) -> int:
+    """How many ``fast`` periods make one ``slow`` period, or an error if it is not a whole number."""
+    fast = positive(fast_name, fast)
+    slow = positive(slow_name, slow)
+    ratio = slow / fast
+    n = int(round(ratio))
+    if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
+        raise ValueError(f"{slow_name} ({slow} s) must be a whole multiple of {fast_name} ({fast} s)")
+    return n
+
+
+def seed(value):
+    """A seed for ``numpy.random.default_rng``/Gymnasium: None or an int >= 0 (numpy integers accepted)."""
+    if value is None:
+        return None
+    return integer("seed", value, 0)

@@ -1,0 +1,68 @@
+"""The actuator stage: what the thrusters deliver for a commanded ``tau``.
+
+Per control period of ``dt`` seconds and per channel ``[X, Y, N]``:
+
+    demand  = clip(tau_cmd, -limit, limit)                        saturation
+    lagged  = demand + (tau_prev - demand) exp(-dt / T)           first-order thruster lag (exact, demand held)
+    tau     = clip(lagged, tau_prev - rate dt, tau_prev + rate dt) slew-rate limit
+
+``limit = inf``, ``T = 0`` and ``rate = inf`` switch each effect off exactly (the
+clip and the lag then return their input unchanged). ``tau`` is held over the period.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from . import _checks
+from ._jit import JIT
+
+
+@dataclass(frozen=True, eq=False)
+class Actuator:
+    """Thruster model: ``limit`` [N, N, N m], ``rate_limit`` [N/s, N/s, N m/s] and ``time_constant`` [s]
+    per channel, each None for none."""
+
+    limit: object = None
+    rate_limit: object = None
+    time_constant: object = None
+
+    def __post_init__(self):
+        for name, unit in (("limit", "[N, N, N m]"), ("rate_limit", "[N/s, N/s, N m/s]")):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, _checks.vector(f"thrust {name}", value, 3, 0.0, strict=True, unit=unit))
+        if self.time_constant is not None:
+            object.__setattr__(self, "time_constant",
+                               _checks.vector("thrust time_constant", self.time_constant, 3, 0.0, unit="[s]"))
+
+    def record(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The stage's record for control period ``dt``: ``(limit, rate * dt, exp(-dt / T))``."""
+        inf = np.full(3, np.inf)
+        limit = inf if self.limit is None else self.limit
+        step = inf if self.rate_limit is None else self.rate_limit * dt
+        keep = np.zeros(3)
+        if self.time_constant is not None:
+            T = self.time_constant
+            keep = np.where(T > 0, np.exp(-dt / np.where(T > 0, T, 1.0)), 0.0)
+        return (np.array(limit, dtype=np.float64), np.array(step, dtype=np.float64), keep)
+
+
+@njit(inline="always", **JIT)
+def actuate(x, previous, j, actuator):
+    """Channel ``j``'s delivered thrust for command ``x``, given the previous period's ``previous``."""
+    limit, step, keep = actuator
+    demand = min(max(x, -limit[j]), limit[j])
+    lagged = demand + (previous - demand) * keep[j] if keep[j] > 0.0 else demand
+    return min(max(lagged, previous - step[j]), previous + step[j])
+
+
+def first_order_step_response(t, time_constant: float) -> np.ndarray:
+    """Closed form ``1 - exp(-t / T)`` of a unit demand through the lag (tests)."""
+    return 1.0 - np.exp(-np.asarray(t, dtype=np.float64) / time_constant) if time_constant > 0 else np.ones_like(t)
+
+
+__all__ = ["Actuator", "actuate", "first_order_step_response"]

@@ -1,0 +1,348 @@
+"""The closed loop: one compiled composition of named stages, run by the reproduction runner and every env view.
+
+For each env and each control period of ``control_dt`` seconds (``n_phys`` RK4 steps of ``dt``):
+
+    policy     tau_cmd = tau_base + scale * a          a: the agent's action, clipped to [-1, 1]
+    actuate    tau     = actuator(tau_cmd, tau)        saturation, thruster lag, rate limit (actuators.py)
+    integrate  RK4 of the plant under tau + tau_d      plant + loads stages (dynamics.py)
+    sense      eta_m, nu_m = sensor(eta, nu)           sensors.py
+    guard      not finite or too fast: the whole call is undone for that env and it is flagged diverged
+    control    tau_base = controller(eta_m, nu_m, tau, slots at the next instant)   control/stage.py
+
+and after the call's periods the loads' Gauss-Markov channels advance over its duration
+(disturbances.py). Force mode is the loop with the empty controller (``tau_base = 0``) and
+``scale = tau_max``; residual mode is the same loop with a base controller and
+``scale = kappa tau_max``: a wrapper around *any* controller, with no flag in the kernels.
+
+Every stage is a record of arrays (plain tuples, built once and reused: their arrays are
+updated in place) and the kernel is compiled once per controller type (its params' type
+selects the stage at compile time) and cached on disk.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ._jit import JIT, announce_cold_cache
+from .actuators import Actuator, actuate
+from .control.base import Controller
+from .control.stage import NoControlParams, control_env
+from .disturbances import advance_loads_env
+from .dynamics import environmental_load, rk4_row
+from .noise import NoiseBlocks
+from .sensors import Sensor, sense
+from .sim import Simulator, state_ok
+from .trajectories import Mission, ReferenceTable, slot_at
+
+# Columns of the guard's snapshot of one row.
+_ETA, _NU, _ETA_M, _NU_M, _TAU, _BASE, _BASE_USED = range(7)
+
+
+@njit(inline="always", **JIT)
+def _snapshot(r0, n, e, state, io, ctrl_state, guard):
+    eta, nu, t, clock = state
+    snap, snap_ctrl, snap_t, snap_clock = guard[2], guard[3], guard[4], guard[5]
+    tau, base, base_used, eta_m, nu_m = io[0], io[1], io[2], io[3], io[4]
+    for i in range(r0, r0 + n):
+        for j in range(3):
+            snap[i, _ETA, j], snap[i, _NU, j] = eta[i, j], nu[i, j]
+            snap[i, _ETA_M, j], snap[i, _NU_M, j] = eta_m[i, j], nu_m[i, j]
+            snap[i, _TAU, j], snap[i, _BASE, j], snap[i, _BASE_USED, j] = tau[i, j], base[i, j], base_used[i, j]
+        for j in range(ctrl_state.shape[1]):
+            snap_ctrl[i, j] = ctrl_state[i, j]
+    snap_t[e], snap_clock[e] = t[e], clock[e]
+
+
+@njit(inline="always", **JIT)
+def _restore(r0, n, e, state, io, ctrl_state, guard):
+    eta, nu, t, clock = state
+    snap, snap_ctrl, snap_t, snap_clock, diverged = guard[2], guard[3], guard[4], guard[5], guard[1]
+    tau, base, base_used, eta_m, nu_m = io[0], io[1], io[2], io[3], io[4]
+    for i in range(r0, r0 + n):
+        for j in range(3):
+            eta[i, j], nu[i, j] = snap[i, _ETA, j], snap[i, _NU, j]
+            eta_m[i, j], nu_m[i, j] = snap[i, _ETA_M, j], snap[i, _NU_M, j]
+            tau[i, j], base[i, j], base_used[i, j] = snap[i, _TAU, j], snap[i, _BASE, j], snap[i, _BASE_USED, j]
+        for j in range(ctrl_state.shape[1]):
+            ctrl_state[i, j] = snap_ctrl[i, j]
+    t[e], clock[e] = snap_t[e], snap_clock[e]
+    diverged[e] = True
+
+
+@njit(inline="always", **JIT)
+def _finite_rows(a, r0, n):
+    for i in range(r0, r0 + n):
+        for j in range(3):
+            if not math.isfinite(a[i, j]):
+                return False
+    return True
+
+
+@njit(inline="always", **JIT)
+def _control(e, r0, n, state, ctrl_params, ctrl_state, io, ref):
+    """The controller stage at env ``e``'s current instant: ``tau_base`` for the next period."""
+    eta, nu, t, clock = state
+    tau, base, eta_m, nu_m = io[0], io[1], io[3], io[4]
+    slot, slot_dot, slot_ddot = slot_at(ref, e, clock[e])
+    control_env(ctrl_params, ctrl_state, r0, n, t[e], eta_m, nu_m, tau, slot, slot_dot, slot_ddot, base)
+    return _finite_rows(base, r0, n)
+
+
+@njit(**JIT)
+def start_env(e, n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_state, io, ref, guard):
+    """After a reset: the first measurement and the controller's first command."""
+    eta, nu = state[0], state[1]
+    eta_m, nu_m = io[3], io[4]
+    r0 = e * n_vessels
+    for v in range(n_vessels):
+        sense(r0 + v, sensor_normals[e, 0, v], eta, nu, sensor, eta_m, nu_m)
+    if not _control(e, r0, n_vessels, state, ctrl_params, ctrl_state, io, ref):
+        for i in range(r0, r0 + n_vessels):
+            io[1][i, 0] = io[1][i, 1] = io[1][i, 2] = 0.0
+        guard[1][e] = True
+
+
+@njit(**JIT)
+def run_env(e, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
+            sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
+    """``n_periods`` control periods of env ``e`` (see the module doc), then the loads' update."""
+    eta, nu, t, clock = state
+    field, gm = loads
+    scale, actions = policy
+    tau, base, base_used, eta_m, nu_m, cmd = io
+    max_speed2 = guard[0]
+    control_dt = dt * n_phys
+    r0 = e * n_vessels
+    _snapshot(r0, n_vessels, e, state, io, ctrl_state, guard)
+    for p in range(n_periods):
+        for i in range(r0, r0 + n_vessels):
+            for j in range(3):
+                cmd[i, j] = base[i, j] + scale[j] * actions[i, j]
+                tau[i, j] = actuate(cmd[i, j], tau[i, j], j, actuator)
+                base_used[i, j] = base[i, j]
+        q = clock[e]
+        if q < rec[0].shape[0]:
+            _record(q, e, r0, n_vessels, state, field, io, ctrl_state, rec)
+        for i in range(r0, r0 + n_vessels):
+            rk4_row(i, eta, nu, tau, t[e], dt, n_phys, plant, field)
+        clock[e] = q + 1
+        t[e] = clock[e] * control_dt
+        for v in range(n_vessels):
+            sense(r0 + v, sensor_normals[e, p, v], eta, nu, sensor, eta_m, nu_m)
+        if not (state_ok(r0, n_vessels, eta, nu, max_speed2) and _finite_rows(eta_m, r0, n_vessels)
+                and _finite_rows(nu_m, r0, n_vessels)
+                and _control(e, r0, n_vessels, state, ctrl_params, ctrl_state, io, ref)):
+            _restore(r0, n_vessels, e, state, io, ctrl_state, guard)
+            return
+    if gm[4].shape[0] > 0:
+        advance_loads_env(e, n_vessels, n_periods * control_dt, load_normals, gm, field)
+
+
+@njit(inline="always", **JIT)
+def _record(q, e, r0, n, state, field, io, ctrl_state, rec):
+    eta, nu, t = state[0], state[1], state[2]
+    r_eta, r_nu, r_tau, r_cmd, r_tau_d, r_current, r_ctrl = rec
+    fb, fa, fw, fp, fbias, fcur = field
+    for i in range(r0, r0 + n):
+        c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
+        r_tau_d[q, i, 0], r_tau_d[q, i, 1], r_tau_d[q, i, 2] = environmental_load(i, t[e], c, s, fb, fa, fw, fp, fbias)
+        for j in range(3):
+            r_eta[q, i, j], r_nu[q, i, j] = eta[i, j], nu[i, j]
+            r_tau[q, i, j], r_cmd[q, i, j] = io[0][i, j], io[5][i, j]
+        r_current[q, i, 0], r_current[q, i, 1] = fcur[i, 0], fcur[i, 1]
+        for j in range(ctrl_state.shape[1]):
+            r_ctrl[q, i, j] = ctrl_state[i, j]
+
+
+@njit(**JIT)
+def clip_actions(envs, n_vessels, actions, clipped):
+    """Clip each action to [-1, 1] in place; ``clipped`` flags the rows that were outside."""
+    for e in envs:
+        for i in range(e * n_vessels, (e + 1) * n_vessels):
+            flag = False
+            for j in range(3):
+                x = actions[i, j]
+                if x > 1.0 or x < -1.0:
+                    flag = True
+                    actions[i, j] = min(max(x, -1.0), 1.0)
+            clipped[i] = flag
+
+
+@njit(**JIT)
+def start_envs(envs, n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_state, io, ref, guard):
+    for k in range(envs.shape[0]):
+        start_env(envs[k], n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_state, io, ref, guard)
+
+
+@njit(**JIT)
+def step_envs(envs, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
+              sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
+    """:func:`run_env` for each env in ``envs``, one after another."""
+    for k in range(envs.shape[0]):
+        run_env(envs[k], n_periods, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
+                sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
+
+
+@njit(parallel=True, **JIT)
+def step_envs_threaded(envs, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
+                       sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
+    """:func:`step_envs` with the envs spread over numba's threads; every env touches only its own rows, so
+    the result is bit-identical to the serial kernel."""
+    for k in prange(envs.shape[0]):
+        run_env(envs[k], n_periods, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
+                sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
+
+
+announce_cold_cache(step_envs)
+
+#: Batches at least this large run on numba's threads (below it, waking the threads costs more than it saves).
+THREADED_MIN_ENVS = 32
+
+
+class ClosedLoop:
+    """The stages of one closed loop over a simulator's batch, and the calls that run it.
+
+    Arguments:
+        sim: the plant and loads (its state is integrated in place).
+        mission: leader path and formation (the slots each controller tracks).
+        controller: the base controller (its own model and gains), or None for no base (force mode).
+        actuator, sensor: the thruster and measurement models.
+        control_dt: the controller's period [s], a whole multiple of ``sim.dt``.
+        action_scale: ``scale`` of the policy stage, ``tau_cmd = tau_base + scale a``.
+        horizon: control instants of one episode (sizes the shared slot table).
+        threads: None (threads for large batches), True or False.
+    """
+
+    def __init__(self, sim: Simulator, mission: Mission, controller: Controller | None, actuator: Actuator,
+                 sensor: Sensor, control_dt: float, action_scale, horizon: int, threads: bool | None = None):
+        from . import _checks
+
+        E, V = sim.n_envs, sim.n_vessels
+        N = E * V
+        self.sim, self.mission, self.controller = sim, mission, controller
+        self.n_envs, self.n_vessels = E, V
+        self.n_phys = _checks.rate_ratio("control_dt", control_dt, "physics_dt", sim.dt)
+        self.control_dt = self.n_phys * sim.dt
+        if controller is not None and (controller.n_envs, controller.n_vessels) != (E, V):
+            raise ValueError(f"the controller is built for {controller.n_envs} envs x {controller.n_vessels} "
+                             f"vessels, the simulator has {E} x {V}")
+        self.ctrl_params, self.ctrl_state = controller.stage if controller is not None else (
+            NoControlParams(N), np.zeros((N, 0)))
+        self.actuator, self.sensor = actuator, sensor
+        self.clock = np.zeros(E, dtype=np.int64)
+        self.scale = _checks.vector("action_scale", action_scale, 3, 0.0, strict=True)
+        self.actions = np.zeros((N, 3))
+        self.clipped = np.zeros(N, dtype=bool)
+        # tau applied, tau_base (next), tau_base used over the last period, eta_m, nu_m, tau_cmd
+        self.io = tuple(np.zeros((N, 3)) for _ in range(6))
+        self.diverged = sim.diverged
+        self.guard = (sim.max_speed ** 2, self.diverged, np.zeros((N, 7, 3)), np.zeros_like(self.ctrl_state),
+                      np.zeros(E), np.zeros(E, dtype=np.int64))
+        self.reference = ReferenceTable(mission, self.control_dt, E, horizon)
+        self.sensor_noise: dict[int, NoiseBlocks] = {}
+        self._no_record = tuple(np.zeros((0, N, k)) for k in (3, 3, 3, 3, 3, 2)) + (
+            np.zeros((0, N, self.ctrl_state.shape[1])),)
+        self._zero_normals: dict[int, np.ndarray] = {}
+        self._all = np.arange(E, dtype=np.int64)
+        self.threads = threads
+        self._records()
+
+    def _records(self) -> None:
+        sim = self.sim
+        self.state_record = (sim.state.eta, sim.state.nu, sim.state.t, self.clock)
+        self.loads_record = (sim.disturbance.field, sim.disturbance.gm)
+        self.actuator_record = self.actuator.record(self.control_dt)
+        self.sensor_record = self.sensor.record()
+        self.policy_record = (self.scale, self.actions)
+
+    # ------------------------------------------------------------------- views
+    @property
+    def tau_applied(self) -> np.ndarray:
+        """Thrust applied over the last period ``(n_envs * n_vessels, 3)`` [N, N, N m] (the stage's own array)."""
+        return self.io[0]
+
+    @property
+    def tau_base(self) -> np.ndarray:
+        """The base controller's command for the next period."""
+        return self.io[1]
+
+    @property
+    def tau_base_used(self) -> np.ndarray:
+        """The base command combined into the last applied thrust."""
+        return self.io[2]
+
+    @property
+    def eta_m(self) -> np.ndarray:
+        return self.io[3]
+
+    @property
+    def nu_m(self) -> np.ndarray:
+        return self.io[4]
+
+    # ---------------------------------------------------------------- randomness
+    def _sensor_normals(self, periods: int, envs: np.ndarray | None) -> np.ndarray:
+        if not self.sensor.noisy:
+            z = self._zero_normals.get(periods)
+            if z is None:
+                z = self._zero_normals[periods] = np.zeros((self.n_envs, periods, self.n_vessels, 6))
+            return z
+        blocks = self.sensor_noise.get(periods)
+        if blocks is None:
+            blocks = self.sensor_noise[periods] = NoiseBlocks(self.n_envs, (periods, self.n_vessels, 6))
+        return blocks.take(self.sim.rngs, envs)
+
+    def _load_normals(self, envs: np.ndarray | None) -> np.ndarray:
+        normals = self.sim.load_normals(envs)
+        if normals is None:
+            z = self._zero_normals.get(-1)
+            if z is None:
+                z = self._zero_normals[-1] = np.zeros((self.n_envs, self.n_vessels, self.sim.disturbance.noise_dim))
+            return z
+        return normals
+
+    # -------------------------------------------------------------------- calls
+    def reset(self, envs: np.ndarray, rngs, eta0: np.ndarray, nu0: np.ndarray) -> None:
+        """Reset ``envs`` to ``eta0, nu0 (len(envs), n_vessels, 3)``: loads drawn, controller and actuator
+        cleared, first measurement and first base command."""
+        envs = np.asarray(envs, dtype=np.int64)
+        self.sim.reset(envs, rngs=list(rngs), eta=eta0, nu=nu0)
+        for blocks in self.sensor_noise.values():
+            blocks.reset(envs)
+        rows = (envs[:, None] * self.n_vessels + np.arange(self.n_vessels)).reshape(-1)
+        for a in self.io:
+            a[rows] = 0.0
+        self.clipped[rows] = False
+        self.clock[envs] = 0
+        if self.controller is not None:
+            mask = np.zeros(self.n_envs, dtype=bool)
+            mask[envs] = True
+            self.controller.reset(mask)
+        start_envs(envs, self.n_vessels, self.state_record, self.sensor_record,
+                   self._sensor_normals(1, None if len(envs) == self.n_envs else envs), self.ctrl_params,
+                   self.ctrl_state, self.io, self.reference.record, self.guard)
+
+    def step(self, n_periods: int, envs: np.ndarray | None = None, record: tuple | None = None) -> None:
+        """Run ``n_periods`` control periods of ``envs`` (default all) with the actions in ``self.actions``
+        (already clipped); ``record``: arrays ``(R, N, ...)`` filled at instants ``< R`` (the runner)."""
+        run = self._all if envs is None else envs
+        self.reference.ensure(self.clock[run], n_periods + 1)
+        threaded = self.threads if self.threads is not None else len(run) >= THREADED_MIN_ENVS
+        kernel = step_envs_threaded if threaded else step_envs
+        kernel(run, n_periods, self.n_phys, self.sim.dt, self.n_vessels, self.sim.plant, self.state_record,
+               self.loads_record, self._load_normals(envs), self.actuator_record, self.sensor_record,
+               self._sensor_normals(n_periods, envs), self.ctrl_params, self.ctrl_state, self.policy_record,
+               self.io, self.reference.record, self.guard, self._no_record if record is None else record)
+
+    def set_actions(self, actions: np.ndarray, envs: np.ndarray | None = None) -> None:
+        """Copy ``actions (n_envs * n_vessels, 3)`` in, clipped to [-1, 1] (``self.clipped`` flags rows)."""
+        np.copyto(self.actions, actions)
+        clip_actions(self._all if envs is None else envs, self.n_vessels, self.actions, self.clipped)
+
+    def new_record(self, n_instants: int) -> tuple:
+        """Empty recording arrays for instants ``0 .. n_instants - 1``: ``eta, nu, tau, tau_cmd, tau_d, current,
+        controller state``, each ``(n_instants, N, ...)``."""
+        N = self.n_envs * self.n_vessels
+        return tuple(np.zeros((n_instants, N, k)) for k in (3, 3, 3, 3, 3, 2, self.ctrl_state.shape[1]))

@@ -1,0 +1,131 @@
+"""The task's outputs, compiled: observation, reward and episode end of each env, three small kernels.
+
+The tables they implement are the env docstring's (:class:`~marine_formation.envs.parallel.MarineFormationParallelEnv`);
+``tests/test_outputs.py`` checks each against hand-computed values.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from .._jit import JIT
+from ..frames import unrotate, wrap
+from ..trajectories import slot_at
+
+
+@njit(inline="always", **JIT)
+def _clip(x, bound):
+    if not x == x:  # NaN cannot come from a finite state; never let one through
+        return 0.0
+    return min(max(x, -bound), bound)
+
+
+@njit(**JIT)
+def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, obs):
+    """Observation of each vessel of env ``e`` from its measurement (see the env's Observation Space table):
+
+    ``[R^T (p_d - p) / P, wrap(psi_d - psi) / pi, u / U, v / U, r / W, R^T p_d_dot / U, psi_d_dot / W,
+    (per neighbour k) R^T ((p_j - p_i) - (p_dj - p_di)) / P and |p_j - p_i| / spacing,
+    tau / tau_max, (residual) tau_base / tau_max]``, each clipped to ``[-clip, clip]``.
+    """
+    neighbours, P, U, W, spacing, bound, action_scale, with_base = params
+    r0 = e * n_vessels
+    for v in range(n_vessels):
+        i = r0 + v
+        c, s = math.cos(eta_m[i, 2]), math.sin(eta_m[i, 2])
+        o = obs[e, v]
+        x, y = unrotate(c, s, slot[v, 0] - eta_m[i, 0], slot[v, 1] - eta_m[i, 1])
+        o[0], o[1] = _clip(x / P, bound), _clip(y / P, bound)
+        o[2] = wrap(slot[v, 2] - eta_m[i, 2]) / math.pi
+        o[3], o[4], o[5] = _clip(nu_m[i, 0] / U, bound), _clip(nu_m[i, 1] / U, bound), _clip(nu_m[i, 2] / W, bound)
+        x, y = unrotate(c, s, slot_dot[v, 0], slot_dot[v, 1])
+        o[6], o[7], o[8] = _clip(x / U, bound), _clip(y / U, bound), _clip(slot_dot[v, 2] / W, bound)
+        k = 9
+        for m in range(neighbours.shape[1]):
+            w = neighbours[v, m]
+            j = r0 + w
+            dn, de = eta_m[j, 0] - eta_m[i, 0], eta_m[j, 1] - eta_m[i, 1]
+            x, y = unrotate(c, s, dn - (slot[w, 0] - slot[v, 0]), de - (slot[w, 1] - slot[v, 1]))
+            o[k], o[k + 1] = _clip(x / P, bound), _clip(y / P, bound)
+            o[k + 2] = _clip(math.sqrt(dn * dn + de * de) / spacing, bound)
+            k += 3
+        for j in range(3):
+            o[k + j] = _clip(tau[i, j] / action_scale[j], bound)
+            if with_base:
+                o[k + 3 + j] = _clip(base[i, j] / action_scale[j], bound)
+
+
+@njit(**JIT)
+def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided, rew):
+    """Errors, collisions and rewards of env ``e`` from the true state (see the env's Rewards section):
+    ``r_i = -(w_pos min(|e_p| / P, 10) + w_head |e_psi| / pi + w_effort mean((tau / tau_max)^2)
+    + w_collision [collided])``, the fleet mean for every vessel if ``team``."""
+    w_pos, w_head, w_effort, w_collision, P, action_scale, team, safety = params
+    r0 = e * n_vessels
+    for v in range(n_vessels):
+        i = r0 + v
+        dn, de = eta[i, 0] - slot[v, 0], eta[i, 1] - slot[v, 1]
+        pos_err[e, v] = math.sqrt(dn * dn + de * de)
+        head_err[e, v] = wrap(eta[i, 2] - slot[v, 2])
+        hit = False
+        for w in range(n_vessels):
+            if w != v:
+                a, b = eta[r0 + w, 0] - eta[i, 0], eta[r0 + w, 1] - eta[i, 1]
+                hit = hit or a * a + b * b < safety * safety
+        collided[e, v] = hit
+        effort = 0.0
+        for j in range(3):
+            x = tau[i, j] / action_scale[j]
+            effort += x * x
+        rew[e, v] = -(w_pos * min(pos_err[e, v] / P, 10.0) + w_head * abs(head_err[e, v]) / math.pi
+                      + w_effort * effort / 3.0 + (w_collision if hit else 0.0))
+    if team:
+        mean = 0.0
+        for v in range(n_vessels):
+            mean += rew[e, v]
+        mean /= n_vessels
+        for v in range(n_vessels):
+            rew[e, v] = mean
+
+
+@njit(**JIT)
+def end_env(e, n_vessels, steps, max_steps, max_position_error, pos_err, collided, diverged, lost, terminated,
+            truncated):
+    """Episode end of env ``e``: terminated by divergence, a vessel farther than ``max_position_error`` from
+    its slot (``lost``) or a collision; truncated after ``max_steps`` decision steps otherwise."""
+    far, hit = False, False
+    for v in range(n_vessels):
+        far = far or pos_err[e, v] > max_position_error
+        hit = hit or collided[e, v]
+    lost[e] = far
+    terminated[e] = diverged[e] or far or hit
+    truncated[e] = steps[e] >= max_steps and not terminated[e]
+
+
+@njit(inline="always", **JIT)
+def _outputs_env(e, n_vessels, loop, obs_params, reward_params, end_params, steps, out):
+    state, io, ref, diverged = loop
+    eta, clock = state[0], state[3]
+    obs, rew, pos_err, head_err, collided, lost, terminated, truncated = out
+    slot, slot_dot, _ = slot_at(ref, e, clock[e])
+    observe_env(e, n_vessels, io[3], io[4], io[0], io[1], slot, slot_dot, obs_params, obs)
+    reward_env(e, n_vessels, eta, io[0], slot, reward_params, pos_err, head_err, collided, rew)
+    max_steps, max_position_error = end_params
+    end_env(e, n_vessels, steps, max_steps, max_position_error, pos_err, collided, diverged, lost, terminated,
+            truncated)
+
+
+@njit(**JIT)
+def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, steps, out):
+    """Observation, reward and episode end of each env in ``envs``; ``loop = (state, io, reference, diverged)``."""
+    for k in range(envs.shape[0]):
+        _outputs_env(envs[k], n_vessels, loop, obs_params, reward_params, end_params, steps, out)
+
+
+@njit(parallel=True, **JIT)
+def task_outputs_threaded(envs, n_vessels, loop, obs_params, reward_params, end_params, steps, out):
+    """:func:`task_outputs` over numba's threads (each env writes only its own rows: bit-identical)."""
+    for k in prange(envs.shape[0]):
+        _outputs_env(envs[k], n_vessels, loop, obs_params, reward_params, end_params, steps, out)

@@ -1,0 +1,49 @@
+"""Per-env standard normals, drawn in blocks: the one random-number helper of the simulator and the sensors.
+
+Row ``i`` comes only from ``rngs[i]`` and is drawn at the same step counts whatever
+the batch size, so an env alone and the same env in a batch see the same numbers.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+_BLOCK_NUMBERS = 4096  # normals per env per refill: few Python calls, bounded memory for large batches
+
+
+class NoiseBlocks:
+    """``take()`` returns the next ``shape`` normals of every env, ``(n_envs,) + shape``."""
+
+    def __init__(self, n_envs: int, shape: tuple[int, ...]):
+        self.shape = tuple(int(s) for s in shape)
+        size = int(np.prod(self.shape, dtype=np.int64))
+        self.block = max(1, _BLOCK_NUMBERS // max(size, 1))
+        self._buf = np.zeros((n_envs, self.block) + self.shape)
+        self._pos = np.full(n_envs, self.block)
+        self._rows = np.arange(n_envs)
+        self._zeros = np.zeros((n_envs,) + self.shape)
+
+    def reset(self, envs) -> None:
+        """Discard the drawn-ahead numbers of ``envs`` (their generators were replaced or reseeded)."""
+        self._pos[envs] = self.block
+
+    def take(self, rngs: Sequence[np.random.Generator], envs: np.ndarray | None = None) -> np.ndarray:
+        """The next normals of each env in ``envs`` (default all); other rows are zero and keep their place."""
+        pos = self._pos
+        if envs is None and pos.max() < self.block:
+            out = self._buf[self._rows, pos]
+            pos += 1
+            return out
+        rows = self._rows if envs is None else np.asarray(envs, dtype=np.int64)
+        for i in rows[pos[rows] >= self.block]:
+            self._buf[i] = rngs[i].standard_normal((self.block,) + self.shape)
+            pos[i] = 0
+        if envs is None:
+            out = self._buf[rows, pos]
+        else:
+            out = self._zeros.copy()
+            out[rows] = self._buf[rows, pos[rows]]
+        pos[rows] += 1
+        return out
