@@ -94,14 +94,18 @@ def step_breakdown(min_seconds: float, **config) -> dict[str, float]:
             step()
         return run
 
+    loop, n_ctrl = task.loop, env.config.n_control_per_decision
+    flat = a.reshape(-1, 3)
+
     def decision_only():
-        task._control_periods(a.copy(), None)
+        loop.set_actions(flat)
+        loop.step(n_ctrl)
         task.steps += 1
 
     return {
         "parallel env step": 1e6 / _rate(restarting(lambda: env.step(actions)), min_seconds),
         "FormationTask.step": 1e6 / _rate(restarting(lambda: task.step(a)), min_seconds),
-        "compiled decision step": 1e6 / _rate(restarting(decision_only), min_seconds),
+        "closed loop (compiled)": 1e6 / _rate(restarting(decision_only), min_seconds),
     }
 
 

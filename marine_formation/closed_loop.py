@@ -22,9 +22,12 @@ selects the stage at compile time) and cached on disk.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 
+import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ._jit import JIT, announce_cold_cache
 from .actuators import Actuator, actuate
@@ -41,7 +44,7 @@ from .trajectories import Mission, ReferenceTable, slot_at
 _ETA, _NU, _ETA_M, _NU_M, _TAU, _BASE, _BASE_USED = range(7)
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _snapshot(r0, n, e, state, io, ctrl_state, guard):
     eta, nu, t, clock = state
     snap, snap_ctrl, snap_t, snap_clock = guard[2], guard[3], guard[4], guard[5]
@@ -56,7 +59,9 @@ def _snapshot(r0, n, e, state, io, ctrl_state, guard):
     snap_t[e], snap_clock[e] = t[e], clock[e]
 
 
-@njit(inline="always", **JIT)
+# Not inlined: inlined into run_env, numba 0.68 dropped this function's last writes (clock, t, diverged), found by
+# tests/test_reliability.py; a plain call is correct.
+@njit(**JIT)
 def _restore(r0, n, e, state, io, ctrl_state, guard):
     eta, nu, t, clock = state
     snap, snap_ctrl, snap_t, snap_clock, diverged = guard[2], guard[3], guard[4], guard[5], guard[1]
@@ -141,7 +146,7 @@ def run_env(e, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_norma
         advance_loads_env(e, n_vessels, n_periods * control_dt, load_normals, gm, field)
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _record(q, e, r0, n, state, field, io, ctrl_state, rec):
     eta, nu, t = state[0], state[1], state[2]
     r_eta, r_nu, r_tau, r_cmd, r_tau_d, r_current, r_ctrl = rec
@@ -186,20 +191,33 @@ def step_envs(envs, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_
                 sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
 
 
-@njit(parallel=True, **JIT)
-def step_envs_threaded(envs, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
-                       sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
-    """:func:`step_envs` with the envs spread over numba's threads; every env touches only its own rows, so
-    the result is bit-identical to the serial kernel."""
-    for k in prange(envs.shape[0]):
-        run_env(envs[k], n_periods, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
-                sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
-
-
 announce_cold_cache(step_envs)
 
-#: Batches at least this large run on numba's threads (below it, waking the threads costs more than it saves).
+#: Batches at least this large are split over threads (below it, handing work to threads costs more than it saves).
 THREADED_MIN_ENVS = 32
+_POOL: ThreadPoolExecutor | None = None
+
+
+def n_threads() -> int:
+    """Threads for large batches: numba's thread count (``NUMBA_NUM_THREADS``, by default the CPU count)."""
+    return max(1, int(numba.config.NUMBA_NUM_THREADS or os.cpu_count() or 1))
+
+
+def run_split(kernel, envs: np.ndarray, threaded: bool, *args) -> None:
+    """``kernel(envs, *args)``, with ``envs`` split over :func:`n_threads` threads when ``threaded``.
+
+    The kernels release the GIL and every env touches only its own rows, so the result is
+    bit-identical to one call on one thread.
+    """
+    global _POOL
+    n = n_threads()
+    if not threaded or n == 1 or len(envs) < 2:
+        kernel(envs, *args)
+        return
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(max_workers=n, thread_name_prefix="marine_formation")
+    for f in [_POOL.submit(kernel, chunk, *args) for chunk in np.array_split(envs, n)]:
+        f.result()
 
 
 class ClosedLoop:
@@ -213,7 +231,7 @@ class ClosedLoop:
         control_dt: the controller's period [s], a whole multiple of ``sim.dt``.
         action_scale: ``scale`` of the policy stage, ``tau_cmd = tau_base + scale a``.
         horizon: control instants of one episode (sizes the shared slot table).
-        threads: None (threads for large batches), True or False.
+        threads: None (threads for batches of at least ``THREADED_MIN_ENVS`` envs), True or False.
     """
 
     def __init__(self, sim: Simulator, mission: Mission, controller: Controller | None, actuator: Actuator,
@@ -233,6 +251,7 @@ class ClosedLoop:
             NoControlParams(N), np.zeros((N, 0)))
         self.actuator, self.sensor = actuator, sensor
         self.clock = np.zeros(E, dtype=np.int64)
+        self._clock_bound = 0  # >= every env's clock
         self.scale = _checks.vector("action_scale", action_scale, 3, 0.0, strict=True)
         self.actions = np.zeros((N, 3))
         self.clipped = np.zeros(N, dtype=bool)
@@ -253,7 +272,8 @@ class ClosedLoop:
     def _records(self) -> None:
         sim = self.sim
         self.state_record = (sim.state.eta, sim.state.nu, sim.state.t, self.clock)
-        self.loads_record = (sim.disturbance.field, sim.disturbance.gm)
+        # plain tuples: numba types a plain tuple of arrays on its fast path, a NamedTuple through Python
+        self.loads_record = (tuple(sim.disturbance.field), tuple(sim.disturbance.gm))
         self.actuator_record = self.actuator.record(self.control_dt)
         self.sensor_record = self.sensor.record()
         self.policy_record = (self.scale, self.actions)
@@ -316,6 +336,7 @@ class ClosedLoop:
             a[rows] = 0.0
         self.clipped[rows] = False
         self.clock[envs] = 0
+        self._clock_bound = int(self.clock.max())
         if self.controller is not None:
             mask = np.zeros(self.n_envs, dtype=bool)
             mask[envs] = True
@@ -328,13 +349,19 @@ class ClosedLoop:
         """Run ``n_periods`` control periods of ``envs`` (default all) with the actions in ``self.actions``
         (already clipped); ``record``: arrays ``(R, N, ...)`` filled at instants ``< R`` (the runner)."""
         run = self._all if envs is None else envs
-        self.reference.ensure(self.clock[run], n_periods + 1)
-        threaded = self.threads if self.threads is not None else len(run) >= THREADED_MIN_ENVS
-        kernel = step_envs_threaded if threaded else step_envs
-        kernel(run, n_periods, self.n_phys, self.sim.dt, self.n_vessels, self.sim.plant, self.state_record,
+        # the clocks only grow between resets: check the table only when their bound may pass its end
+        self._clock_bound += n_periods
+        if self._clock_bound + 1 >= self.reference.length:
+            self.reference.ensure(self.clock[run], n_periods + 1)
+            self._clock_bound = int(self.clock.max()) + n_periods
+        run_split(step_envs, run, self.threaded(len(run)), n_periods, self.n_phys, self.sim.dt, self.n_vessels, self.sim.plant, self.state_record,
                self.loads_record, self._load_normals(envs), self.actuator_record, self.sensor_record,
                self._sensor_normals(n_periods, envs), self.ctrl_params, self.ctrl_state, self.policy_record,
                self.io, self.reference.record, self.guard, self._no_record if record is None else record)
+
+    def threaded(self, n_envs: int) -> bool:
+        """Whether a call over ``n_envs`` envs is split over threads."""
+        return self.threads if self.threads is not None else n_envs >= THREADED_MIN_ENVS
 
     def set_actions(self, actions: np.ndarray, envs: np.ndarray | None = None) -> None:
         """Copy ``actions (n_envs * n_vessels, 3)`` in, clipped to [-1, 1] (``self.clipped`` flags rows)."""

@@ -63,7 +63,7 @@ class GaussMarkov(NamedTuple):
     kinds: np.ndarray
 
 
-@njit(**JIT)
+@njit(inline="always", **JIT)
 def write_field_env(e, n_vessels, gm, field):
     """Write the Gauss-Markov channels of env ``e`` into the field's ``ned_bias`` and ``current``."""
     value, kinds = gm[0], gm[4]
@@ -87,7 +87,7 @@ def write_field_env(e, n_vessels, gm, field):
         current[i, 0], current[i, 1] = cn, ce
 
 
-@njit(**JIT)
+@njit(inline="always", **JIT)
 def advance_loads_env(e, n_vessels, dt, normals, gm, field):
     """The loads stage of env ``e`` over ``dt`` seconds: every Gauss-Markov channel takes its exact step with
     ``normals[e] (n_vessels, G)``, then the field is rewritten. A speed channel stays >= 0 (reflected)."""

@@ -142,7 +142,7 @@ def _derivative(i, psi, u, v, r, lx, ly, ln, tau, M, M_inv, Dk, fbias, fcur):
 # ----------------------------------------------------------------------------- kernels
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def rk4_row(i, eta, nu, tau, t0, dt, n_steps, plant, field):
     """Advance row ``i`` of ``eta, nu`` (N, 3) in place by ``n_steps`` RK4 steps of ``dt`` from time ``t0``,
     with ``tau[i]`` held; ``plant = (M, M_inv, D_stack)``, ``field`` a :class:`LoadField`.

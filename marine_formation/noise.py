@@ -24,18 +24,22 @@ class NoiseBlocks:
         self._pos = np.full(n_envs, self.block)
         self._rows = np.arange(n_envs)
         self._zeros = np.zeros((n_envs,) + self.shape)
+        self._common: int | None = None  # the position of every env when they are in step
 
     def reset(self, envs) -> None:
         """Discard the drawn-ahead numbers of ``envs`` (their generators were replaced or reseeded)."""
         self._pos[envs] = self.block
+        self._common = None
 
     def take(self, rngs: Sequence[np.random.Generator], envs: np.ndarray | None = None) -> np.ndarray:
         """The next normals of each env in ``envs`` (default all); other rows are zero and keep their place."""
         pos = self._pos
-        if envs is None and pos.max() < self.block:
-            out = self._buf[self._rows, pos]
+        if envs is None and self._common is not None and self._common < self.block:
+            out = self._buf[:, self._common]  # every env at the same place: a view, no gather
+            self._common += 1
             pos += 1
             return out
+        self._common = None
         rows = self._rows if envs is None else np.asarray(envs, dtype=np.int64)
         for i in rows[pos[rows] >= self.block]:
             self._buf[i] = rngs[i].standard_normal((self.block,) + self.shape)
@@ -46,4 +50,6 @@ class NoiseBlocks:
             out = self._zeros.copy()
             out[rows] = self._buf[rows, pos[rows]]
         pos[rows] += 1
+        if envs is None and pos.min() == pos.max():
+            self._common = int(pos[0])
         return out

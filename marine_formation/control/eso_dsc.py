@@ -48,7 +48,7 @@ class ESODSCParams(NamedTuple):
     K_D: np.ndarray
 
 
-@njit(**JIT)
+@njit(inline="always", **JIT)
 def eso_dsc_step(p, state, r0, n, t, eta_m, nu_m, tau_applied, ref, ref_dot, ref_ddot, tau_out):
     """ESO update from the measurement at ``t`` and the thrust applied since the last one, then eq. 27.
 

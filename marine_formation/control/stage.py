@@ -37,7 +37,7 @@ def control_env(params, state, r0, n, t, eta_m, nu_m, tau_applied, ref, ref_dot,
     raise TypeError("control_env is called from compiled code; use Controller.act from Python")
 
 
-@overload(control_env, jit_options=JIT)
+@overload(control_env, jit_options=JIT, inline="always")
 def _control_env(params, state, r0, n, t, eta_m, nu_m, tau_applied, ref, ref_dot, ref_ddot, tau_out):
     cls = getattr(params, "instance_class", None)
     step = STEPS.get(cls)
@@ -59,7 +59,7 @@ class NoControlParams(NamedTuple):
 
 
 
-@njit(**JIT)
+@njit(inline="always", **JIT)
 def no_control_step(params, state, r0, n, t, eta_m, nu_m, tau_applied, ref, ref_dot, ref_ddot, tau_out):
     for i in range(r0, r0 + n):
         tau_out[i, 0] = tau_out[i, 1] = tau_out[i, 2] = 0.0

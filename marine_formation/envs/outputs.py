@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit, prange
+from numba import njit
 
 from .._jit import JIT
 from ..frames import unrotate, wrap
@@ -104,7 +104,7 @@ def end_env(e, n_vessels, steps, max_steps, max_position_error, pos_err, collide
     truncated[e] = steps[e] >= max_steps and not terminated[e]
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _outputs_env(e, n_vessels, loop, obs_params, reward_params, end_params, steps, out):
     state, io, ref, diverged = loop
     eta, clock = state[0], state[3]
@@ -121,11 +121,4 @@ def _outputs_env(e, n_vessels, loop, obs_params, reward_params, end_params, step
 def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, steps, out):
     """Observation, reward and episode end of each env in ``envs``; ``loop = (state, io, reference, diverged)``."""
     for k in range(envs.shape[0]):
-        _outputs_env(envs[k], n_vessels, loop, obs_params, reward_params, end_params, steps, out)
-
-
-@njit(parallel=True, **JIT)
-def task_outputs_threaded(envs, n_vessels, loop, obs_params, reward_params, end_params, steps, out):
-    """:func:`task_outputs` over numba's threads (each env writes only its own rows: bit-identical)."""
-    for k in prange(envs.shape[0]):
         _outputs_env(envs[k], n_vessels, loop, obs_params, reward_params, end_params, steps, out)

@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import _checks
 from ..actuators import Actuator
-from ..closed_loop import THREADED_MIN_ENVS, ClosedLoop
+from ..closed_loop import ClosedLoop, run_split
 from ..control import make_controller
 from ..control.base import MEASUREMENT_DIM
 from ..frames import wrap_angle
@@ -22,7 +22,7 @@ from ..sensors import Sensor
 from ..sim import Simulator
 from ..trajectories import Reference
 from .config import FormationConfig
-from .outputs import task_outputs, task_outputs_threaded
+from .outputs import task_outputs
 
 OBS_CLIP = 10.0
 
@@ -147,10 +147,8 @@ class FormationTask:
 
     def _update_outputs(self, envs: np.ndarray | None) -> None:
         envs = self._all if envs is None else envs
-        kernel = task_outputs_threaded if len(envs) >= THREADED_MIN_ENVS and self.loop.threads is not False \
-            else task_outputs
         loop = self.loop
-        kernel(envs, self.n_vessels, (loop.state_record, loop.io, loop.reference.record, self.sim.diverged),
+        run_split(task_outputs, envs, loop.threaded(len(envs)), self.n_vessels, (loop.state_record, loop.io, loop.reference.record, self.sim.diverged),
                self._obs_params, self._reward_params, self._end_params, self.steps, self._out)
 
     # ----------------------------------------------------------- views of state
