@@ -39,8 +39,8 @@ class Actuator:
             object.__setattr__(self, "time_constant",
                                _checks.vector("thrust time_constant", self.time_constant, 3, 0.0, unit="[s]"))
 
-    def record(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The stage's record for control period ``dt``: ``(limit, rate * dt, exp(-dt / T))``."""
+    def record(self, dt: float) -> np.ndarray:
+        """The stage's record for control period ``dt``, ``(3, 3)``: rows ``limit``, ``rate * dt``, ``exp(-dt / T)``."""
         inf = np.full(3, np.inf)
         limit = inf if self.limit is None else self.limit
         step = inf if self.rate_limit is None else self.rate_limit * dt
@@ -48,16 +48,16 @@ class Actuator:
         if self.time_constant is not None:
             T = self.time_constant
             keep = np.where(T > 0, np.exp(-dt / np.where(T > 0, T, 1.0)), 0.0)
-        return (np.array(limit, dtype=np.float64), np.array(step, dtype=np.float64), keep)
+        return np.stack([limit, step, keep]).astype(np.float64)
 
 
 @njit(inline="always", **JIT)
 def actuate(x, previous, j, actuator):
     """Channel ``j``'s delivered thrust for command ``x``, given the previous period's ``previous``."""
-    limit, step, keep = actuator
-    demand = min(max(x, -limit[j]), limit[j])
-    lagged = demand + (previous - demand) * keep[j] if keep[j] > 0.0 else demand
-    return min(max(lagged, previous - step[j]), previous + step[j])
+    limit, step, keep = actuator[0, j], actuator[1, j], actuator[2, j]
+    demand = min(max(x, -limit), limit)
+    lagged = demand + (previous - demand) * keep if keep > 0.0 else demand
+    return min(max(lagged, previous - step), previous + step)
 
 
 def first_order_step_response(t, time_constant: float) -> np.ndarray:

@@ -98,7 +98,7 @@ def step_breakdown(min_seconds: float, **config) -> dict[str, float]:
     flat = a.reshape(-1, 3)
 
     def decision_only():
-        loop.set_actions(flat)
+        loop.actions[:] = flat
         loop.step(n_ctrl)
         task.steps += 1
 

@@ -40,15 +40,21 @@ from .sensors import Sensor, sense
 from .sim import Simulator, state_ok
 from .trajectories import Mission, ReferenceTable, slot_at
 
+# The loop's input/output arrays, one (N, 3) plane each of ``io (6, N, 3)``: thrust applied over the last period,
+# the base command for the next period, the base command combined into the last applied thrust, the measured
+# eta and nu, and the commanded thrust before the actuator.
+TAU, BASE, BASE_USED, ETA_M, NU_M, CMD = range(6)
 # Columns of the guard's snapshot of one row.
 _ETA, _NU, _ETA_M, _NU_M, _TAU, _BASE, _BASE_USED = range(7)
+# Columns of a recording ``(instants, N, R_CTRL + controller state)``.
+R_ETA, R_NU, R_TAU, R_CMD, R_TAU_D, R_CURRENT, R_CTRL = 0, 3, 6, 9, 12, 15, 17
 
 
 @njit(**JIT)
 def _snapshot(r0, n, e, state, io, ctrl_state, guard):
     eta, nu, t, clock = state
     snap, snap_ctrl, snap_t, snap_clock = guard[2], guard[3], guard[4], guard[5]
-    tau, base, base_used, eta_m, nu_m = io[0], io[1], io[2], io[3], io[4]
+    tau, base, base_used, eta_m, nu_m = io[TAU], io[BASE], io[BASE_USED], io[ETA_M], io[NU_M]
     for i in range(r0, r0 + n):
         for j in range(3):
             snap[i, _ETA, j], snap[i, _NU, j] = eta[i, j], nu[i, j]
@@ -65,7 +71,7 @@ def _snapshot(r0, n, e, state, io, ctrl_state, guard):
 def _restore(r0, n, e, state, io, ctrl_state, guard):
     eta, nu, t, clock = state
     snap, snap_ctrl, snap_t, snap_clock, diverged = guard[2], guard[3], guard[4], guard[5], guard[1]
-    tau, base, base_used, eta_m, nu_m = io[0], io[1], io[2], io[3], io[4]
+    tau, base, base_used, eta_m, nu_m = io[TAU], io[BASE], io[BASE_USED], io[ETA_M], io[NU_M]
     for i in range(r0, r0 + n):
         for j in range(3):
             eta[i, j], nu[i, j] = snap[i, _ETA, j], snap[i, _NU, j]
@@ -90,7 +96,7 @@ def _finite_rows(a, r0, n):
 def _control(e, r0, n, state, ctrl_params, ctrl_state, io, ref):
     """The controller stage at env ``e``'s current instant: ``tau_base`` for the next period."""
     eta, nu, t, clock = state
-    tau, base, eta_m, nu_m = io[0], io[1], io[3], io[4]
+    tau, base, eta_m, nu_m = io[TAU], io[BASE], io[ETA_M], io[NU_M]
     slot, slot_dot, slot_ddot = slot_at(ref, e, clock[e])
     control_env(ctrl_params, ctrl_state, r0, n, t[e], eta_m, nu_m, tau, slot, slot_dot, slot_ddot, base)
     return _finite_rows(base, r0, n)
@@ -100,13 +106,13 @@ def _control(e, r0, n, state, ctrl_params, ctrl_state, io, ref):
 def start_env(e, n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_state, io, ref, guard):
     """After a reset: the first measurement and the controller's first command."""
     eta, nu = state[0], state[1]
-    eta_m, nu_m = io[3], io[4]
+    eta_m, nu_m = io[ETA_M], io[NU_M]
     r0 = e * n_vessels
     for v in range(n_vessels):
         sense(r0 + v, sensor_normals[e, 0, v], eta, nu, sensor, eta_m, nu_m)
     if not _control(e, r0, n_vessels, state, ctrl_params, ctrl_state, io, ref):
         for i in range(r0, r0 + n_vessels):
-            io[1][i, 0] = io[1][i, 1] = io[1][i, 2] = 0.0
+            io[BASE, i, 0] = io[BASE, i, 1] = io[BASE, i, 2] = 0.0
         guard[1][e] = True
 
 
@@ -116,11 +122,19 @@ def run_env(e, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_norma
     """``n_periods`` control periods of env ``e`` (see the module doc), then the loads' update."""
     eta, nu, t, clock = state
     field, gm = loads
-    scale, actions = policy
-    tau, base, base_used, eta_m, nu_m, cmd = io
+    scale, actions, clipped = policy
+    tau, base, base_used, eta_m, nu_m, cmd = io[TAU], io[BASE], io[BASE_USED], io[ETA_M], io[NU_M], io[CMD]
     max_speed2 = guard[0]
     control_dt = dt * n_phys
     r0 = e * n_vessels
+    for i in range(r0, r0 + n_vessels):  # the policy stage: actions clipped to [-1, 1], clipping reported
+        flag = False
+        for j in range(3):
+            x = actions[i, j]
+            if x > 1.0 or x < -1.0:
+                flag = True
+                actions[i, j] = min(max(x, -1.0), 1.0)
+        clipped[i] = flag
     _snapshot(r0, n_vessels, e, state, io, ctrl_state, guard)
     for p in range(n_periods):
         for i in range(r0, r0 + n_vessels):
@@ -129,7 +143,7 @@ def run_env(e, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_norma
                 tau[i, j] = actuate(cmd[i, j], tau[i, j], j, actuator)
                 base_used[i, j] = base[i, j]
         q = clock[e]
-        if q < rec[0].shape[0]:
+        if q < rec.shape[0]:
             _record(q, e, r0, n_vessels, state, field, io, ctrl_state, rec)
         for i in range(r0, r0 + n_vessels):
             rk4_row(i, eta, nu, tau, t[e], dt, n_phys, plant, field)
@@ -149,31 +163,17 @@ def run_env(e, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_norma
 @njit(**JIT)
 def _record(q, e, r0, n, state, field, io, ctrl_state, rec):
     eta, nu, t = state[0], state[1], state[2]
-    r_eta, r_nu, r_tau, r_cmd, r_tau_d, r_current, r_ctrl = rec
     fb, fa, fw, fp, fbias, fcur = field
     for i in range(r0, r0 + n):
+        row = rec[q, i]
         c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
-        r_tau_d[q, i, 0], r_tau_d[q, i, 1], r_tau_d[q, i, 2] = environmental_load(i, t[e], c, s, fb, fa, fw, fp, fbias)
+        row[R_TAU_D], row[R_TAU_D + 1], row[R_TAU_D + 2] = environmental_load(i, t[e], c, s, fb, fa, fw, fp, fbias)
         for j in range(3):
-            r_eta[q, i, j], r_nu[q, i, j] = eta[i, j], nu[i, j]
-            r_tau[q, i, j], r_cmd[q, i, j] = io[0][i, j], io[5][i, j]
-        r_current[q, i, 0], r_current[q, i, 1] = fcur[i, 0], fcur[i, 1]
+            row[R_ETA + j], row[R_NU + j] = eta[i, j], nu[i, j]
+            row[R_TAU + j], row[R_CMD + j] = io[TAU, i, j], io[CMD, i, j]
+        row[R_CURRENT], row[R_CURRENT + 1] = fcur[i, 0], fcur[i, 1]
         for j in range(ctrl_state.shape[1]):
-            r_ctrl[q, i, j] = ctrl_state[i, j]
-
-
-@njit(**JIT)
-def clip_actions(envs, n_vessels, actions, clipped):
-    """Clip each action to [-1, 1] in place; ``clipped`` flags the rows that were outside."""
-    for e in envs:
-        for i in range(e * n_vessels, (e + 1) * n_vessels):
-            flag = False
-            for j in range(3):
-                x = actions[i, j]
-                if x > 1.0 or x < -1.0:
-                    flag = True
-                    actions[i, j] = min(max(x, -1.0), 1.0)
-            clipped[i] = flag
+            row[R_CTRL + j] = ctrl_state[i, j]
 
 
 @njit(**JIT)
@@ -210,8 +210,11 @@ def run_split(kernel, envs: np.ndarray, threaded: bool, *args) -> None:
     bit-identical to one call on one thread.
     """
     global _POOL
+    if not threaded:
+        kernel(envs, *args)
+        return
     n = n_threads()
-    if not threaded or n == 1 or len(envs) < 2:
+    if n == 1 or len(envs) < 2:
         kernel(envs, *args)
         return
     if _POOL is None:
@@ -255,18 +258,20 @@ class ClosedLoop:
         self.scale = _checks.vector("action_scale", action_scale, 3, 0.0, strict=True)
         self.actions = np.zeros((N, 3))
         self.clipped = np.zeros(N, dtype=bool)
-        # tau applied, tau_base (next), tau_base used over the last period, eta_m, nu_m, tau_cmd
-        self.io = tuple(np.zeros((N, 3)) for _ in range(6))
+        self.io = np.zeros((6, N, 3))  # planes TAU, BASE, BASE_USED, ETA_M, NU_M, CMD
         self.diverged = sim.diverged
         self.guard = (sim.max_speed ** 2, self.diverged, np.zeros((N, 7, 3)), np.zeros_like(self.ctrl_state),
                       np.zeros(E), np.zeros(E, dtype=np.int64))
         self.reference = ReferenceTable(mission, self.control_dt, E, horizon)
         self.sensor_noise: dict[int, NoiseBlocks] = {}
-        self._no_record = tuple(np.zeros((0, N, k)) for k in (3, 3, 3, 3, 3, 2)) + (
-            np.zeros((0, N, self.ctrl_state.shape[1])),)
+        self._no_record = self.new_record(0)
         self._zero_normals: dict[int, np.ndarray] = {}
+        self._noisy = sensor.noisy
+        self._loads_stochastic = sim.disturbance.stochastic
+        self._zero_load_normals = np.zeros((E, V, sim.disturbance.noise_dim))
         self._all = np.arange(E, dtype=np.int64)
         self.threads = threads
+        self._fixed: tuple | None = None  # the arguments that do not change from call to call
         self._records()
 
     def _records(self) -> None:
@@ -276,35 +281,35 @@ class ClosedLoop:
         self.loads_record = (tuple(sim.disturbance.field), tuple(sim.disturbance.gm))
         self.actuator_record = self.actuator.record(self.control_dt)
         self.sensor_record = self.sensor.record()
-        self.policy_record = (self.scale, self.actions)
+        self.policy_record = (self.scale, self.actions, self.clipped)
 
     # ------------------------------------------------------------------- views
     @property
     def tau_applied(self) -> np.ndarray:
         """Thrust applied over the last period ``(n_envs * n_vessels, 3)`` [N, N, N m] (the stage's own array)."""
-        return self.io[0]
+        return self.io[TAU]
 
     @property
     def tau_base(self) -> np.ndarray:
         """The base controller's command for the next period."""
-        return self.io[1]
+        return self.io[BASE]
 
     @property
     def tau_base_used(self) -> np.ndarray:
         """The base command combined into the last applied thrust."""
-        return self.io[2]
+        return self.io[BASE_USED]
 
     @property
     def eta_m(self) -> np.ndarray:
-        return self.io[3]
+        return self.io[ETA_M]
 
     @property
     def nu_m(self) -> np.ndarray:
-        return self.io[4]
+        return self.io[NU_M]
 
     # ---------------------------------------------------------------- randomness
     def _sensor_normals(self, periods: int, envs: np.ndarray | None) -> np.ndarray:
-        if not self.sensor.noisy:
+        if not self._noisy:
             z = self._zero_normals.get(periods)
             if z is None:
                 z = self._zero_normals[periods] = np.zeros((self.n_envs, periods, self.n_vessels, 6))
@@ -315,13 +320,9 @@ class ClosedLoop:
         return blocks.take(self.sim.rngs, envs)
 
     def _load_normals(self, envs: np.ndarray | None) -> np.ndarray:
-        normals = self.sim.load_normals(envs)
-        if normals is None:
-            z = self._zero_normals.get(-1)
-            if z is None:
-                z = self._zero_normals[-1] = np.zeros((self.n_envs, self.n_vessels, self.sim.disturbance.noise_dim))
-            return z
-        return normals
+        if self._loads_stochastic:
+            return self.sim.load_noise.take(self.sim.rngs, envs)
+        return self._zero_load_normals
 
     # -------------------------------------------------------------------- calls
     def reset(self, envs: np.ndarray, rngs, eta0: np.ndarray, nu0: np.ndarray) -> None:
@@ -345,31 +346,39 @@ class ClosedLoop:
                    self._sensor_normals(1, None if len(envs) == self.n_envs else envs), self.ctrl_params,
                    self.ctrl_state, self.io, self.reference.record, self.guard)
 
-    def step(self, n_periods: int, envs: np.ndarray | None = None, record: tuple | None = None) -> None:
-        """Run ``n_periods`` control periods of ``envs`` (default all) with the actions in ``self.actions``
-        (already clipped); ``record``: arrays ``(R, N, ...)`` filled at instants ``< R`` (the runner)."""
+    def arguments(self, n_periods: int, envs: np.ndarray | None = None, record: np.ndarray | None = None) -> tuple:
+        """The arguments of :func:`run_env` after ``e`` for a call of ``n_periods`` periods over ``envs``
+        (default all): draws this call's normals and makes the slots it reads available."""
         run = self._all if envs is None else envs
         # the clocks only grow between resets: check the table only when their bound may pass its end
         self._clock_bound += n_periods
         if self._clock_bound + 1 >= self.reference.length:
-            self.reference.ensure(self.clock[run], n_periods + 1)
+            if self.reference.ensure(self.clock[run], n_periods + 1):
+                self._fixed = None
             self._clock_bound = int(self.clock.max()) + n_periods
-        run_split(step_envs, run, self.threaded(len(run)), n_periods, self.n_phys, self.sim.dt, self.n_vessels, self.sim.plant, self.state_record,
-               self.loads_record, self._load_normals(envs), self.actuator_record, self.sensor_record,
-               self._sensor_normals(n_periods, envs), self.ctrl_params, self.ctrl_state, self.policy_record,
-               self.io, self.reference.record, self.guard, self._no_record if record is None else record)
+        if self._fixed is None:
+            self._fixed = ((self.n_phys, self.sim.dt, self.n_vessels, self.sim.plant, self.state_record,
+                            self.loads_record),
+                           (self.actuator_record, self.sensor_record),
+                           (self.ctrl_params, self.ctrl_state, self.policy_record, self.io, self.reference.record,
+                            self.guard))
+        a, b, c = self._fixed
+        return (n_periods, *a, self._load_normals(envs), *b, self._sensor_normals(n_periods, envs), *c,
+                self._no_record if record is None else record)
+
+    def step(self, n_periods: int, envs: np.ndarray | None = None, record: np.ndarray | None = None) -> None:
+        """Run ``n_periods`` control periods of ``envs`` (default all) with the actions in ``self.actions``
+        (clipped to [-1, 1] on the way in); ``record``: an array from :meth:`new_record`, filled at instants
+        ``< len(record)`` (the runner)."""
+        run = self._all if envs is None else envs
+        run_split(step_envs, run, self.threaded(len(run)), *self.arguments(n_periods, envs, record))
 
     def threaded(self, n_envs: int) -> bool:
         """Whether a call over ``n_envs`` envs is split over threads."""
         return self.threads if self.threads is not None else n_envs >= THREADED_MIN_ENVS
 
-    def set_actions(self, actions: np.ndarray, envs: np.ndarray | None = None) -> None:
-        """Copy ``actions (n_envs * n_vessels, 3)`` in, clipped to [-1, 1] (``self.clipped`` flags rows)."""
-        np.copyto(self.actions, actions)
-        clip_actions(self._all if envs is None else envs, self.n_vessels, self.actions, self.clipped)
-
-    def new_record(self, n_instants: int) -> tuple:
-        """Empty recording arrays for instants ``0 .. n_instants - 1``: ``eta, nu, tau, tau_cmd, tau_d, current,
-        controller state``, each ``(n_instants, N, ...)``."""
-        N = self.n_envs * self.n_vessels
-        return tuple(np.zeros((n_instants, N, k)) for k in (3, 3, 3, 3, 3, 2, self.ctrl_state.shape[1]))
+    def new_record(self, n_instants: int) -> np.ndarray:
+        """An empty recording of instants ``0 .. n_instants - 1``, ``(n_instants, N, R_CTRL + state dim)``:
+        columns ``R_ETA``, ``R_NU``, ``R_TAU`` (applied), ``R_CMD`` (commanded), ``R_TAU_D`` (load),
+        ``R_CURRENT`` (NED current, 2) and the controller's state from ``R_CTRL``."""
+        return np.zeros((n_instants, self.n_envs * self.n_vessels, R_CTRL + self.ctrl_state.shape[1]))

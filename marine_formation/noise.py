@@ -28,17 +28,20 @@ class NoiseBlocks:
 
     def reset(self, envs) -> None:
         """Discard the drawn-ahead numbers of ``envs`` (their generators were replaced or reseeded)."""
+        if self._common is not None:
+            self._pos[:] = self._common
         self._pos[envs] = self.block
         self._common = None
 
     def take(self, rngs: Sequence[np.random.Generator], envs: np.ndarray | None = None) -> np.ndarray:
         """The next normals of each env in ``envs`` (default all); other rows are zero and keep their place."""
-        pos = self._pos
         if envs is None and self._common is not None and self._common < self.block:
             out = self._buf[:, self._common]  # every env at the same place: a view, no gather
             self._common += 1
-            pos += 1
             return out
+        pos = self._pos
+        if self._common is not None:  # leave the in-step mode: every env's place is the common one
+            pos[:] = self._common
         self._common = None
         rows = self._rows if envs is None else np.asarray(envs, dtype=np.int64)
         for i in rows[pos[rows] >= self.block]:

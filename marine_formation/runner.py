@@ -14,7 +14,7 @@ import numpy as np
 
 from . import _checks
 from .actuators import Actuator
-from .closed_loop import ClosedLoop
+from .closed_loop import R_CMD, R_CTRL, R_CURRENT, R_ETA, R_NU, R_TAU, R_TAU_D, ClosedLoop
 from .control.base import Controller
 from .control.eso_dsc import ESODSC, STATE_SLICES
 from .dynamics import nu_dot
@@ -98,7 +98,9 @@ def rollout(sim: Simulator, controller: Controller, mission: Mission, duration: 
     idx = np.arange(0, n_kept, record_every)
     times = np.arange(n_steps + 1) * loop.control_dt
     ref = mission.reference(times[idx])
-    eta, nu, tau, tau_cmd, tau_d, current, ctrl = (x[idx] for x in rec)
+    rec = rec[idx]
+    eta, nu, tau, tau_cmd, tau_d = (rec[..., k:k + 3] for k in (R_ETA, R_NU, R_TAU, R_CMD, R_TAU_D))
+    current, ctrl = rec[..., R_CURRENT:R_CURRENT + 2], rec[..., R_CTRL:]
     K_true = lumped_disturbance(sim.model, eta, nu, tau, tau_d, current)
     estimates = {k: ctrl[..., s].copy() for k, s in STATE_SLICES.items()} if isinstance(controller, ESODSC) else {}
     return Rollout(

@@ -26,10 +26,7 @@ class Sensor:
     def __post_init__(self):
         object.__setattr__(self, "noise_std", _checks.vector("measurement_noise", self.noise_std, 4, 0.0,
                                                              unit="[m, rad, m/s, rad/s]"))
-
-    @property
-    def noisy(self) -> bool:
-        return bool(np.any(self.noise_std > 0))
+        object.__setattr__(self, "noisy", bool(np.any(self.noise_std > 0)))
 
     def record(self) -> np.ndarray:
         """Per-channel std of ``[n, e, psi, u, v, r]``, shape ``(6,)``."""

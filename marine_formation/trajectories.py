@@ -327,12 +327,13 @@ class Mission:
 
 @njit(inline="always", **JIT)
 def slot_at(table, e, k):
-    """Env ``e``'s slots ``(eta_d, eta_d_dot, eta_d_ddot)``, each ``(n_vessels, 3)``, at control instant ``k``."""
-    eta, dot, ddot, w_eta, w_dot, w_ddot, w_start = table
-    if k < eta.shape[0]:
-        return eta[k], dot[k], ddot[k]
-    j = k - w_start[e]
-    return w_eta[e, j], w_dot[e, j], w_ddot[e, j]
+    """Env ``e``'s slots ``(eta_d, eta_d_dot, eta_d_ddot)``, each ``(n_vessels, 3)``, at control instant ``k``;
+    ``table = (shared (L, 3, V, 3), windows (E, W, 3, V, 3), window starts (E,))``."""
+    shared, windows, start = table
+    if k < shared.shape[0]:
+        return shared[k, 0], shared[k, 1], shared[k, 2]
+    j = k - start[e]
+    return windows[e, j, 0], windows[e, j, 1], windows[e, j, 2]
 
 
 class ReferenceTable:
@@ -351,11 +352,10 @@ class ReferenceTable:
         cap = max(int(max_bytes // (V * 9 * 8)), 2 * window)
         self.length = int(min(max(length, 2), cap))
         self.window = int(window)
-        ref = mission.reference(np.arange(self.length) * self.dt)
-        self._shared = tuple(np.ascontiguousarray(x) for x in ref)
-        self._windows = tuple(np.zeros((self.n_envs, 0, V, 3)) for _ in range(3))
+        self._shared = np.stack(mission.reference(np.arange(self.length) * self.dt), axis=1)
+        self._windows = np.zeros((self.n_envs, 0, 3, V, 3))
         self._start = np.zeros(self.n_envs, dtype=np.int64)
-        self.record = self._shared + self._windows + (self._start,)
+        self.record = (self._shared, self._windows, self._start)
 
     def ensure(self, first: np.ndarray, count: int) -> bool:
         """Make instants ``first[e] .. first[e] + count`` readable for every env; True if ``record`` changed."""
@@ -365,26 +365,22 @@ class ReferenceTable:
         if count >= self.window:
             raise ValueError(f"a call spans {count} control instants; the reference window holds {self.window}")
         changed = False
-        if self._windows[0].shape[1] == 0:
-            V = self.mission.n_vessels
-            self._windows = tuple(np.zeros((self.n_envs, self.window, V, 3)) for _ in range(3))
+        if self._windows.shape[1] == 0:
+            self._windows = np.zeros((self.n_envs, self.window, 3, self.mission.n_vessels, 3))
             changed = True
         for e in np.flatnonzero(last >= self.length):
             k0 = int(first[e])
             if self._start[e] <= k0 and last[e] < self._start[e] + self.window and not changed:
                 continue
-            ref = self.mission.reference((k0 + np.arange(self.window)) * self.dt)
-            for buf, x in zip(self._windows, ref):
-                buf[e] = x
+            self._windows[e] = np.stack(self.mission.reference((k0 + np.arange(self.window)) * self.dt), axis=1)
             self._start[e] = k0
         if changed:
-            self.record = self._shared + self._windows + (self._start,)
+            self.record = (self._shared, self._windows, self._start)
         return changed
 
     def at(self, k: np.ndarray) -> Reference:
         """Slots ``(n_envs, n_vessels, 3)`` at each env's instant ``k (n_envs,)`` (Python-side readers)."""
         k = np.asarray(k)
-        inside = k < self.length
-        if inside.all():
-            return Reference(*(x[k] for x in self._shared))
+        if (k < self.length).all():
+            return Reference(*(self._shared[k, i] for i in range(3)))
         return self.mission.reference(k * self.dt)

@@ -11,6 +11,7 @@ import math
 from numba import njit
 
 from .._jit import JIT
+from ..closed_loop import BASE, ETA_M, NU_M, TAU, run_env
 from ..frames import unrotate, wrap
 from ..trajectories import slot_at
 
@@ -110,8 +111,8 @@ def _outputs_env(e, n_vessels, loop, obs_params, reward_params, end_params, step
     eta, clock = state[0], state[3]
     obs, rew, pos_err, head_err, collided, lost, terminated, truncated = out
     slot, slot_dot, _ = slot_at(ref, e, clock[e])
-    observe_env(e, n_vessels, io[3], io[4], io[0], io[1], slot, slot_dot, obs_params, obs)
-    reward_env(e, n_vessels, eta, io[0], slot, reward_params, pos_err, head_err, collided, rew)
+    observe_env(e, n_vessels, io[ETA_M], io[NU_M], io[TAU], io[BASE], slot, slot_dot, obs_params, obs)
+    reward_env(e, n_vessels, eta, io[TAU], slot, reward_params, pos_err, head_err, collided, rew)
     max_steps, max_position_error = end_params
     end_env(e, n_vessels, steps, max_steps, max_position_error, pos_err, collided, diverged, lost, terminated,
             truncated)
@@ -122,3 +123,18 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, s
     """Observation, reward and episode end of each env in ``envs``; ``loop = (state, io, reference, diverged)``."""
     for k in range(envs.shape[0]):
         _outputs_env(envs[k], n_vessels, loop, obs_params, reward_params, end_params, steps, out)
+
+
+@njit(**JIT)
+def task_step(envs, outputs, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
+              sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
+    """One decision step of each env in ``envs``: the closed loop's periods (:func:`run_env`), the decision
+    step count, then the task's outputs. ``outputs = (obs_params, reward_params, end_params, steps, out)``."""
+    obs_params, reward_params, end_params, steps, out = outputs
+    loop = (state, io, ref, guard[1])
+    for k in range(envs.shape[0]):
+        e = envs[k]
+        run_env(e, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
+                sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
+        steps[e] += 1
+        _outputs_env(e, n_vessels, loop, obs_params, reward_params, end_params, steps, out)

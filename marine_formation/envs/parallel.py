@@ -159,24 +159,24 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     def step(self, actions: dict):
         if not self.agents:
             raise RuntimeError("step() called before reset() or on a finished episode; call reset() first")
-        if len(actions) != len(self.agents) or any(ag not in actions for ag in self.agents):
+        try:
+            a = np.array([actions[ag] for ag in self.possible_agents], dtype=np.float64)
+        except (KeyError, ValueError, TypeError):  # missing agent or ragged / non-numeric actions
+            a = None
+        if a is None or len(actions) != len(self.agents) or a.shape != (self.config.n_vessels, 3):
             missing = [ag for ag in self.agents if ag not in actions]
             extra = [ag for ag in actions if ag not in self.agents]
-            raise ValueError(f"actions must have one entry per live agent; missing {missing}, unexpected {extra}")
-        try:
-            a = np.array([actions[ag] for ag in self.possible_agents], dtype=np.float64)[None]
-        except ValueError:  # ragged
-            a = None
-        if a is None or a.shape != (1, self.config.n_vessels, 3):
+            if missing or extra:
+                raise ValueError(f"actions must have one entry per live agent; missing {missing}, unexpected {extra}")
             bad = {ag: np.shape(act) for ag, act in actions.items() if np.shape(act) != (3,)}
             raise ValueError(f"each action must have shape (3,); got {bad}")
-        self.task.step(a)
+        task = self.task
+        task.step_checked(a[None])
         obs, infos = self._obs(), self._infos()
-        r = self.task.rewards()[0]
-        rewards = {ag: float(r[i]) for ag, i in self._index.items()}
-        term, trunc = bool(self.task.terminated[0]), bool(self.task.truncated[0])
-        terminations = {ag: term for ag in self.agents}
-        truncations = {ag: trunc for ag in self.agents}
+        rewards = dict(zip(self.possible_agents, task.rewards()[0].tolist()))
+        term, trunc = bool(task.terminated[0]), bool(task.truncated[0])
+        terminations = dict.fromkeys(self.agents, term)
+        truncations = dict.fromkeys(self.agents, trunc)
         if term or trunc:
             self.agents = []
         if self.render_mode == "human":
@@ -184,20 +184,20 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
         return obs, rewards, terminations, truncations, infos
 
     def _obs(self) -> dict:
-        o = self.task.observations()[0]
-        return {ag: o[i] for ag, i in self._index.items()}
+        return dict(zip(self.possible_agents, self.task.observations()[0]))
 
     def _infos(self) -> dict:
         task = self.task
-        tau, meas = task.tau_applied[0].copy(), task.measurements()[0]
-        clipped, (pos, head) = task.action_clipped[0], task.errors()
+        meas = task.measurements()[0]  # a new array; tau_applied is its columns 7:10
+        pos, head = (x[0].tolist() for x in task.errors())
+        clipped = task.action_clipped[0].tolist()
         shared = {"collision": bool(task.collided[0].any()), "diverged": bool(task.diverged[0]),
                   "formation_lost": bool(task.lost[0])}
         expert = task.tau_base_used[0].copy() if task.residual else None
         out = {}
-        for ag, i in self._index.items():
-            d = {"tau_applied": tau[i], "action_clipped": bool(clipped[i]), "measurement": meas[i],
-                 "position_error": float(pos[0, i]), "heading_error": float(head[0, i]), **shared}
+        for i, ag in enumerate(self.possible_agents):
+            d = {"tau_applied": meas[i, 7:10], "action_clipped": clipped[i], "measurement": meas[i],
+                 "position_error": pos[i], "heading_error": head[i], **shared}
             if expert is not None:
                 d["tau_expert"] = expert[i]
             out[ag] = d

@@ -22,7 +22,7 @@ from ..sensors import Sensor
 from ..sim import Simulator
 from ..trajectories import Reference
 from .config import FormationConfig
-from .outputs import task_outputs
+from .outputs import task_outputs, task_step
 
 OBS_CLIP = 10.0
 
@@ -76,7 +76,11 @@ class FormationTask:
         self._out = (self._obs, self._rew, self._pos_err, self._head_err, self.collided, self.lost, self.terminated,
                      self.truncated)
         self._all = np.arange(E, dtype=np.int64)
+        self._outputs = (self._obs_params, self._reward_params, self._end_params, self.steps, self._out)
+        self._n_ctrl = c.n_control_per_decision
+        self._threaded = self.loop.threaded(E)
         self.ready = np.zeros(E, dtype=bool)  # reset at least once
+        self._all_ready = False
 
     # ------------------------------------------------------------------ reference
     @property
@@ -122,11 +126,18 @@ class FormationTask:
         self.loop.reset(envs, rngs, eta0, nu0)
         self.steps[envs] = 0
         self.ready[envs] = True
+        self._all_ready = bool(self.ready.all())
         self._update_outputs(envs)
 
     # ----------------------------------------------------------------------- step
     def check_actions(self, actions) -> np.ndarray:
         return _checks.finite_array(actions, (self.n_envs, self.n_vessels, 3), "actions")
+
+    def step_checked(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
+        """:meth:`step` for a view that has checked the shape: only finiteness is checked here."""
+        if not np.isfinite(actions).all():
+            self.check_actions(actions)  # raises, naming the first bad entry
+        self._step(actions, active)
 
     def step(self, actions, active: np.ndarray | None = None) -> None:
         """Advance the envs one decision step with ``actions (n_envs, n_vessels, 3)`` in [-1, 1] (clipped).
@@ -134,16 +145,18 @@ class FormationTask:
         ``active``: indices of the envs that step (default all); the others keep their state
         (a vector env resets them right after).
         """
-        if not self.ready.all() if active is None else not self.ready[active].all():
+        self._step(self.check_actions(actions), active)
+
+    def _step(self, actions: np.ndarray, active: np.ndarray | None) -> None:
+        if not self._all_ready and not (self.ready.all() if active is None else self.ready[active].all()):
             raise RuntimeError("step() called before reset(): reset the env first")
-        a = self.check_actions(actions).reshape(-1, 3)
-        self.loop.set_actions(a, active)
-        self.loop.step(self.config.n_control_per_decision, active)
+        loop = self.loop
+        np.copyto(loop.actions, actions.reshape(-1, 3))
         if active is None:
-            self.steps += 1
+            run_split(task_step, self._all, self._threaded, self._outputs, *loop.arguments(self._n_ctrl))
         else:
-            self.steps[active] += 1
-        self._update_outputs(active)
+            run_split(task_step, active, loop.threaded(len(active)), self._outputs,
+                      *loop.arguments(self._n_ctrl, active))
 
     def _update_outputs(self, envs: np.ndarray | None) -> None:
         envs = self._all if envs is None else envs
@@ -179,14 +192,11 @@ class FormationTask:
         return self._rew.copy()
 
     def measurements(self) -> np.ndarray:
-        """``(n_envs, n_vessels, 10)``: ``[t, eta, nu, tau_applied]`` as a vessel measures them."""
-        E, V = self.n_envs, self.n_vessels
-        m = np.empty((E, V, MEASUREMENT_DIM))
-        m[..., 0] = self.sim.state.t[:, None]
-        m[..., 1:4] = self.loop.eta_m.reshape(E, V, 3)
-        m[..., 4:7] = self.loop.nu_m.reshape(E, V, 3)
-        m[..., 7:10] = self.tau_applied
-        return m
+        """``(n_envs, n_vessels, 10)``: ``[t, eta, nu, tau_applied]`` as a vessel measures them; a new array."""
+        loop = self.loop
+        t = np.repeat(self.sim.state.t, self.n_vessels)[:, None]
+        m = np.concatenate((t, loop.eta_m, loop.nu_m, loop.tau_applied), axis=1)
+        return m.reshape(self.n_envs, self.n_vessels, MEASUREMENT_DIM)
 
     def infos(self) -> dict[str, np.ndarray]:
         info = {
