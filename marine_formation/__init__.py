@@ -16,7 +16,7 @@ from .params import VESSEL_MODELS, VesselModel, cybership2, fss_supply_vessel, g
 from .sim import Simulator
 from .trajectories import Mission
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 MAX_EPISODE_STEPS = 1200
 

@@ -66,7 +66,8 @@ def _snapshot(r0, n, e, state, io, ctrl_state, guard):
 
 
 # Not inlined: inlined into run_env, numba 0.68 dropped this function's last writes (clock, t, diverged), found by
-# tests/test_reliability.py; a plain call is correct.
+# tests/test_reliability.py; inlining run_env and the task outputs into task_step likewise lost the episode-end
+# flags (tests/test_envs.py). Plain calls are correct; inlining is kept for small leaf functions only.
 @njit(**JIT)
 def _restore(r0, n, e, state, io, ctrl_state, guard):
     eta, nu, t, clock = state

@@ -28,11 +28,14 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     ## Action Space
 
     ``Box(-1, 1, (3,), float32)`` per vessel. In ``force`` mode
-    ``tau = tau_max * a``; in ``residual`` mode
-    ``tau = sat(tau_expert + kappa * tau_max * a)`` with the ESO + DSC expert run
-    inside the env at ``control_dt`` and reset at every env reset (``a = 0``
-    reproduces the expert). Actions outside [-1, 1] are clipped and reported in
-    ``info["action_clipped"]``; NaN, missing or extra agents raise ValueError.
+    ``tau = actuator(tau_max * a)``; in ``residual`` mode
+    ``tau = actuator(tau_base + kappa * tau_max * a)`` with the base controller
+    (``base_controller``, default the ESO + DSC expert, built from ``expert_model``)
+    run inside the env at ``control_dt`` and reset at every env reset (``a = 0``
+    reproduces the base controller). The actuator saturates at ``thrust_limit`` and
+    applies the optional thruster lag and rate limit. Actions outside [-1, 1] are
+    clipped and reported in ``info["action_clipped"]``; NaN, missing or extra agents
+    raise ValueError; stepping before ``reset()`` raises RuntimeError.
 
     ## Observation Space
 
@@ -75,7 +78,10 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
 
     * ``terminated`` (all agents): two vessels closer than ``safety_distance``
       (default a quarter hull length), a slot error above ``max_position_error``
-      (1000 m), or a diverged simulation (non-finite or runaway state).
+      (1000 m, ``info["formation_lost"]``), or a diverged simulation
+      (``info["diverged"]``: a state, measurement or base command that is not finite,
+      or a speed above 50 m/s; the diverging step is undone, so every output comes
+      from the last finite state).
     * ``truncated`` (all agents): ``max_episode_steps`` decision steps (default
       1200 = 600 s) without termination. Never both.
 
@@ -100,7 +106,10 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``safety_distance`` / ``max_position_error`` | L/4 / 1000 m | episode ends |
     | ``reward_weights`` / ``team_reward`` | see Rewards / False | reward |
     | ``n_neighbours`` | 2 | neighbours observed |
-    | ``expert_gains`` | ``"default"`` | gains of the residual-mode expert |
+    | ``base_controller`` | ``"eso_dsc"`` | residual mode's base: ``eso_dsc``, ``dsc_no_eso`` or ``pd`` |
+    | ``expert_gains`` | ``"default"`` | gains of an ESO + DSC base (``default``, ``paper`` or ``ESODSCGains``) |
+    | ``expert_model`` | None (the plant's) | the vessel model the base controller is built from (model mismatch) |
+    | ``thrust_time_constant`` | None | first-order thruster lag ``[s, s, s]`` |
     | ``render_mode`` | None | ``"human"`` or ``"rgb_array"`` |
 
     ## Info
@@ -108,12 +117,15 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     Per agent: ``tau_applied`` [N, N, N m], ``action_clipped``, ``measurement``
     (``[t, eta, nu, tau_applied]``, what a real vessel measures: the expert's
     ``predict`` input), ``position_error`` [m], ``heading_error`` [rad],
-    ``collision``, ``diverged``; in residual mode ``tau_expert``, the expert's
-    command over the last control interval (the observation carries its next one).
+    ``collision``, ``diverged``, ``formation_lost``; in residual mode ``tau_expert``,
+    the base controller's command over the last control interval (the observation
+    carries its next one).
 
     ## Version History
 
-    * v0: initial release.
+    * v0: initial release. 0.2.0 (same id, same observation and reward): one closed
+      loop for every view; ``diverged`` now means a diverged simulation and a vessel
+      far from its slot is ``formation_lost``; a diverging step is undone.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "name": "marine_formation_v0", "is_parallelizable": True,

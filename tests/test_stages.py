@@ -1,0 +1,187 @@
+"""Each stage of the closed loop against an independent value: the frames' convention, the actuator's closed
+forms, the task outputs' tables computed by hand, residual over every base, threads and model mismatch."""
+
+import math
+
+import numpy as np
+import pytest
+
+import marine_formation
+from marine_formation.actuators import Actuator, first_order_step_response
+from marine_formation.closed_loop import ClosedLoop
+from marine_formation.control import ESODSC, NonlinearPD
+from marine_formation.envs.config import FormationConfig
+from marine_formation.envs.task import FormationTask
+from marine_formation.frames import body_to_ned, ned_to_body, wrap, wrap_angle
+from marine_formation.params import northern_clipper
+from marine_formation.sensors import Sensor
+from marine_formation.sim import Simulator
+from marine_formation.trajectories import Mission, StraightLine
+
+
+@pytest.mark.parametrize("a, expected", [(math.pi, math.pi), (-math.pi, math.pi), (3 * math.pi, math.pi),
+                                         (0.0, 0.0), (2 * math.pi, 0.0), (-0.5, -0.5), (7.0, 7.0 - 2 * math.pi)])
+def test_one_wrap_to_minus_pi_exclusive_pi_inclusive(a, expected):
+    assert wrap_angle(a) == pytest.approx(expected, abs=1e-12)
+    assert wrap(a) == pytest.approx(expected, abs=1e-12)
+
+
+def test_rotation_is_body_to_ned_with_heading_clockwise_from_north():
+    # a vessel heading east (psi = pi/2) moving forward moves east
+    assert np.allclose(body_to_ned(np.pi / 2, [1.0, 0.0, 0.0]), [0.0, 1.0, 0.0])
+    v = np.array([0.3, -1.2, 0.05])
+    assert np.allclose(ned_to_body(0.7, body_to_ned(0.7, v)), v)
+
+
+def _single_vessel_loop(actuator, sensor=Sensor(), controller=False, dt=0.1, n_phys=1):
+    model = northern_clipper()
+    sim = Simulator(model, 1, 1, dt=dt / n_phys)
+    mission = Mission(StraightLine(), np.zeros((1, 3)))
+    ctrl = ESODSC(model, mission) if controller else None
+    loop = ClosedLoop(sim, mission, ctrl, actuator, sensor, dt, model.tau_max, horizon=10_000)
+    loop.reset(np.zeros(1, dtype=np.int64), [np.random.default_rng(0)], np.zeros((1, 1, 3)), np.zeros((1, 1, 3)))
+    return loop
+
+
+def test_thruster_lag_follows_the_first_order_step_response():
+    T = np.array([20.0, 10.0, 5.0])
+    loop = _single_vessel_loop(Actuator(time_constant=T))
+    loop.actions[:] = 1.0  # full demand in every channel from t = 0
+    taus = []
+    for _ in range(300):
+        loop.step(1)
+        taus.append(loop.tau_applied[0].copy())
+    t = np.arange(1, 301) * 0.1
+    expected = np.stack([first_order_step_response(t, Tj) for Tj in T], axis=1) * northern_clipper().tau_max
+    assert np.allclose(np.array(taus), expected, rtol=1e-12)
+
+
+def test_rate_limit_ramps_at_exactly_the_rate_and_saturation_caps_it():
+    rate = np.array([1e5, 2e4, 1e6])
+    loop = _single_vessel_loop(Actuator(limit=[5e5, 1e5, 2e6], rate_limit=rate))
+    loop.actions[:] = 1.0
+    for k in range(1, 40):
+        loop.step(1)
+        assert np.allclose(loop.tau_applied[0], np.minimum(rate * 0.1 * k, [5e5, 1e5, 2e6]))
+
+
+def test_the_sensor_adds_noise_of_the_stated_deviation_to_the_measurement_only():
+    std = (0.02, 0.003, 0.05, 0.001)
+    loop = _single_vessel_loop(Actuator(), Sensor(std))
+    err = []
+    for _ in range(4000):
+        loop.step(1)
+        err.append(np.concatenate([loop.eta_m[0] - loop.sim.state.eta[0], loop.nu_m[0] - loop.sim.state.nu[0]]))
+    err = np.array(err)
+    expected = np.array(std)[[0, 0, 1, 2, 2, 3]]
+    assert np.allclose(err.std(axis=0), expected, rtol=0.06)
+    assert np.all(np.abs(err.mean(axis=0)) < 4 * expected / np.sqrt(len(err)))
+    assert np.all(np.isfinite(loop.sim.state.eta))
+
+
+def _task(**kwargs):
+    task = FormationTask(FormationConfig(**kwargs), n_envs=1)
+    task.reset(None, [np.random.default_rng(3)])
+    return task
+
+
+def test_observation_table_by_hand():
+    task = _task(n_vessels=3, n_neighbours=2, disturbance="none")
+    c, obs = task.config, task.observations()[0]
+    eta, nu = task.sim.eta[0], task.sim.nu[0]
+    slot = task.slots()
+    P, U, W = c.scales["position"], c.scales["speed"], c.scales["yaw_rate"]
+    for i in range(3):
+        psi = eta[i, 2]
+        R_T = np.array([[math.cos(psi), math.sin(psi)], [-math.sin(psi), math.cos(psi)]])
+        d = slot.eta[0, i, :2] - eta[i, :2]
+        assert np.allclose(obs[i, 0:2], R_T @ d / P, atol=1e-5)
+        assert obs[i, 2] == pytest.approx(wrap_angle(slot.eta[0, i, 2] - psi) / np.pi, abs=1e-6)
+        assert np.allclose(obs[i, 3:6], nu[i] / [U, U, W], atol=1e-5)
+        assert np.allclose(obs[i, 6:8], R_T @ slot.eta_dot[0, i, :2] / U, atol=1e-5)
+        for k, j in enumerate([(i + 1) % 3, (i - 1) % 3]):
+            rel = (eta[j, :2] - eta[i, :2]) - (slot.eta[0, j, :2] - slot.eta[0, i, :2])
+            assert np.allclose(obs[i, 9 + 3 * k:11 + 3 * k], np.clip(R_T @ rel / P, -10, 10), atol=1e-5)
+            assert obs[i, 11 + 3 * k] == pytest.approx(np.hypot(*(eta[j, :2] - eta[i, :2])) / c.spacing, rel=1e-5)
+        assert np.allclose(obs[i, 15:18], 0.0)  # no thrust applied before the first step
+
+
+def test_reward_and_episode_end_by_hand():
+    task = _task(n_vessels=2, disturbance="none", reward_weights={"position": 1.0, "heading": 0.5, "effort": 0.05,
+                                                                 "collision": 100.0}, max_episode_steps=2)
+    a = np.array([[[0.5, -0.2, 0.1], [1.0, 1.0, -1.0]]])
+    task.step(a)
+    c, r = task.config, task.rewards()[0]
+    pos, head = task.errors()
+    eta, slot = task.sim.eta[0], task.slots().eta[0]
+    assert np.allclose(pos[0], np.hypot(*(eta[:, :2] - slot[:, :2]).T))
+    for i in range(2):
+        effort = np.mean((task.tau_applied[0, i] / c.action_scale) ** 2)
+        expected = -(min(pos[0, i] / c.scales["position"], 10) + 0.5 * abs(head[0, i]) / np.pi + 0.05 * effort)
+        assert r[i] == pytest.approx(expected, rel=1e-12)
+    assert not task.terminated[0] and not task.truncated[0]
+    task.step(a)
+    assert task.truncated[0] and not task.terminated[0]
+
+
+@pytest.mark.parametrize("base", ["eso_dsc", "dsc_no_eso", "pd"])
+def test_residual_with_zero_action_is_its_base_controller_alone(base):
+    """The env's residual over each base equals that controller acting through predict on a force env."""
+    limit = np.array([1e12, 1e12, 1e14])
+    kw = dict(disturbance="paper", decision_dt=0.1, thrust_limit=limit, max_episode_steps=300, safety_distance=0.0)
+    res = marine_formation.parallel_env(action_mode="residual", base_controller=base, **kw)
+    force = marine_formation.parallel_env(**kw)
+    cfg = force.config
+    ctl = (NonlinearPD(cfg.model, cfg.mission, action_scale=limit) if base == "pd" else
+           ESODSC(cfg.model, cfg.mission, observer=base == "eso_dsc", action_scale=limit))
+    res.reset(seed=1)
+    _, infos = force.reset(seed=1)
+    for _ in range(300):
+        m = np.stack([infos[a]["measurement"] for a in force.possible_agents])
+        action, _ = ctl.predict(m)
+        _, _, _, _, infos = force.step(dict(zip(force.possible_agents, action)))
+        res.step({a: np.zeros(3) for a in res.agents})
+    assert np.abs(res.task.sim.eta - force.task.sim.eta).max() < 1e-6
+
+
+def test_the_base_controller_can_have_its_own_vessel_model():
+    plant = northern_clipper()
+    off = plant.replace(M=plant.M * 1.25, D_linear=plant.D_linear * 0.75)
+    task = _task(action_mode="residual", expert_model=off)
+    assert task.base.model is off and task.sim.model is not off
+    assert np.array_equal(task.base.params.M, off.M) and np.array_equal(task.sim.plant[0], plant.M)
+    same = _task(action_mode="residual")
+    assert not np.allclose(task.loop.tau_base, same.loop.tau_base)  # the command reflects the controller's model
+
+
+def test_threaded_batches_are_bit_identical_to_one_thread():
+    kw = dict(action_mode="residual", measurement_noise=(0.05, 0.001, 0.01, 0.0001), thrust_rate_limit=(1e5, 1e5, 1e6))
+    runs = []
+    for threads in (False, True):
+        task = FormationTask(FormationConfig(**kw), n_envs=40, threads=threads)
+        task.reset(None, [np.random.default_rng(i) for i in range(40)])
+        rng = np.random.default_rng(9)
+        for _ in range(20):
+            task.step(rng.uniform(-1, 1, (40, 3, 3)))
+        runs.append((task.sim.eta.copy(), task.observations(), task.rewards()))
+    for a, b in zip(*runs):
+        assert np.array_equal(a, b)
+
+
+def test_the_loads_stage_in_the_loop_has_the_gauss_markov_statistics():
+    """The bias channels advanced inside the closed loop: stationary deviation sigma, correlation e^-1 after T."""
+    from marine_formation.disturbances import BiasLoad
+
+    sigma, T = 0.02, 20.0
+    bias = BiasLoad(mean_range=(0.0, 0.0), mean_moment_range=(0.0, 0.0), sigma=sigma, time_constant=T)
+    E = 400
+    task = FormationTask(FormationConfig(n_vessels=1, disturbance=bias, decision_dt=1.0), n_envs=E)
+    task.reset(None, [np.random.default_rng(i) for i in range(E)])
+    scale = task.model.disturbance_scale
+    first = task.sim.disturbance.field.ned_bias.copy() / scale
+    for _ in range(int(T)):
+        task.step(np.zeros((E, 1, 3)))
+    later = task.sim.disturbance.field.ned_bias / scale
+    assert np.allclose(later.std(axis=0), sigma, rtol=0.12)
+    corr = np.mean(first * later, axis=0) / sigma**2
+    assert np.allclose(corr, np.exp(-1.0), atol=0.12)
