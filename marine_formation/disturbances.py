@@ -95,6 +95,8 @@ def advance_loads_env(e, n_vessels, dt, normals, gm, field):
     for v in range(n_vessels):
         i = e * n_vessels + v
         for g in range(kinds.shape[0]):
+            if std[i, g] == 0.0 and value[i, g] == mean[i, g]:
+                continue  # a constant channel (a constant current, a noise-free bias at its mean)
             a = math.exp(-dt / T[i, g])
             w = normals[e, 0 if kinds[g] >= CURRENT_SPEED else v, g]
             x = mean[i, g] + (value[i, g] - mean[i, g]) * a + std[i, g] * math.sqrt(1.0 - a * a) * w

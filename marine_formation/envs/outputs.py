@@ -126,15 +126,15 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, s
 
 
 @njit(**JIT)
-def task_step(envs, outputs, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
-              sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
+def task_step(envs, outputs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
+              sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
     """One decision step of each env in ``envs``: the closed loop's periods (:func:`run_env`), the decision
     step count, then the task's outputs. ``outputs = (obs_params, reward_params, end_params, steps, out)``."""
     obs_params, reward_params, end_params, steps, out = outputs
     loop = (state, io, ref, guard[1])
     for k in range(envs.shape[0]):
         e = envs[k]
-        run_env(e, n_periods, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
+        run_env(e, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
                 sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
         steps[e] += 1
         _outputs_env(e, n_vessels, loop, obs_params, reward_params, end_params, steps, out)
