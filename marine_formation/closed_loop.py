@@ -50,24 +50,9 @@ _ETA, _NU, _ETA_M, _NU_M, _TAU, _BASE, _BASE_USED = range(7)
 R_ETA, R_NU, R_TAU, R_CMD, R_TAU_D, R_CURRENT, R_CTRL = 0, 3, 6, 9, 12, 15, 17
 
 
-@njit(**JIT)
-def _snapshot(r0, n, e, state, io, ctrl_state, guard):
-    eta, nu, t, clock = state
-    snap, snap_ctrl, snap_t, snap_clock = guard[2], guard[3], guard[4], guard[5]
-    tau, base, base_used, eta_m, nu_m = io[TAU], io[BASE], io[BASE_USED], io[ETA_M], io[NU_M]
-    for i in range(r0, r0 + n):
-        for j in range(3):
-            snap[i, _ETA, j], snap[i, _NU, j] = eta[i, j], nu[i, j]
-            snap[i, _ETA_M, j], snap[i, _NU_M, j] = eta_m[i, j], nu_m[i, j]
-            snap[i, _TAU, j], snap[i, _BASE, j], snap[i, _BASE_USED, j] = tau[i, j], base[i, j], base_used[i, j]
-        for j in range(ctrl_state.shape[1]):
-            snap_ctrl[i, j] = ctrl_state[i, j]
-    snap_t[e], snap_clock[e] = t[e], clock[e]
-
-
-# Not inlined: inlined into run_env, numba 0.68 dropped this function's last writes (clock, t, diverged), found by
-# tests/test_reliability.py; inlining run_env and the task outputs into task_step likewise lost the episode-end
-# flags (tests/test_envs.py). Plain calls are correct; inlining is kept for small leaf functions only.
+# Not inlined: inlined into the loop, numba 0.68 dropped this function's last writes (clock, t, diverged), found by
+# tests/test_reliability.py; inlining the task outputs into the task's step likewise lost the episode-end flags
+# (tests/test_envs.py). Plain calls are correct; inlining is kept for small leaf functions only.
 @njit(**JIT)
 def _restore(r0, n, e, state, io, ctrl_state, guard):
     eta, nu, t, clock = state
@@ -118,51 +103,62 @@ def start_env(e, n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_sta
 
 
 @njit(**FAST_JIT)  # the plant's RK4 is inlined here: it runs with the dynamics' fastmath flags (bench: +30 %)
-def run_env(e, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
-            sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
-    """``n_periods`` control periods of env ``e`` (see the module doc), then the loads' update.
+def run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
+             sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
+    """``n_periods`` control periods of each env in ``envs`` (see the module doc), then the loads' update.
 
     ``merge`` periods are integrated as one RK4 call when nothing can change between them
     (no base controller, no sensor noise, no lag or rate limit: ``ClosedLoop`` decides); 1 otherwise.
+    The envs are the loop's innermost unit of work and are independent of one another.
     """
     eta, nu, t, clock = state
     field, gm = loads
     scale, actions, clipped = policy
     tau, base, base_used, eta_m, nu_m, cmd = io[TAU], io[BASE], io[BASE_USED], io[ETA_M], io[NU_M], io[CMD]
-    max_speed2 = guard[0]
+    max_speed2, snap, snap_ctrl, snap_t, snap_clock = guard[0], guard[2], guard[3], guard[4], guard[5]
     control_dt = dt * n_phys
-    r0 = e * n_vessels
-    for i in range(r0, r0 + n_vessels):  # the policy stage: actions clipped to [-1, 1], clipping reported
-        flag = False
-        for j in range(3):
-            x = actions[i, j]
-            if x > 1.0 or x < -1.0:
-                flag = True
-                actions[i, j] = min(max(x, -1.0), 1.0)
-        clipped[i] = flag
-    _snapshot(r0, n_vessels, e, state, io, ctrl_state, guard)
-    for p in range(n_periods // merge):
+    for k in range(envs.shape[0]):
+        e = envs[k]
+        r0 = e * n_vessels
         for i in range(r0, r0 + n_vessels):
+            flag = False  # the policy stage: actions clipped to [-1, 1], clipping reported
             for j in range(3):
-                cmd[i, j] = base[i, j] + scale[j] * actions[i, j]
-                tau[i, j] = actuate(cmd[i, j], tau[i, j], j, actuator)
-                base_used[i, j] = base[i, j]
-        q = clock[e]
-        if q < rec.shape[0]:
-            _record(q, e, r0, n_vessels, state, field, io, ctrl_state, rec)
-        for i in range(r0, r0 + n_vessels):
-            rk4_row(i, eta, nu, tau, t[e], dt, n_phys * merge, plant, field)
-        clock[e] = q + merge
-        t[e] = clock[e] * control_dt
-        for v in range(n_vessels):
-            sense(r0 + v, sensor_normals[e, p, v], eta, nu, sensor, eta_m, nu_m)
-        if not (state_ok(r0, n_vessels, eta, nu, max_speed2) and _finite_rows(eta_m, r0, n_vessels)
-                and _finite_rows(nu_m, r0, n_vessels)
-                and _control(e, r0, n_vessels, state, ctrl_params, ctrl_state, io, ref)):
-            _restore(r0, n_vessels, e, state, io, ctrl_state, guard)
-            return
-    if gm[4].shape[0] > 0:
-        advance_loads_env(e, n_vessels, n_periods * control_dt, load_normals, gm, field)
+                x = actions[i, j]
+                if x > 1.0 or x < -1.0:
+                    flag = True
+                    actions[i, j] = min(max(x, -1.0), 1.0)
+            clipped[i] = flag
+            for j in range(3):  # the guard's snapshot, restored by _restore if the call diverges
+                snap[i, _ETA, j], snap[i, _NU, j] = eta[i, j], nu[i, j]
+                snap[i, _ETA_M, j], snap[i, _NU_M, j] = eta_m[i, j], nu_m[i, j]
+                snap[i, _TAU, j], snap[i, _BASE, j], snap[i, _BASE_USED, j] = tau[i, j], base[i, j], base_used[i, j]
+            for j in range(ctrl_state.shape[1]):
+                snap_ctrl[i, j] = ctrl_state[i, j]
+        snap_t[e], snap_clock[e] = t[e], clock[e]
+        ok = True
+        for p in range(n_periods // merge):
+            for i in range(r0, r0 + n_vessels):
+                for j in range(3):
+                    cmd[i, j] = base[i, j] + scale[j] * actions[i, j]
+                    tau[i, j] = actuate(cmd[i, j], tau[i, j], j, actuator)
+                    base_used[i, j] = base[i, j]
+            q = clock[e]
+            if q < rec.shape[0]:
+                _record(q, e, r0, n_vessels, state, field, io, ctrl_state, rec)
+            for i in range(r0, r0 + n_vessels):
+                rk4_row(i, eta, nu, tau, t[e], dt, n_phys * merge, plant, field)
+            clock[e] = q + merge
+            t[e] = clock[e] * control_dt
+            for v in range(n_vessels):
+                sense(r0 + v, sensor_normals[e, p, v], eta, nu, sensor, eta_m, nu_m)
+            ok = (state_ok(r0, n_vessels, eta, nu, max_speed2) and _finite_rows(eta_m, r0, n_vessels)
+                  and _finite_rows(nu_m, r0, n_vessels)
+                  and _control(e, r0, n_vessels, state, ctrl_params, ctrl_state, io, ref))
+            if not ok:
+                _restore(r0, n_vessels, e, state, io, ctrl_state, guard)
+                break
+        if ok and gm[4].shape[0] > 0:
+            advance_loads_env(e, n_vessels, n_periods * control_dt, load_normals, gm, field)
 
 
 @njit(**JIT)
@@ -187,16 +183,7 @@ def start_envs(envs, n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl
         start_env(envs[k], n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_state, io, ref, guard)
 
 
-@njit(**JIT)
-def step_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
-              sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
-    """:func:`run_env` for each env in ``envs``, one after another."""
-    for k in range(envs.shape[0]):
-        run_env(envs[k], n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
-                sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
-
-
-announce_cold_cache(step_envs)
+announce_cold_cache(run_envs)
 
 #: Batches at least this large are split over threads (below it, handing work to threads costs more than it saves).
 THREADED_MIN_ENVS = 128  # measured: 64 envs ran 8 % slower on 2 threads, 256 envs 1.5x faster
@@ -355,7 +342,7 @@ class ClosedLoop:
                    self.ctrl_state, self.io, self.reference.record, self.guard)
 
     def arguments(self, n_periods: int, envs: np.ndarray | None = None, record: np.ndarray | None = None) -> tuple:
-        """The arguments of :func:`run_env` after ``e`` for a call of ``n_periods`` periods over ``envs``
+        """The arguments of :func:`run_envs` after ``envs`` for a call of ``n_periods`` periods over ``envs``
         (default all): draws this call's normals and makes the slots it reads available."""
         run = self._all if envs is None else envs
         # the clocks only grow between resets: check the table only when their bound may pass its end
@@ -380,7 +367,7 @@ class ClosedLoop:
         (clipped to [-1, 1] on the way in); ``record``: an array from :meth:`new_record`, filled at instants
         ``< len(record)`` (the runner)."""
         run = self._all if envs is None else envs
-        run_split(step_envs, run, self.threaded(len(run)), *self.arguments(n_periods, envs, record))
+        run_split(run_envs, run, self.threaded(len(run)), *self.arguments(n_periods, envs, record))
 
     def threaded(self, n_envs: int) -> bool:
         """Whether a call over ``n_envs`` envs is split over threads."""

@@ -11,7 +11,7 @@ import math
 from numba import njit
 
 from .._jit import JIT
-from ..closed_loop import BASE, ETA_M, NU_M, TAU, run_env
+from ..closed_loop import BASE, ETA_M, NU_M, TAU, run_envs
 from ..frames import unrotate, wrap
 from ..trajectories import slot_at
 
@@ -106,35 +106,30 @@ def end_env(e, n_vessels, steps, max_steps, max_position_error, pos_err, collide
 
 
 @njit(**JIT)
-def _outputs_env(e, n_vessels, loop, obs_params, reward_params, end_params, steps, out):
+def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, steps, out):
+    """Observation, reward and episode end of each env in ``envs``; ``loop = (state, io, reference, diverged)``."""
     state, io, ref, diverged = loop
     eta, clock = state[0], state[3]
     obs, rew, pos_err, head_err, collided, lost, terminated, truncated = out
-    slot, slot_dot, _ = slot_at(ref, e, clock[e])
-    observe_env(e, n_vessels, io[ETA_M], io[NU_M], io[TAU], io[BASE], slot, slot_dot, obs_params, obs)
-    reward_env(e, n_vessels, eta, io[TAU], slot, reward_params, pos_err, head_err, collided, rew)
     max_steps, max_position_error = end_params
-    end_env(e, n_vessels, steps, max_steps, max_position_error, pos_err, collided, diverged, lost, terminated,
-            truncated)
-
-
-@njit(**JIT)
-def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, steps, out):
-    """Observation, reward and episode end of each env in ``envs``; ``loop = (state, io, reference, diverged)``."""
+    eta_m, nu_m, tau, base = io[ETA_M], io[NU_M], io[TAU], io[BASE]
     for k in range(envs.shape[0]):
-        _outputs_env(envs[k], n_vessels, loop, obs_params, reward_params, end_params, steps, out)
+        e = envs[k]
+        slot, slot_dot, _ = slot_at(ref, e, clock[e])
+        observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, obs_params, obs)
+        reward_env(e, n_vessels, eta, tau, slot, reward_params, pos_err, head_err, collided, rew)
+        end_env(e, n_vessels, steps, max_steps, max_position_error, pos_err, collided, diverged, lost, terminated,
+                truncated)
 
 
 @njit(**JIT)
 def task_step(envs, outputs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
               sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
-    """One decision step of each env in ``envs``: the closed loop's periods (:func:`run_env`), the decision
+    """One decision step of each env in ``envs``: the closed loop's periods (:func:`run_envs`), the decision
     step count, then the task's outputs. ``outputs = (obs_params, reward_params, end_params, steps, out)``."""
     obs_params, reward_params, end_params, steps, out = outputs
-    loop = (state, io, ref, guard[1])
+    run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
+             sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
     for k in range(envs.shape[0]):
-        e = envs[k]
-        run_env(e, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
-                sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
-        steps[e] += 1
-        _outputs_env(e, n_vessels, loop, obs_params, reward_params, end_params, steps, out)
+        steps[envs[k]] += 1
+    task_outputs(envs, n_vessels, (state, io, ref, guard[1]), obs_params, reward_params, end_params, steps, out)
