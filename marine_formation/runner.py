@@ -57,13 +57,14 @@ def lumped_disturbance(model, eta, nu, tau, tau_d, current) -> np.ndarray:
 
 def rollout(sim: Simulator, controller: Controller, mission: Mission, duration: float, control_dt: float,
             eta0, nu0=None, tau_limit=None, record: bool = True, record_every: int = 1,
-            progress: bool = False, rng: np.random.Generator | None = None, decision_dt: float = 0.5,
+            progress: bool = False, rng: np.random.Generator | None = None, decision_dt: float | None = None,
             actuator: Actuator | None = None, sensor: Sensor | None = None) -> Rollout | None:
     """Run one env (``sim.n_envs == 1``) for ``duration`` seconds and record it.
 
     ``tau_limit``: saturation ``[X, Y, N]`` or None (no saturation, as in the paper); or an
     ``actuator`` (then ``tau_limit`` must be None). ``sensor``: measurement noise (default perfect).
-    ``decision_dt``: the loads' slowly varying parts are updated at this period, as in the envs.
+    ``decision_dt``: the loads' slowly varying parts are updated at this period, as in an env of that
+    decision step (default 0.5 s, the envs' default, or ``control_dt`` where 0.5 s is not a multiple of it).
     Returns None when ``record`` is False (the speed benchmark).
     """
     if sim.n_envs != 1 or controller.n_envs != 1:
@@ -71,7 +72,12 @@ def rollout(sim: Simulator, controller: Controller, mission: Mission, duration: 
     if actuator is not None and tau_limit is not None:
         raise ValueError("give either tau_limit or an actuator, not both")
     n_steps = int(round(duration / control_dt))
-    chunk = _checks.rate_ratio("decision_dt", decision_dt, "control_dt", control_dt)
+    if decision_dt is None:
+        ratio = 0.5 / control_dt
+        decision_dt = 0.5 if abs(ratio - round(ratio)) < 1e-9 and ratio >= 1 else control_dt
+    per_update = _checks.rate_ratio("decision_dt", decision_dt, "control_dt", control_dt)
+    # one call per load update when the loads are stochastic; otherwise 100 s of periods per call
+    chunk = per_update if sim.disturbance.stochastic else per_update * max(1, int(1000 // per_update))
     V = mission.n_vessels
     loop = ClosedLoop(sim, mission, controller, actuator or Actuator(limit=tau_limit), sensor or Sensor(),
                       control_dt, sim.model.tau_max, horizon=n_steps + 2)
@@ -81,9 +87,15 @@ def rollout(sim: Simulator, controller: Controller, mission: Mission, duration: 
     rec = loop.new_record(n_steps + 1) if record else None
     bar = _progress(n_steps, progress)
     done = 0
-    while done < n_steps and not sim.diverged[0]:
-        k = min(chunk * max(1, 1000 // chunk), n_steps - done)
+    while done < n_steps:
+        k = min(chunk, n_steps - done)
         loop.step(k, record=rec)
+        if sim.diverged[0]:
+            # the diverging call was undone: replay it period by period up to the last finite instant
+            sim.diverged[0] = False
+            while not sim.diverged[0]:
+                loop.step(1, record=rec)
+            break
         done += k
         if bar is not None:
             bar.update(k)
@@ -94,7 +106,8 @@ def rollout(sim: Simulator, controller: Controller, mission: Mission, duration: 
         return None
     if not diverged:
         loop.step(1, record=rec)  # its start records the final instant; the state it reaches is not used
-    n_kept = int(min(loop.clock[0], n_steps + 1)) if diverged else n_steps + 1
+    # a diverged run keeps the instants up to the last finite state (recorded at the start of the diverging period)
+    n_kept = int(loop.clock[0]) + 1 if diverged else n_steps + 1
     idx = np.arange(0, n_kept, record_every)
     times = np.arange(n_steps + 1) * loop.control_dt
     ref = mission.reference(times[idx])

@@ -341,8 +341,8 @@ class ReferenceTable:
 
     A table shared by every env covers ``k < length`` (an episode, bounded by
     ``max_bytes``); an env stepped beyond it reads from a window of its own,
-    ``window`` instants long, recomputed as it advances. Memory is therefore bounded
-    however long an env runs.
+    ``window`` instants long (at least twice the longest call), recomputed as it advances.
+    Memory is therefore bounded however long an env runs.
     """
 
     def __init__(self, mission: Mission, dt: float, n_envs: int, length: int, window: int = 256,
@@ -362,9 +362,10 @@ class ReferenceTable:
         last = first + count
         if last.size == 0 or last.max() < self.length:
             return False
-        if count >= self.window:
-            raise ValueError(f"a call spans {count} control instants; the reference window holds {self.window}")
         changed = False
+        if count >= self.window:  # a longer call than any before: windows sized for it
+            self.window = 2 * count
+            self._windows = np.zeros((self.n_envs, 0, 3, self.mission.n_vessels, 3))
         if self._windows.shape[1] == 0:
             self._windows = np.zeros((self.n_envs, self.window, 3, self.mission.n_vessels, 3))
             changed = True
