@@ -214,7 +214,7 @@ class FormationTask:
         per vessel the NED slot error ``eta - eta_d`` (heading wrapped), ``nu`` and
         ``tau_applied / tau_max``, then the episode's elapsed fraction; ``(n_envs, 9 n_vessels + 1)``."""
         sc = self.config.scales
-        E, V = self.n_envs, self.n_vessels
+        E = self.n_envs
         e = self.sim.eta - self.slots().eta
         nu = self.sim.nu
         parts = [
