@@ -30,16 +30,19 @@ def wrap(a):
     return math.pi - (math.pi - a) % TWO_PI
 
 
-@njit(inline="always", **JIT)
-def rotate(c, s, x, y):
-    """``R(psi) [x, y]`` (body to NED) with ``c, s = cos psi, sin psi``."""
+def rotate_arrays(c, s, x, y):
+    """``R(psi) [x, y]`` (body to NED) with ``c, s = cos psi, sin psi``; numpy arrays broadcast."""
     return c * x - s * y, s * x + c * y
 
 
-@njit(inline="always", **JIT)
-def unrotate(c, s, x, y):
-    """``R(psi)^T [x, y]`` (NED to body)."""
+def unrotate_arrays(c, s, x, y):
+    """``R(psi)^T [x, y]`` (NED to body); numpy arrays broadcast."""
     return c * x + s * y, c * y - s * x
+
+
+#: The same two functions compiled for kernels (one body each, two uses).
+rotate = njit(inline="always", **JIT)(rotate_arrays)
+unrotate = njit(inline="always", **JIT)(unrotate_arrays)
 
 
 def rotation_matrix(psi) -> np.ndarray:

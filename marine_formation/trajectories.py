@@ -20,8 +20,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from . import _checks
 from ._jit import JIT
-from .frames import wrap_angle
+from .frames import rotate_arrays, wrap_angle
 
 
 class Reference(NamedTuple):
@@ -30,20 +31,6 @@ class Reference(NamedTuple):
     eta: np.ndarray
     eta_dot: np.ndarray
     eta_ddot: np.ndarray
-
-
-def _positive(owner, name, value):
-    value = float(value)
-    if not (np.isfinite(value) and value > 0):
-        raise ValueError(f"{owner}.{name} must be a finite positive number, got {value!r}")
-    return value
-
-
-def _finite(owner, name, value):
-    value = float(value)
-    if not np.isfinite(value):
-        raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
-    return value
 
 
 class Path:
@@ -112,9 +99,9 @@ class PaperPath(Path):
     _lengths, _speeds, _times = ("amplitude",), ("speed",), ("time_scale",)
 
     def __post_init__(self):
-        _positive("PaperPath", "speed", self.speed)
-        _finite("PaperPath", "amplitude", self.amplitude)
-        _positive("PaperPath", "time_scale", self.time_scale)
+        _checks.positive("PaperPath.speed", self.speed)
+        _checks.number("PaperPath.amplitude", self.amplitude)
+        _checks.positive("PaperPath.time_scale", self.time_scale)
 
     def position(self, t):
         a, w = self.amplitude, 1.0 / self.time_scale
@@ -136,8 +123,8 @@ class StraightLine(Path):
     _lengths, _speeds = ("start",), ("speed",)
 
     def __post_init__(self):
-        _positive("StraightLine", "speed", self.speed)
-        _finite("StraightLine", "course", self.course)
+        _checks.positive("StraightLine.speed", self.speed)
+        _checks.number("StraightLine.course", self.course)
         if len(self.start) != 2 or not np.all(np.isfinite(self.start)):
             raise ValueError(f"StraightLine.start must be two finite numbers [m], got {self.start!r}")
 
@@ -164,8 +151,8 @@ class Circle(Path):
     _lengths, _speeds = ("radius", "center"), ("speed",)
 
     def __post_init__(self):
-        _positive("Circle", "radius", self.radius)
-        _positive("Circle", "speed", self.speed)
+        _checks.positive("Circle.radius", self.radius)
+        _checks.positive("Circle.speed", self.speed)
         if len(self.center) != 2 or not np.all(np.isfinite(self.center)):
             raise ValueError(f"Circle.center must be two finite numbers [m], got {self.center!r}")
 
@@ -202,8 +189,8 @@ class FigureEight(Path):
     _lengths, _speeds = ("size",), ("speed",)
 
     def __post_init__(self):
-        _positive("FigureEight", "size", self.size)
-        _positive("FigureEight", "speed", self.speed)
+        _checks.positive("FigureEight.size", self.size)
+        _checks.positive("FigureEight.speed", self.speed)
 
     def position(self, t):
         a, w = self.size, self.speed / self.size
@@ -239,7 +226,7 @@ def formation_offsets(shape: str, n_vessels: int, spacing: float = 100.0) -> np.
     """
     if int(n_vessels) != n_vessels or n_vessels < 1:
         raise ValueError(f"n_vessels must be a positive integer, got {n_vessels!r}")
-    _positive("formation", "spacing", spacing)
+    _checks.positive("formation.spacing", spacing)
     n = int(n_vessels)
     l = np.zeros((n, 3))
     rank = (np.arange(n) + 1) // 2  # 0, 1, 1, 2, 2, ...
@@ -288,8 +275,8 @@ def slot_reference(leader: Reference, offsets: np.ndarray) -> Reference:
     c, s = np.cos(psi), np.sin(psi)
     x, y = offsets[:, 0], offsets[:, 1]
     # R l, and R S(r) l = r R [-y, x], and the second derivative R (S(r_dot) + S(r)^2) l.
-    Rl = np.stack([c * x - s * y, s * x + c * y], axis=-1)
-    Rl_perp = np.stack([-c * y - s * x, -s * y + c * x], axis=-1)  # R [-y, x]
+    Rl = np.stack(rotate_arrays(c, s, x, y), axis=-1)
+    Rl_perp = np.stack(rotate_arrays(c, s, -y, x), axis=-1)
     out_eta = np.broadcast_to(eta, Rl.shape[:-1] + (3,)).copy()
     out_eta[..., :2] += Rl
     out_eta[..., 2] += offsets[:, 2]

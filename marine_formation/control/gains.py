@@ -10,19 +10,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-import numpy as np
+from .. import _checks
 
 FAL_VARIANTS = ("continuous", "paper")
 ESO_INTEGRATORS = ("imex", "euler")
 
 
 def _triple(owner: str, name: str, value, positive: bool = True, low: float = 0.0) -> tuple[float, float, float]:
-    arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,))
-    ok = np.isfinite(arr).all() and (np.all(arr > low) if positive else np.all(arr >= low))
-    if not ok:
-        rel = ">" if positive else ">="
-        raise ValueError(f"{owner}.{name} must be a finite number or 3 numbers {rel} {low}, got {value!r}")
-    return tuple(float(x) for x in arr)
+    """One number (broadcast) or three, finite and ``> low`` (``positive``) or ``>= low``."""
+    return tuple(float(x) for x in _checks.vector(f"{owner}.{name}", value, 3, low, strict=positive))
 
 
 @dataclass(frozen=True)
@@ -49,12 +45,9 @@ class ESOGains:
         if max(alpha) > 1:
             raise ValueError(f"ESOGains.alpha must lie in (0, 1], got {self.alpha!r}")
         object.__setattr__(self, "alpha", alpha)
-        if not (np.isfinite(self.delta) and self.delta > 0):
-            raise ValueError(f"ESOGains.delta must be a finite positive number, got {self.delta!r}")
-        if self.fal not in FAL_VARIANTS:
-            raise ValueError(f"ESOGains.fal must be one of {FAL_VARIANTS}, got {self.fal!r}")
-        if self.integrator not in ESO_INTEGRATORS:
-            raise ValueError(f"ESOGains.integrator must be one of {ESO_INTEGRATORS}, got {self.integrator!r}")
+        object.__setattr__(self, "delta", _checks.positive("ESOGains.delta", self.delta))
+        _checks.choice("ESOGains.fal", self.fal, FAL_VARIANTS)
+        _checks.choice("ESOGains.integrator", self.integrator, ESO_INTEGRATORS)
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._optional import require_matplotlib
-from ..frames import rotate
+from ..frames import rotate_arrays
 
 TRAIL = 400  # decision steps of trail kept
 
@@ -15,7 +15,7 @@ def hull_outline(eta: np.ndarray, length: float, beam: float) -> np.ndarray:
     x = np.array([0.5, 0.25, -0.5, -0.5, 0.25]) * length  # forward
     y = np.array([0.0, 0.5, 0.5, -0.5, -0.5]) * beam  # starboard
     psi = eta[..., 2:3]
-    dn, de = rotate(np.cos(psi), np.sin(psi), x, y)
+    dn, de = rotate_arrays(np.cos(psi), np.sin(psi), x, y)
     return np.stack([eta[..., 1:2] + de, eta[..., 0:1] + dn], axis=-1)
 
 

@@ -17,7 +17,7 @@ from ..actuators import Actuator
 from ..closed_loop import ClosedLoop, run_split
 from ..control import make_controller
 from ..control.base import MEASUREMENT_DIM
-from ..frames import wrap_angle
+from ..frames import ned_to_body, wrap_angle
 from ..sensors import Sensor
 from ..sim import Simulator
 from ..trajectories import Reference
@@ -112,12 +112,7 @@ class FormationTask:
         box = np.array([c.init_position_range, c.init_position_range, c.init_heading_range])
         for k, rng in enumerate(rngs):
             eta0[k] = ref0.eta + rng.uniform(-1.0, 1.0, size=(V, 3)) * box
-            psi = eta0[k, :, 2]
-            cs, sn = np.cos(psi), np.sin(psi)
-            vd = ref0.eta_dot
-            nu0[k, :, 0] = cs * vd[:, 0] + sn * vd[:, 1]
-            nu0[k, :, 1] = -sn * vd[:, 0] + cs * vd[:, 1]
-            nu0[k, :, 2] = vd[:, 2]
+            nu0[k] = ned_to_body(eta0[k, :, 2], ref0.eta_dot)  # moving with the slot, seen from the vessel
             nu0[k, :, :2] += rng.uniform(-1.0, 1.0, size=(V, 2)) * c.init_speed_range
         if "eta" in options:
             eta0[:] = _checks.finite_array(options["eta"], (V, 3), "reset option 'eta'")
