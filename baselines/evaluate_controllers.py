@@ -2,7 +2,7 @@
 
     python baselines/evaluate_controllers.py --episodes 5
 
-Every policy goes through SB3's ``evaluate_policy`` on ``MarineFormation-v0`` with
+Every policy goes through SB3's ``evaluate_policy`` on ``MarineFormation-v1`` with
 the controller rate as decision rate (0.1 s) and 300 s episodes; the analytical
 controllers read the measurement observation (``MeasurementObservation``).
 """
@@ -38,12 +38,12 @@ def run(episodes: int = 3, seed: int = 0, env_kwargs: dict | None = None, verbos
     kwargs = {**ENV_KWARGS, **(env_kwargs or {})}
     results = {}
     for name in ("eso_dsc", "dsc_no_eso", "pd"):
-        env = MeasurementObservation(gym.make("MarineFormation-v0", **kwargs))
+        env = MeasurementObservation(gym.make("MarineFormation-v1", **kwargs))
         cfg = env.unwrapped.config
         policy = make_controller(name, cfg.model, cfg.mission, action_scale=cfg.action_scale)
         env.reset(seed=seed)
         results[name] = evaluate_policy(policy, env, n_eval_episodes=episodes, deterministic=True)
-    env = gym.make("MarineFormationResidual-v0", **kwargs)
+    env = gym.make("MarineFormationResidual-v1", **kwargs)
     env.reset(seed=seed)
     results["residual, a = 0"] = evaluate_policy(ZeroPolicy(env.action_space.shape), env, n_eval_episodes=episodes)
     if verbose:

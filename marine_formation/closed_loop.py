@@ -2,7 +2,7 @@
 
 For each env and each control period of ``control_dt`` seconds (``n_phys`` RK4 steps of ``dt``):
 
-    policy     tau_cmd = tau_base + scale * a          a: the agent's action, clipped to [-1, 1]
+    policy     tau_cmd = sat(tau_base) + scale * a     a: the agent's action, clipped to [-1, 1]; sat: the limit
     actuate    tau     = actuator(tau_cmd, tau)        saturation, thruster lag, rate limit (actuators.py)
     integrate  RK4 of the plant under tau + tau_d      plant + loads stages (dynamics.py)
     sense      eta_m, nu_m = sensor(eta, nu)           sensors.py
@@ -138,8 +138,9 @@ def run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads,
         ok = True
         for p in range(n_periods // merge):
             for i in range(r0, r0 + n_vessels):
-                for j in range(3):
-                    cmd[i, j] = base[i, j] + scale[j] * actions[i, j]
+                for j in range(3):  # the residual acts on what the actuator can deliver of the base command
+                    limit = actuator[0, j]
+                    cmd[i, j] = min(max(base[i, j], -limit), limit) + scale[j] * actions[i, j]
                     tau[i, j] = actuate(cmd[i, j], tau[i, j], j, actuator)
                     base_used[i, j] = base[i, j]
             q = clock[e]

@@ -107,8 +107,8 @@ def test_observation_table_by_hand():
 
 
 def test_reward_and_episode_end_by_hand():
-    task = _task(n_vessels=2, disturbance="none", reward_weights={"position": 1.0, "heading": 0.5, "effort": 0.05,
-                                                                 "collision": 100.0}, max_episode_steps=2)
+    task = _task(n_vessels=2, disturbance="none", max_episode_steps=2,
+                 reward_weights={"position": 1.0, "heading": 0.5, "effort": 2.0, "position_floor": 0.01})
     a = np.array([[[0.5, -0.2, 0.1], [1.0, 1.0, -1.0]]])
     task.step(a)
     c, r = task.config, task.rewards()[0]
@@ -117,11 +117,28 @@ def test_reward_and_episode_end_by_hand():
     assert np.allclose(pos[0], np.hypot(*(eta[:, :2] - slot[:, :2]).T))
     for i in range(2):
         effort = np.mean((task.tau_applied[0, i] / c.action_scale) ** 2)
-        expected = -(min(pos[0, i] / c.scales["position"], 10) + 0.5 * abs(head[0, i]) / np.pi + 0.05 * effort)
-        assert r[i] == pytest.approx(expected, rel=1e-12)
+        rate = np.log(1 + pos[0, i] / 0.01) + 0.5 * np.log(1 + abs(head[0, i]) / 1e-3) + 2.0 * effort
+        assert r[i] == pytest.approx(-c.decision_dt * rate, rel=1e-12)
+    assert task.max_cost_rate == pytest.approx(np.log(1 + 1000 / 0.01) + 0.5 * np.log(1 + np.pi / 1e-3) + 2.0)
     assert not task.terminated[0] and not task.truncated[0]
     task.step(a)
     assert task.truncated[0] and not task.terminated[0]
+
+
+def test_residual_acts_on_the_saturated_base_command():
+    """Where the base asks more than the limit, any action still changes the applied thrust."""
+    limit = np.array([1e5, 1e5, 1e6])
+    task = _task(action_mode="residual", thrust_limit=limit, decision_dt=0.1, disturbance="none",
+                 init_position_range=200.0)
+    base = task.loop.tau_base.reshape(1, 3, 3).copy()  # the command for the coming period
+    assert np.any(np.abs(base) > limit)  # far from the slots the expert saturates
+    inward = -np.sign(base) * 0.5  # push back from the limit
+    task.step(inward)
+    expected = np.clip(np.clip(base, -limit, limit) + 0.5 * task.config.residual_gain * limit * -np.sign(base),
+                       -limit, limit)
+    assert np.allclose(task.tau_applied, expected)
+    saturated = np.abs(base) > limit
+    assert np.all(np.abs(task.tau_applied[saturated]) < limit[np.nonzero(saturated)[2]])
 
 
 @pytest.mark.parametrize("base", ["eso_dsc", "dsc_no_eso", "pd"])

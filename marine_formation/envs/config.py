@@ -19,17 +19,21 @@ BASE_CONTROLLERS = ("eso_dsc", "dsc_no_eso", "pd")
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """Per-vessel reward ``-(position * min(|e_p| / position_scale, 10) + heading * |e_psi| / pi
-    + effort * mean(a_applied^2) + collision * [collided])``."""
+    """Per-vessel cost per simulated second (the env's Rewards section):
+    ``position * ln(1 + e_p / position_floor) + heading * ln(1 + |e_psi| / heading_floor)
+    + effort * mean((tau / tau_max)^2)``. The floors [m, rad] are full scale (Froude-scaled)."""
 
     position: float = 1.0
     heading: float = 0.5
-    effort: float = 0.05
-    collision: float = 100.0
+    effort: float = 1.0
+    position_floor: float = 0.005  # m: below it the position term flattens (the reward resolves centimetres)
+    heading_floor: float = 1e-3  # rad
 
     def __post_init__(self):
         for f in fields(self):
-            object.__setattr__(self, f.name, _checks.number(f"reward weight {f.name!r}", getattr(self, f.name), 0.0))
+            strict = f.name.endswith("_floor")
+            value = _checks.number(f"reward weight {f.name!r}", getattr(self, f.name), 0.0, strict=strict)
+            object.__setattr__(self, f.name, value)
 
 
 @dataclass(frozen=True, eq=False)

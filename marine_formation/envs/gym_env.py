@@ -12,6 +12,32 @@ from .rendering import RenderMixin
 from .task import OBS_CLIP, FormationTask
 
 
+def _time_limit_of_gymnasium_make() -> int | None:
+    """The ``max_episode_steps`` given to ``gymnasium.make`` if it is constructing this env, else None.
+
+    ``gymnasium.make(ID, max_episode_steps=N)`` wraps the env in a ``TimeLimit`` of N but does not pass N
+    to the env, which needs it for its own truncation, its termination penalty (the seconds left of the
+    episode) and its elapsed-time observation. Gymnasium offers no hook for this (registered
+    ``additional_wrappers`` are refused by ``make_vec`` with a vector entry point), so the value is read from
+    ``make``'s frame; with any other caller, or a Gymnasium whose ``make`` has no such argument, the env keeps
+    its configured length. ``tests/test_task.py`` checks the behaviour on the installed Gymnasium.
+    """
+    import inspect
+
+    from gymnasium.envs import registration
+
+    frame = inspect.currentframe()
+    try:
+        while frame is not None:
+            if frame.f_code is registration.make.__code__:
+                steps = frame.f_locals.get("max_episode_steps")
+                return int(steps) if isinstance(steps, (int, np.integer)) and steps > 0 else None
+            frame = frame.f_back
+        return None
+    finally:
+        del frame
+
+
 class MarineFormationEnv(RenderMixin, gym.Env):
     """The formation task of :class:`~marine_formation.envs.parallel.MarineFormationParallelEnv`
     as one Gymnasium agent controlling every vessel.
@@ -23,13 +49,18 @@ class MarineFormationEnv(RenderMixin, gym.Env):
     arguments are those of the parallel env; ``info`` holds the per-vessel arrays
     ``(n_vessels, ...)``.
 
-    Registered as ``MarineFormation-v0`` (force mode), ``MarineFormationResidual-v0``
-    (``action_mode="residual"``) and ``MarineVesselTracking-v0`` (one vessel).
+    Registered as ``MarineFormation-v1`` (force mode), ``MarineFormationResidual-v1``
+    (``action_mode="residual"``) and ``MarineVesselTracking-v1`` (one vessel), 1200 steps;
+    ``gym.make(ID, max_episode_steps=N)`` gives the env itself N steps, as ``make_vec`` does.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
 
     def __init__(self, config: FormationConfig | None = None, **kwargs):
+        if "max_episode_steps" not in kwargs and config is None:
+            steps = _time_limit_of_gymnasium_make()
+            if steps is not None:
+                kwargs["max_episode_steps"] = steps
         self.config = FormationConfig.build(config, **kwargs)
         self.task = FormationTask(self.config, n_envs=1)
         V = self.config.n_vessels

@@ -58,12 +58,20 @@ def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, ob
                 o[k + 3 + j] = _clip(base[i, j] / action_scale[j], bound)
 
 
+@njit(inline="always", **JIT)
+def cost_rate(e_pos, e_head, effort, params):
+    """The per-second cost of one vessel, ``>= 0`` and at most ``max_cost_rate(params)``:
+    ``w_pos ln(1 + min(e_p, E_max) / p0) + w_head ln(1 + |e_psi| / psi0) + w_effort mean((tau / tau_max)^2)``."""
+    w_pos, w_head, w_effort, p0, psi0, e_max = params[0], params[1], params[2], params[3], params[4], params[5]
+    return (w_pos * math.log1p(min(e_pos, e_max) / p0) + w_head * math.log1p(abs(e_head) / psi0)
+            + w_effort * effort)
+
+
 @njit(**JIT)
 def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided, rew):
     """Errors, collisions and rewards of env ``e`` from the true state (see the env's Rewards section):
-    ``r_i = -(w_pos min(|e_p| / P, 10) + w_head |e_psi| / pi + w_effort mean((tau / tau_max)^2)
-    + w_collision [collided])``, the fleet mean for every vessel if ``team``."""
-    w_pos, w_head, w_effort, w_collision, P, action_scale, team, safety = params
+    ``r_i = -decision_dt * cost_rate_i`` (the fleet mean for every vessel if ``team``)."""
+    weights, action_scale, team, safety, decision_dt = params
     r0 = e * n_vessels
     for v in range(n_vessels):
         i = r0 + v
@@ -80,8 +88,7 @@ def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided
         for j in range(3):
             x = tau[i, j] / action_scale[j]
             effort += x * x
-        rew[e, v] = -(w_pos * min(pos_err[e, v] / P, 10.0) + w_head * abs(head_err[e, v]) / math.pi
-                      + w_effort * effort / 3.0 + (w_collision if hit else 0.0))
+        rew[e, v] = -decision_dt * cost_rate(pos_err[e, v], head_err[e, v], effort / 3.0, weights)
     if team:
         mean = 0.0
         for v in range(n_vessels):
@@ -92,10 +99,11 @@ def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided
 
 
 @njit(**JIT)
-def end_env(e, n_vessels, steps, max_steps, max_position_error, pos_err, collided, diverged, lost, terminated,
-            truncated):
+def end_env(e, n_vessels, steps, params, pos_err, collided, diverged, lost, terminated, truncated, rew):
     """Episode end of env ``e``: terminated by divergence, a vessel farther than ``max_position_error`` from
-    its slot (``lost``) or a collision; truncated after ``max_steps`` decision steps otherwise."""
+    its slot (``lost``) or a collision; truncated after ``max_steps`` decision steps otherwise. A terminated
+    episode pays the largest cost rate for the rest of its nominal length, so ending early never pays."""
+    max_steps, max_position_error, max_rate, decision_dt = params
     far, hit = False, False
     for v in range(n_vessels):
         far = far or pos_err[e, v] > max_position_error
@@ -103,6 +111,9 @@ def end_env(e, n_vessels, steps, max_steps, max_position_error, pos_err, collide
     lost[e] = far
     terminated[e] = diverged[e] or far or hit
     truncated[e] = steps[e] >= max_steps and not terminated[e]
+    if terminated[e] and steps[e] < max_steps:
+        for v in range(n_vessels):
+            rew[e, v] -= max_rate * (max_steps - steps[e]) * decision_dt
 
 
 @njit(**JIT)
@@ -111,15 +122,13 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, s
     state, io, ref, diverged = loop
     eta, clock = state[0], state[3]
     obs, rew, pos_err, head_err, collided, lost, terminated, truncated = out
-    max_steps, max_position_error = end_params
     eta_m, nu_m, tau, base = io[ETA_M], io[NU_M], io[TAU], io[BASE]
     for k in range(envs.shape[0]):
         e = envs[k]
         slot, slot_dot, _ = slot_at(ref, e, clock[e])
         observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, obs_params, obs)
         reward_env(e, n_vessels, eta, tau, slot, reward_params, pos_err, head_err, collided, rew)
-        end_env(e, n_vessels, steps, max_steps, max_position_error, pos_err, collided, diverged, lost, terminated,
-                truncated)
+        end_env(e, n_vessels, steps, end_params, pos_err, collided, diverged, lost, terminated, truncated, rew)
 
 
 @njit(**JIT)

@@ -29,10 +29,15 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
 
     ``Box(-1, 1, (3,), float32)`` per vessel. In ``force`` mode
     ``tau = actuator(tau_max * a)``; in ``residual`` mode
-    ``tau = actuator(tau_base + kappa * tau_max * a)`` with the base controller
+    ``tau = actuator(sat(tau_base) + kappa * tau_max * a)`` with the base controller
     (``base_controller``, default the ESO + DSC expert, built from ``expert_model``)
     run inside the env at ``control_dt`` and reset at every env reset (``a = 0``
-    reproduces the base controller). The actuator saturates at ``thrust_limit`` and
+    reproduces the base controller; the residual acts on the thrust the actuator can deliver, so any
+    ``a != 0`` changes the applied thrust unless the sum is itself beyond the limit). The default
+    ``kappa = 0.2`` covers the expert's steady command: measured over 200-600 s of the default scenario, its
+    95th / 99th percentiles of ``|tau_base| / tau_max`` are 0.096 / 0.110 (surge), 0.18 / 0.23 (sway) and
+    0.046 / 0.048 (yaw), so the residual can cancel or double it, but not take over a transient.
+    The actuator saturates at ``thrust_limit`` and
     applies the optional thruster lag and rate limit. Actions outside [-1, 1] are
     clipped and reported in ``info["action_clipped"]``; NaN, missing or extra agents
     raise ValueError; stepping before ``reset()`` raises RuntimeError.
@@ -62,10 +67,19 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
 
     ## Rewards
 
-    Per vessel, each decision step:
-    ``-(w_pos min(|e_p| / P, 10) + w_head |e_psi| / pi + w_effort mean((tau / tau_max)^2)
-    + w_collision [collided])``, weights ``RewardWeights(1.0, 0.5, 0.05, 100.0)``.
-    With ``team_reward=True`` every vessel receives the fleet mean.
+    Per vessel and decision step of ``decision_dt`` seconds, ``r_i = -decision_dt * c_i`` with the cost
+    rate (per simulated second, so a return does not depend on the decision rate)
+
+    ``c_i = w_pos ln(1 + min(e_p, E_max) / p0) + w_head ln(1 + |e_psi| / psi0) + w_effort mean((tau / tau_max)^2)``
+
+    ``RewardWeights(position=1, heading=0.5, effort=1, position_floor=p0=0.005 m, heading_floor=psi0=1e-3 rad)``
+    (floors Froude-scaled), ``E_max = max_position_error``. The logarithm keeps the reward informative from
+    hundreds of metres down to millimetres. Bounded: ``-decision_dt * c_max <= r_i <= 0`` with
+    ``c_max = w_pos ln(1 + E_max / p0) + w_head ln(1 + pi / psi0) + w_effort`` (16.9 per second at the
+    defaults). A terminating step also pays ``c_max`` for every second left of the nominal episode
+    (``max_episode_steps * decision_dt``): a terminated episode's return is never above that of a policy
+    that survives from the same state, so ending early never pays. With ``team_reward=True`` every vessel
+    receives the fleet mean.
 
     ## Starting State
 
@@ -105,6 +119,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``init_position_range``, ``init_heading_range``, ``init_speed_range`` | 0.2 × spacing, 0.3 rad, 0.2 m/s | start randomisation |
     | ``safety_distance`` / ``max_position_error`` | L/4 / 1000 m | episode ends |
     | ``reward_weights`` / ``team_reward`` | see Rewards / False | reward |
+    | ``max_episode_steps`` | 1200 | episode length in decision steps; ``gym.make(ID, max_episode_steps=N)`` sets it too |
     | ``n_neighbours`` | 2 | neighbours observed |
     | ``base_controller`` | ``"eso_dsc"`` | residual mode's base: ``eso_dsc``, ``dsc_no_eso`` or ``pd`` |
     | ``expert_gains`` | ``"default"`` | gains of an ESO + DSC base (``default``, ``paper`` or ``ESODSCGains``) |
@@ -123,12 +138,14 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
 
     ## Version History
 
-    * v0: initial release. 0.2.0 (same id, same observation and reward): one closed
-      loop for every view; ``diverged`` now means a diverged simulation and a vessel
-      far from its slot is ``formation_lost``; a diverging step is undone.
+    * v1: reward per simulated second, logarithmic and bounded, with a termination penalty;
+      residual on the saturated base command; ``max_episode_steps`` the same through
+      ``gym.make``; ``diverged`` means a diverged simulation (a vessel far from its slot
+      is ``formation_lost``) and a diverging step is undone; one closed loop for every view.
+    * v0: initial release.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "name": "marine_formation_v0", "is_parallelizable": True,
+    metadata = {"render_modes": ["human", "rgb_array"], "name": "marine_formation_v1", "is_parallelizable": True,
                 "render_fps": 10}
 
     def __init__(self, config: FormationConfig | None = None, **kwargs):

@@ -61,9 +61,14 @@ class FormationTask:
         w = c.reward_weights
         self._obs_params = (self.neighbours, sc["position"], sc["speed"], sc["yaw_rate"], c.spacing, OBS_CLIP,
                             c.action_scale, self.residual)
-        self._reward_params = (w.position, w.heading, w.effort, w.collision, sc["position"], c.action_scale,
-                               c.team_reward, c.safety_distance)
-        self._end_params = (c.max_episode_steps, c.max_position_error)
+        lam = c.model.froude_scale
+        weights = np.array([w.position, w.heading, w.effort, w.position_floor / lam, w.heading_floor,
+                            c.max_position_error])
+        #: the largest per-second cost of a vessel: the bound behind the termination penalty
+        self.max_cost_rate = float(w.position * np.log1p(c.max_position_error / weights[3])
+                                   + w.heading * np.log1p(np.pi / w.heading_floor) + w.effort)
+        self._reward_params = (weights, c.action_scale, c.team_reward, c.safety_distance, c.decision_dt)
+        self._end_params = (c.max_episode_steps, c.max_position_error, self.max_cost_rate, c.decision_dt)
         self.steps = np.zeros(E, dtype=np.int64)
         self._obs = np.zeros((E, V, self.obs_dim), dtype=np.float32)
         self._rew = np.zeros((E, V))

@@ -16,7 +16,7 @@ class MeasurementObservation(gym.ObservationWrapper):
     ``action_scale=env.unwrapped.config.action_scale`` then scores with SB3's
     ``evaluate_policy`` like a learned policy::
 
-        env = MeasurementObservation(gymnasium.make("MarineFormation-v0"))
+        env = MeasurementObservation(gymnasium.make("MarineFormation-v1"))
         expert = ESODSC(cfg.model, cfg.mission, action_scale=cfg.action_scale)
         evaluate_policy(expert, env)
     """
@@ -28,3 +28,4 @@ class MeasurementObservation(gym.ObservationWrapper):
 
     def observation(self, observation):
         return self.env.unwrapped.task.measurements()[0].reshape(-1)
+
