@@ -117,3 +117,59 @@ def test_every_entry_point_truncates_at_max_episode_steps():
     sb3.reset()
     dones = [sb3.step(np.zeros((3, 3)))[2] for _ in range(n)]
     assert not any(d.any() for d in dones[:-1]) and dones[-1].all()
+
+
+def test_episode_metrics_in_info_equal_metrics_py_on_the_same_rollout():
+    """The env's episode metrics against formation_metrics on the recorded errors of the same episode."""
+    from marine_formation.metrics import EPISODE_METRICS, fleet_summary, formation_metrics
+
+    env = marine_formation.parallel_env(action_mode="residual", max_episode_steps=400, settle_after=100.0)
+    env.reset(seed=2)
+    t, eta, ref, tau = [], [], [], []
+    while env.agents:
+        _, _, _, _, infos = env.step({a: np.zeros(3) for a in env.agents})
+        t.append(env.task.sim.t[0])
+        eta.append(env.task.sim.eta[0].copy())
+        ref.append(env.task.slots().eta[0])
+        tau.append(env.task.tau_applied[0].copy())
+    info = infos["vessel_0"]
+    assert set(EPISODE_METRICS) <= set(info) and info["episode_seconds"] == pytest.approx(200.0)
+    m = fleet_summary(formation_metrics(np.array(t), np.array(eta), np.array(ref), np.array(tau),
+                                        env.config.action_scale, settle_after=100.0))
+    assert info["formation_rms_settled"] == pytest.approx(m["pos_rms"], rel=1e-9)
+    assert info["formation_max_settled"] == pytest.approx(m["pos_max"], rel=1e-9)
+    assert info["formation_rms"] == pytest.approx(m["pos_rms_all"], rel=1e-9)
+    assert info["heading_rms"] == pytest.approx(m["head_rms_all"], rel=1e-9)
+    assert info["settling_time"] == pytest.approx(m["settle_time"]) and info["settled"]
+    assert info["effort"] == pytest.approx(m["effort"], rel=1e-9)
+    assert info["saturation"] == pytest.approx(m["saturated"])
+    # independent check of the separation: the closest pair over the recorded states
+    eta = np.array(eta)
+    d = min(np.hypot(*(eta[:, i, :2] - eta[:, j, :2]).T).min() for i in range(3) for j in range(i + 1, 3))
+    assert info["min_separation"] == pytest.approx(d, rel=1e-9)
+    assert info["collisions"] == 0 and all(np.isfinite(v) for v in info.values() if isinstance(v, float))
+
+
+def test_every_view_reports_the_episode_metrics_at_its_end():
+    n = 6
+    gym_env = gym.make("MarineFormation-v1", max_episode_steps=n)
+    gym_env.reset(seed=0)
+    for _ in range(n):
+        _, _, term, trunc, info = gym_env.step(np.zeros(gym_env.action_space.shape))
+    assert trunc and "formation_rms" in info and info["episode_seconds"] == pytest.approx(n * 0.5)
+
+    venv = gym.make_vec("MarineFormation-v1", num_envs=2, max_episode_steps=n)
+    venv.reset(seed=0)
+    for k in range(n):
+        _, _, _, trunc, infos = venv.step(np.zeros(venv.action_space.shape))
+        assert ("formation_rms" in infos) == (k == n - 1)
+    assert infos["_formation_rms"].all() and np.isfinite(infos["formation_rms"]).all()
+
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    sb3 = VecMonitor(SharedPolicyVecEnv(n_fleets=2, max_episode_steps=n), info_keywords=("formation_rms_settled",))
+    sb3.seed(0)
+    sb3.reset()
+    for _ in range(n):
+        _, _, dones, infos = sb3.step(np.zeros((6, 3)))
+    assert dones.all() and all("formation_rms_settled" in i["episode"] for i in infos)

@@ -66,6 +66,8 @@ class FormationConfig:
     max_position_error: float | None = None  # m; default 1000 m
     reward_weights: RewardWeights = field(default_factory=RewardWeights)
     team_reward: bool = False
+    settle_after: float | None = None  # s: start of the "settled" window of the episode metrics; default 100 s
+    near_miss_distance: float | None = None  # m: a near miss in the episode metrics; default one hull length
     n_neighbours: int = 2
     expert_gains: object = "default"
     base_controller: str = "eso_dsc"  # residual mode: the controller the action corrects
@@ -120,6 +122,10 @@ class FormationConfig:
                 raise ValueError(f"reward_weights must be a RewardWeights or a dict, got {self.reward_weights!r}")
             set_("reward_weights", RewardWeights(**self.reward_weights))
         set_("team_reward", _checks.boolean("team_reward", self.team_reward))
+        set_("settle_after", _checks.number(
+            "settle_after", 100.0 * math.sqrt(length_scale) if self.settle_after is None else self.settle_after, 0.0))
+        set_("near_miss_distance", _checks.number(
+            "near_miss_distance", model.length if self.near_miss_distance is None else self.near_miss_distance, 0.0))
         set_("n_neighbours", min(_checks.integer("n_neighbours", self.n_neighbours, 0), self.n_vessels - 1))
         set_("expert_gains", get_gains(self.expert_gains))
         set_("expert_model", model if self.expert_model is None else get_vessel_model(self.expert_model))

@@ -85,7 +85,11 @@ class MarineFormationEnv(RenderMixin, gym.Env):
         reward = float(self.task.rewards()[0].mean())
         if self.render_mode == "human":
             self.render()
-        return obs, reward, bool(self.task.terminated[0]), bool(self.task.truncated[0]), self._info()
+        term, trunc = bool(self.task.terminated[0]), bool(self.task.truncated[0])
+        info = self._info()
+        if term or trunc:
+            info.update(self.task.episode_metrics(0))
+        return obs, reward, term, trunc, info
 
     def _info(self) -> dict:
         return {k: v[0] for k, v in self.task.infos().items()}

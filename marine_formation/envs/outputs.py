@@ -13,6 +13,7 @@ from numba import njit
 from .._jit import JIT
 from ..closed_loop import BASE, ETA_M, NU_M, TAU, run_envs
 from ..frames import unrotate, wrap
+from ..metrics import accumulate
 from ..trajectories import slot_at
 
 
@@ -68,9 +69,9 @@ def cost_rate(e_pos, e_head, effort, params):
 
 
 @njit(**JIT)
-def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided, rew):
-    """Errors, collisions and rewards of env ``e`` from the true state (see the env's Rewards section):
-    ``r_i = -decision_dt * cost_rate_i`` (the fleet mean for every vessel if ``team``)."""
+def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided, separation, rew):
+    """Errors, separations, collisions and rewards of env ``e`` from the true state (see the env's Rewards
+    section): ``r_i = -decision_dt * cost_rate_i`` (the fleet mean for every vessel if ``team``)."""
     weights, action_scale, team, safety, decision_dt = params
     r0 = e * n_vessels
     for v in range(n_vessels):
@@ -78,12 +79,13 @@ def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided
         dn, de = eta[i, 0] - slot[v, 0], eta[i, 1] - slot[v, 1]
         pos_err[e, v] = math.sqrt(dn * dn + de * de)
         head_err[e, v] = wrap(eta[i, 2] - slot[v, 2])
-        hit = False
+        nearest2 = math.inf
         for w in range(n_vessels):
             if w != v:
                 a, b = eta[r0 + w, 0] - eta[i, 0], eta[r0 + w, 1] - eta[i, 1]
-                hit = hit or a * a + b * b < safety * safety
-        collided[e, v] = hit
+                nearest2 = min(nearest2, a * a + b * b)
+        separation[e, v] = math.sqrt(nearest2)
+        collided[e, v] = nearest2 < safety * safety
         effort = 0.0
         for j in range(3):
             x = tau[i, j] / action_scale[j]
@@ -117,28 +119,44 @@ def end_env(e, n_vessels, steps, params, pos_err, collided, diverged, lost, term
 
 
 @njit(**JIT)
-def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, steps, out):
-    """Observation, reward and episode end of each env in ``envs``; ``loop = (state, io, reference, diverged)``."""
+def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, episode, steps, out):
+    """Observation, reward and episode end of each env in ``envs``; ``loop = (state, io, reference, diverged)``.
+    ``episode = (accumulators (N, ACC_DIM), metric parameters, add)``: with ``add``, the step's sample is added to
+    the episode metrics (:func:`marine_formation.metrics.accumulate`)."""
     state, io, ref, diverged = loop
-    eta, clock = state[0], state[3]
-    obs, rew, pos_err, head_err, collided, lost, terminated, truncated = out
+    eta, t, clock = state[0], state[2], state[3]
+    obs, rew, pos_err, head_err, collided, separation, lost, terminated, truncated = out
+    acc, (limit, settle_after, settle_threshold, near_miss), add = episode
     eta_m, nu_m, tau, base = io[ETA_M], io[NU_M], io[TAU], io[BASE]
     for k in range(envs.shape[0]):
         e = envs[k]
         slot, slot_dot, _ = slot_at(ref, e, clock[e])
         observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, obs_params, obs)
-        reward_env(e, n_vessels, eta, tau, slot, reward_params, pos_err, head_err, collided, rew)
+        reward_env(e, n_vessels, eta, tau, slot, reward_params, pos_err, head_err, collided, separation, rew)
         end_env(e, n_vessels, steps, end_params, pos_err, collided, diverged, lost, terminated, truncated, rew)
+        if add:
+            for v in range(n_vessels):
+                i = e * n_vessels + v
+                effort, saturated = 0.0, False
+                for j in range(3):
+                    x = tau[i, j] / limit[j]
+                    effort += x * x
+                    saturated = saturated or abs(x) >= 1.0 - 1e-12
+                accumulate(acc[i], t[e], pos_err[e, v], head_err[e, v], effort, saturated, separation[e, v],
+                           separation[e, v] < near_miss, collided[e, v], max(abs(tau[i, 0]), abs(tau[i, 1])),
+                           abs(tau[i, 2]), settle_after, settle_threshold)
 
 
 @njit(**JIT)
 def task_step(envs, outputs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
               sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
     """One decision step of each env in ``envs``: the closed loop's periods (:func:`run_envs`), the decision
-    step count, then the task's outputs. ``outputs = (obs_params, reward_params, end_params, steps, out)``."""
-    obs_params, reward_params, end_params, steps, out = outputs
+    step count, then the task's outputs and episode metrics.
+    ``outputs = (obs_params, reward_params, end_params, episode, steps, out)``."""
+    obs_params, reward_params, end_params, episode, steps, out = outputs
     run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
              sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
     for k in range(envs.shape[0]):
         steps[envs[k]] += 1
-    task_outputs(envs, n_vessels, (state, io, ref, guard[1]), obs_params, reward_params, end_params, steps, out)
+    task_outputs(envs, n_vessels, (state, io, ref, guard[1]), obs_params, reward_params, end_params, episode,
+                 steps, out)

@@ -134,7 +134,14 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     ``predict`` input), ``position_error`` [m], ``heading_error`` [rad],
     ``collision``, ``diverged``, ``formation_lost``; in residual mode ``tau_expert``,
     the base controller's command over the last control interval (the observation
-    carries its next one).
+    carries its next one). At every episode end, in every view, the episode's physical
+    metrics (``marine_formation.metrics.EPISODE_METRICS``; sampled at each decision step,
+    "settled" from ``settle_after``, default 100 s): ``formation_rms``, ``formation_max``,
+    ``formation_rms_settled``, ``formation_max_settled`` [m], ``heading_rms`` [rad],
+    ``settling_time`` [s] and ``settled``, ``effort``, ``saturation``, ``collisions``,
+    ``near_misses`` (closer than ``near_miss_distance``, default one hull length),
+    ``min_separation`` [m] (2 or more vessels) and ``episode_seconds`` — e.g. for SB3's
+    ``VecMonitor(venv, info_keywords=("formation_rms_settled",))``.
 
     ## Version History
 
@@ -208,6 +215,9 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
         truncations = dict.fromkeys(self.agents, trunc)
         if term or trunc:
             self.agents = []
+            metrics = task.episode_metrics(0)
+            for d in infos.values():
+                d.update(metrics)
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos

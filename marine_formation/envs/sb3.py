@@ -13,7 +13,8 @@ vessel receives its own observation and reward (see the parallel env's tables);
 a fleet's episode ends for all its vessels at once and the fleet is reset in the
 same step (SB3 semantics), the last observation kept in
 ``info["terminal_observation"]`` and ``info["TimeLimit.truncated"]`` set on
-truncation. Per-step diagnostics (errors, applied thrust, the measurement) are in
+truncation, and the episode's physical metrics (see the parallel env's Info). Per-step diagnostics
+(errors, applied thrust, the measurement) are in
 ``venv.task.infos()``, not in SB3's info dicts. The residual expert runs batched
 over all fleets.
 """
@@ -88,7 +89,8 @@ class SharedPolicyVecEnv(VecEnv):
         for f in np.flatnonzero(done_fleets):
             for v in range(self.n_vessels):
                 infos[f * self.n_vessels + v] = {"terminal_observation": obs[f, v].copy(),
-                                                 "TimeLimit.truncated": bool(task.truncated[f])}
+                                                 "TimeLimit.truncated": bool(task.truncated[f]),
+                                                 **task.episode_metrics(int(f))}
         finished = np.flatnonzero(done_fleets)
         if finished.size:
             task.reset(finished, [self._rngs[f] for f in finished])

@@ -18,6 +18,7 @@ from ..closed_loop import ClosedLoop, run_split
 from ..control import make_controller
 from ..control.base import MEASUREMENT_DIM
 from ..frames import ned_to_body, wrap_angle
+from ..metrics import episode_summary, new_accumulator, reset_accumulator
 from ..sensors import Sensor
 from ..sim import Simulator
 from ..trajectories import Reference
@@ -78,10 +79,16 @@ class FormationTask:
         self.lost = np.zeros(E, dtype=bool)
         self.terminated = np.zeros(E, dtype=bool)
         self.truncated = np.zeros(E, dtype=bool)
-        self._out = (self._obs, self._rew, self._pos_err, self._head_err, self.collided, self.lost, self.terminated,
-                     self.truncated)
+        self.separation = np.zeros((E, V))  # to the nearest other vessel [m]
+        self._out = (self._obs, self._rew, self._pos_err, self._head_err, self.collided, self.separation, self.lost,
+                     self.terminated, self.truncated)
         self._all = np.arange(E, dtype=np.int64)
-        self._outputs = (self._obs_params, self._reward_params, self._end_params, self.steps, self._out)
+        # episode metrics: one accumulator row per vessel (metrics.accumulate), settling window and threshold
+        self.episode_acc = new_accumulator(E * V)
+        lam = c.model.froude_scale
+        self._episode_params = (c.action_scale, c.settle_after, 1.0 / lam, c.near_miss_distance)
+        self._outputs = (self._obs_params, self._reward_params, self._end_params,
+                         (self.episode_acc, self._episode_params, True), self.steps, self._out)
         self._n_ctrl = c.n_control_per_decision
         self._threaded = self.loop.threaded(E)
         self.ready = np.zeros(E, dtype=bool)  # reset at least once
@@ -124,6 +131,10 @@ class FormationTask:
         if "nu" in options:
             nu0[:] = _checks.finite_array(options["nu"], (V, 3), "reset option 'nu'")
         self.loop.reset(envs, rngs, eta0, nu0)
+        rows = (envs[:, None] * V + np.arange(V)).reshape(-1)
+        acc_rows = self.episode_acc[rows]
+        reset_accumulator(acc_rows)
+        self.episode_acc[rows] = acc_rows
         self.steps[envs] = 0
         self.ready[envs] = True
         self._all_ready = bool(self.ready.all())
@@ -161,8 +172,10 @@ class FormationTask:
     def _update_outputs(self, envs: np.ndarray | None) -> None:
         envs = self._all if envs is None else envs
         loop = self.loop
-        run_split(task_outputs, envs, loop.threaded(len(envs)), self.n_vessels, (loop.state_record, loop.io, loop.reference.record, self.sim.diverged),
-               self._obs_params, self._reward_params, self._end_params, self.steps, self._out)
+        run_split(task_outputs, envs, loop.threaded(len(envs)), self.n_vessels,
+                  (loop.state_record, loop.io, loop.reference.record, self.sim.diverged), self._obs_params,
+                  self._reward_params, self._end_params, (self.episode_acc, self._episode_params, False), self.steps,
+                  self._out)
 
     # ----------------------------------------------------------- views of state
     @property
@@ -178,6 +191,12 @@ class FormationTask:
     @property
     def action_clipped(self) -> np.ndarray:
         return self.loop.clipped.reshape(self.n_envs, self.n_vessels)
+
+    def episode_metrics(self, env: int) -> dict[str, float]:
+        """The episode metrics of env ``env`` so far (``marine_formation.metrics.EPISODE_METRICS``), all finite."""
+        V = self.n_vessels
+        return episode_summary(self.episode_acc[env * V:(env + 1) * V], float(self.sim.state.t[env]),
+                               self.config.decision_dt)
 
     def errors(self):
         """True position error norm [m] and wrapped heading error [rad] ``(n_envs, n_vessels)``."""

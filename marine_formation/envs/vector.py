@@ -73,7 +73,18 @@ class MarineFormationVectorEnv(RenderMixin, VectorEnv):
             terminated[resetting] = False
             truncated[resetting] = False
         self._autoreset = terminated | truncated
-        return self._obs(), rewards, terminated, truncated, self._infos()
+        infos = self._infos()
+        ended = np.flatnonzero(self._autoreset)
+        if ended.size:  # the episode metrics of the envs whose episode ended, Gymnasium's masked layout
+            metrics = [self.task.episode_metrics(int(i)) for i in ended]
+            for key in metrics[0]:
+                values = np.zeros(self.num_envs, dtype=type(metrics[0][key]))
+                mask = np.zeros(self.num_envs, dtype=bool)
+                for i, m in zip(ended, metrics):
+                    if key in m:
+                        values[i], mask[i] = m[key], True
+                infos[key], infos[f"_{key}"] = values, mask
+        return self._obs(), rewards, terminated, truncated, infos
 
     def _obs(self) -> np.ndarray:
         return self.task.observations().reshape(self.num_envs, -1)
