@@ -1,10 +1,15 @@
-"""Score the reference controllers and simple policies on the same env, scenarios and metric.
+"""Score the reference controllers and the residual env's zero action on the same episodes, with physical metrics.
 
-    python baselines/evaluate_controllers.py --episodes 5
+    python baselines/evaluate_controllers.py --episodes 10
 
-Every policy goes through SB3's ``evaluate_policy`` on ``MarineFormation-v1`` with
-the controller rate as decision rate (0.1 s) and 300 s episodes; the analytical
-controllers read the measurement observation (``MeasurementObservation``).
+Every policy acts through SB3's ``predict`` protocol on ``MarineFormation-v1`` with the
+controller rate as decision rate (0.1 s) and 300 s episodes (``max_episode_steps=3000``,
+which ``gym.make`` gives the env itself); the analytical controllers read the
+measurement observation (``MeasurementObservation``). Episode ``k`` of every policy is
+reset with the same seed (``seed + k``: the same start and loads, paired). Printed per
+policy: the mean and a 95 % confidence interval (Student t) of the return and of the
+episode metrics the env reports at the end of each episode; policies are ranked by the
+settled formation error, the task's physical measure.
 """
 
 from __future__ import annotations
@@ -19,6 +24,9 @@ from marine_formation.control import make_controller
 from marine_formation.envs import MeasurementObservation
 
 ENV_KWARGS = dict(decision_dt=0.1, max_episode_steps=3000)
+SEED_START = 10_000  # held out: no training script in baselines/ uses seeds from here on
+COLUMNS = ("return", "formation_rms_settled", "formation_max_settled", "heading_rms", "settling_time", "effort",
+           "saturation")
 
 
 class ZeroPolicy:
@@ -28,34 +36,65 @@ class ZeroPolicy:
         self.shape = shape
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        batch = np.shape(observation)[:-1]  # evaluate_policy passes a VecEnv batch
-        return np.zeros(batch + self.shape, dtype=np.float32), None
+        return np.zeros(np.shape(observation)[:-1] + self.shape, dtype=np.float32), None
 
 
-def run(episodes: int = 3, seed: int = 0, env_kwargs: dict | None = None, verbose: bool = True) -> dict:
-    from stable_baselines3.common.evaluation import evaluate_policy
+def episodes_of(policy, env: gym.Env, seeds) -> list[dict[str, float]]:
+    """One record per seed: the return and the env's episode metrics."""
+    records = []
+    for seed in seeds:
+        obs, _ = env.reset(seed=int(seed))
+        if hasattr(policy, "reset"):
+            policy.reset()
+        total, done = 0.0, False
+        while not done:
+            action, _ = policy.predict(obs, deterministic=True)
+            obs, reward, term, trunc, info = env.step(action)
+            total += float(reward)
+            done = term or trunc
+        records.append({"return": total, **{k: float(info[k]) for k in COLUMNS[1:]}})
+    return records
 
+
+def confidence_interval(values, level: float = 0.95) -> tuple[float, float]:
+    """Mean and half-width of the Student-t interval of ``values``."""
+    from scipy import stats
+
+    x = np.asarray(values, dtype=np.float64)
+    if x.size < 2:
+        return float(x.mean()), float("nan")
+    return float(x.mean()), float(stats.t.ppf(0.5 + level / 2, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size))
+
+
+def run(episodes: int = 3, seed: int = SEED_START, env_kwargs: dict | None = None, verbose: bool = True) -> dict:
     kwargs = {**ENV_KWARGS, **(env_kwargs or {})}
+    seeds = range(seed, seed + episodes)
     results = {}
     for name in ("eso_dsc", "dsc_no_eso", "pd"):
         env = MeasurementObservation(gym.make("MarineFormation-v1", **kwargs))
         cfg = env.unwrapped.config
         policy = make_controller(name, cfg.model, cfg.mission, action_scale=cfg.action_scale)
-        env.reset(seed=seed)
-        results[name] = evaluate_policy(policy, env, n_eval_episodes=episodes, deterministic=True)
+        results[name] = episodes_of(policy, env, seeds)
     env = gym.make("MarineFormationResidual-v1", **kwargs)
-    env.reset(seed=seed)
-    results["residual, a = 0"] = evaluate_policy(ZeroPolicy(env.action_space.shape), env, n_eval_episodes=episodes)
+    results["residual, a = 0"] = episodes_of(ZeroPolicy(env.action_space.shape), env, seeds)
     if verbose:
-        print(f"{'policy':>20} | mean episode return (± std), {episodes} episodes")
-        for name, (mean, std) in results.items():
-            print(f"{name:>20} | {mean:10.1f} ± {std:.1f}")
+        seconds = kwargs["max_episode_steps"] * kwargs["decision_dt"]
+        print(f"{episodes} paired episodes of {seconds:g} s (seeds {seed}-{seed + episodes - 1}); "
+              "mean ± 95 % CI; ranked by the settled formation RMS")
+        print(f"{'policy':>16} | " + " | ".join(f"{c:>22}" for c in COLUMNS))
+        ranked = sorted(results, key=lambda n: np.mean([r["formation_rms_settled"] for r in results[n]]))
+        for name in ranked:
+            cells = []
+            for c in COLUMNS:
+                mean, half = confidence_interval([r[c] for r in results[name]])
+                cells.append(f"{mean:10.4g} ± {half:<9.2g}")
+            print(f"{name:>16} | " + " | ".join(cells))
     return results
 
 
 if __name__ == "__main__":
-    p = argparse.ArgumentParser(description=__doc__)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--episodes", type=int, default=3)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=SEED_START, help="first seed (held out from training)")
     a = p.parse_args()
     run(a.episodes, a.seed)

@@ -173,3 +173,35 @@ def test_every_view_reports_the_episode_metrics_at_its_end():
     for _ in range(n):
         _, _, dones, infos = sb3.step(np.zeros((6, 3)))
     assert dones.all() and all("formation_rms_settled" in i["episode"] for i in infos)
+
+
+def test_a_learner_can_observe_the_base_observer_and_the_time():
+    from pettingzoo.test import parallel_api_test
+
+    from marine_formation.control.eso_dsc import K_HAT, V_HAT
+
+    env = marine_formation.parallel_env(action_mode="residual", observe_base_estimates=True, observe_time=True,
+                                        max_episode_steps=40)
+    plain = marine_formation.parallel_env(action_mode="residual", max_episode_steps=40)
+    obs, _ = env.reset(seed=1)
+    plain.reset(seed=1)
+    for _ in range(20):
+        obs, *_ = env.step({a: np.zeros(3) for a in env.agents})
+        ref, *_ = plain.step({a: np.zeros(3) for a in plain.agents})
+    c, task = env.config, env.task
+    state = task.loop.ctrl_state
+    eta_m = task.loop.eta_m
+    for i, a in enumerate(env.possible_agents):
+        o = obs[a]
+        assert o.shape == (ref[a].shape[0] + 7,) and np.array_equal(o[:-7], ref[a])  # appended, the rest unchanged
+        psi = eta_m[i, 2]
+        R_T = np.array([[np.cos(psi), np.sin(psi)], [-np.sin(psi), np.cos(psi)]])
+        v_hat, K_hat = state[i, V_HAT:V_HAT + 3], state[i, K_HAT:K_HAT + 3]
+        a_max = c.action_scale / np.diag(c.model.M)
+        assert np.allclose(o[-7:-5], R_T @ v_hat[:2] / c.scales["speed"], atol=1e-6)
+        assert np.allclose(o[-4:-2], R_T @ K_hat[:2] / a_max[:2], atol=1e-6)
+        assert o[-1] == pytest.approx(10.0 / c.episode_seconds)
+    parallel_api_test(marine_formation.parallel_env(action_mode="residual", observe_base_estimates=True,
+                                                    observe_time=True, max_episode_steps=30), num_cycles=40)
+    with pytest.raises(ValueError, match="observe_base_estimates"):
+        marine_formation.parallel_env(observe_base_estimates=True)

@@ -71,6 +71,8 @@ class FormationConfig:
     n_neighbours: int = 2
     expert_gains: object = "default"
     base_controller: str = "eso_dsc"  # residual mode: the controller the action corrects
+    observe_base_estimates: bool = False  # residual mode over eso_dsc: add the observer's v_hat and K_hat
+    observe_time: bool = False  # add the elapsed fraction of the episode
     expert_model: object = None  # the base controller's vessel model (None: the plant's)
     thrust_time_constant: object = None  # s, first-order thruster lag per channel, or None
     render_mode: str | None = None
@@ -122,6 +124,11 @@ class FormationConfig:
                 raise ValueError(f"reward_weights must be a RewardWeights or a dict, got {self.reward_weights!r}")
             set_("reward_weights", RewardWeights(**self.reward_weights))
         set_("team_reward", _checks.boolean("team_reward", self.team_reward))
+        _checks.boolean("observe_time", self.observe_time)
+        if _checks.boolean("observe_base_estimates", self.observe_base_estimates) and (
+                self.action_mode != "residual" or self.base_controller != "eso_dsc"):
+            raise ValueError("observe_base_estimates=True needs action_mode='residual' and base_controller='eso_dsc' "
+                             f"(an observer to read), got {self.action_mode!r} and {self.base_controller!r}")
         set_("settle_after", _checks.number(
             "settle_after", 100.0 * math.sqrt(length_scale) if self.settle_after is None else self.settle_after, 0.0))
         set_("near_miss_distance", _checks.number(

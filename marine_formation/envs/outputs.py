@@ -25,14 +25,17 @@ def _clip(x, bound):
 
 
 @njit(**JIT)
-def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, obs):
+def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, extras, obs):
     """Observation of each vessel of env ``e`` from its measurement (see the env's Observation Space table):
 
     ``[R^T (p_d - p) / P, wrap(psi_d - psi) / pi, u / U, v / U, r / W, R^T p_d_dot / U, psi_d_dot / W,
     (per neighbour k) R^T ((p_j - p_i) - (p_dj - p_di)) / P and |p_j - p_i| / spacing,
-    tau / tau_max, (residual) tau_base / tau_max]``, each clipped to ``[-clip, clip]``.
+    tau / tau_max, (residual) tau_base / tau_max, (optional) the base ESO's R^T v_hat / U, W and
+    R^T K_hat / a_max, (optional) t / episode length]``, each clipped to ``[-clip, clip]``.
+    ``extras = (ctrl_state, v_hat column or -1, K_hat column, a_max (3,), t (E,), 1 / episode seconds or 0)``.
     """
     neighbours, P, U, W, spacing, bound, action_scale, with_base = params
+    ctrl_state, c_v, c_k, a_max, t, inv_episode = extras
     r0 = e * n_vessels
     for v in range(n_vessels):
         i = r0 + v
@@ -55,8 +58,21 @@ def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, ob
             k += 3
         for j in range(3):
             o[k + j] = _clip(tau[i, j] / action_scale[j], bound)
-            if with_base:
-                o[k + 3 + j] = _clip(base[i, j] / action_scale[j], bound)
+        k += 3
+        if with_base:
+            for j in range(3):
+                o[k + j] = _clip(base[i, j] / action_scale[j], bound)
+            k += 3
+        if c_v >= 0:  # the base observer's velocity and disturbance estimates, in the body frame
+            sv = ctrl_state[i]
+            x, y = unrotate(c, s, sv[c_v], sv[c_v + 1])
+            o[k], o[k + 1], o[k + 2] = _clip(x / U, bound), _clip(y / U, bound), _clip(sv[c_v + 2] / W, bound)
+            x, y = unrotate(c, s, sv[c_k], sv[c_k + 1])
+            o[k + 3], o[k + 4] = _clip(x / a_max[0], bound), _clip(y / a_max[1], bound)
+            o[k + 5] = _clip(sv[c_k + 2] / a_max[2], bound)
+            k += 6
+        if inv_episode > 0.0:
+            o[k] = _clip(t[e] * inv_episode, bound)
 
 
 @njit(inline="always", **JIT)
@@ -131,7 +147,7 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
     for k in range(envs.shape[0]):
         e = envs[k]
         slot, slot_dot, _ = slot_at(ref, e, clock[e])
-        observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, obs_params, obs)
+        observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, obs_params[0], obs_params[1], obs)
         reward_env(e, n_vessels, eta, tau, slot, reward_params, pos_err, head_err, collided, separation, rew)
         end_env(e, n_vessels, steps, end_params, pos_err, collided, diverged, lost, terminated, truncated, rew)
         if add:

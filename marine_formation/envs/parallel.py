@@ -34,9 +34,10 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     run inside the env at ``control_dt`` and reset at every env reset (``a = 0``
     reproduces the base controller; the residual acts on the thrust the actuator can deliver, so any
     ``a != 0`` changes the applied thrust unless the sum is itself beyond the limit). The default
-    ``kappa = 0.2`` covers the expert's steady command: measured over 200-600 s of the default scenario, its
-    95th / 99th percentiles of ``|tau_base| / tau_max`` are 0.096 / 0.110 (surge), 0.18 / 0.23 (sway) and
-    0.046 / 0.048 (yaw), so the residual can cancel or double it, but not take over a transient.
+    ``kappa = 0.2`` covers the expert's steady command: over 200-600 s of the default scenario (seeds 0-4,
+    ``python benchmarks/task_properties.py``) the 95th / 99th percentiles of ``|tau_base| / tau_max`` are
+    0.089 / 0.099 in surge, 0.24 / 0.28 in sway and 0.044 / 0.049 in yaw, so the residual can cancel or
+    double it (in sway, up to its 90th percentile or so), but cannot take over a transient.
     The actuator saturates at ``thrust_limit`` and
     applies the optional thruster lag and rate limit. Actions outside [-1, 1] are
     clipped and reported in ``info["action_clipped"]``; NaN, missing or extra agents
@@ -59,10 +60,13 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | 9 + 3k, +1   | neighbour k's relative formation error ``(p_j - p_i) - (p_dj - p_di)``, body frame | m / P |
     | 9 + 3k + 2   | distance to neighbour k                                   | m / spacing  |
     | next 3       | thrust applied over the last step ``tau / tau_max``        | -            |
-    | last 3       | (residual mode) the expert's command ``tau_expert / tau_max`` | -        |
+    | next 3       | (residual mode) the base controller's next command ``tau_base / tau_max`` | - |
+    | next 6       | (``observe_base_estimates``) the base ESO's ``R^T v_hat`` (n, e; heading rate) and ``R^T K_hat``, its disturbance estimate | m/s / U, rad/s / W; ``/ a_max = tau_max / diag(M)`` |
+    | last 1       | (``observe_time``) elapsed fraction of the episode, ``t / (max_episode_steps decision_dt)`` | - |
 
     Neighbours of vessel i are i+1, i-1, i+2, ... (mod n), ``n_neighbours`` of
-    them (default 2). ``obs_dim = 12 + 3 n_neighbours (+ 3)``. ``state()`` gives
+    them (default 2). ``obs_dim = 12 + 3 n_neighbours (+ 3 residual) (+ 6) (+ 1)``. A memoryless policy on
+    a stateful base sees what the observer has estimated with ``observe_base_estimates``. ``state()`` gives
     the true global state for centralised critics.
 
     ## Rewards
@@ -125,6 +129,8 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``expert_gains`` | ``"default"`` | gains of an ESO + DSC base (``default``, ``paper`` or ``ESODSCGains``) |
     | ``expert_model`` | None (the plant's) | the vessel model the base controller is built from (model mismatch) |
     | ``thrust_time_constant`` | None | first-order thruster lag ``[s, s, s]`` |
+    | ``observe_base_estimates`` / ``observe_time`` | False / False | observation options (see the table) |
+    | ``settle_after`` / ``near_miss_distance`` | 100 s / one hull length | episode metrics (see Info) |
     | ``render_mode`` | None | ``"human"`` or ``"rgb_array"`` |
 
     ## Info

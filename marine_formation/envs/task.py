@@ -17,6 +17,7 @@ from ..actuators import Actuator
 from ..closed_loop import ClosedLoop, run_split
 from ..control import make_controller
 from ..control.base import MEASUREMENT_DIM
+from ..control.eso_dsc import K_HAT, V_HAT
 from ..frames import ned_to_body, wrap_angle
 from ..metrics import episode_summary, new_accumulator, reset_accumulator
 from ..sensors import Sensor
@@ -57,11 +58,17 @@ class FormationTask:
                                c.thrust_time_constant), Sensor(c.measurement_noise), c.control_dt, scale, horizon,
                                threads)
         self.neighbours = neighbour_indices(V, c.n_neighbours)
-        self.obs_dim = 12 + 3 * c.n_neighbours + (3 if self.residual else 0)
+        estimates = c.observe_base_estimates
+        self.obs_dim = 12 + 3 * c.n_neighbours + (3 if self.residual else 0) + (6 if estimates else 0) + (
+            1 if c.observe_time else 0)
         sc = c.scales
         w = c.reward_weights
-        self._obs_params = (self.neighbours, sc["position"], sc["speed"], sc["yaw_rate"], c.spacing, OBS_CLIP,
-                            c.action_scale, self.residual)
+        c_v, c_k = (V_HAT, K_HAT) if estimates else (-1, -1)
+        a_max = c.action_scale / np.diag(c.expert_model.M)  # the acceleration of full thrust [m/s^2, rad/s^2]
+        extras = (self.loop.ctrl_state, c_v, c_k, a_max, self.sim.state.t,
+                  1.0 / c.episode_seconds if c.observe_time else 0.0)
+        self._obs_params = ((self.neighbours, sc["position"], sc["speed"], sc["yaw_rate"], c.spacing, OBS_CLIP,
+                             c.action_scale, self.residual), extras)
         lam = c.model.froude_scale
         weights = np.array([w.position, w.heading, w.effort, w.position_floor / lam, w.heading_floor,
                             c.max_position_error])
