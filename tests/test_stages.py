@@ -202,3 +202,21 @@ def test_the_loads_stage_in_the_loop_has_the_gauss_markov_statistics():
     assert np.allclose(later.std(axis=0), sigma, rtol=0.12)
     corr = np.mean(first * later, axis=0) / sigma**2
     assert np.allclose(corr, np.exp(-1.0), atol=0.12)
+
+
+def test_formations_with_slots_inside_the_safety_distance_fail_at_construction():
+    with pytest.raises(ValueError, match="safety_distance"):
+        marine_formation.parallel_env(n_vessels=40, formation="circle")  # chord 15.7 m < L/4 = 19 m
+    marine_formation.parallel_env(n_vessels=30, formation="circle")  # chord 20.9 m: allowed
+
+
+def test_random_starts_never_put_two_vessels_within_the_safety_distance():
+    # 12 slots 51.8 m apart with offsets up to +-20 m: some draws overlap and are drawn again
+    env = marine_formation.parallel_env(n_vessels=12, formation="circle")
+    for seed in range(40):
+        env.reset(seed=seed)
+        eta = env.task.sim.eta[0]
+        d = np.hypot(*(eta[:, None, :2] - eta[None, :, :2]).transpose(2, 0, 1))
+        assert d[~np.eye(12, dtype=bool)].min() > env.config.safety_distance
+    with pytest.raises(ValueError, match="init_position_range"):
+        marine_formation.parallel_env(n_vessels=30, formation="circle", init_position_range=8.0).reset(seed=0)

@@ -117,6 +117,14 @@ class FormationConfig:
             "init_speed_range", 0.2 * model.speed_scale if self.init_speed_range is None else self.init_speed_range, 0.0))
         set_("safety_distance", _checks.number(
             "safety_distance", 0.25 * model.length if self.safety_distance is None else self.safety_distance, 0.0))
+        if self.n_vessels > 1:
+            d = np.hypot(*(offsets[:, None, :2] - offsets[None, :, :2]).transpose(2, 0, 1))
+            closest = d[~np.eye(self.n_vessels, dtype=bool)].min()
+            if closest <= self.safety_distance:
+                raise ValueError(
+                    f"the formation puts two slots {closest:.3g} m apart, not more than safety_distance "
+                    f"({self.safety_distance:.3g} m): every episode would end in a collision; increase spacing or "
+                    "use fewer vessels or another shape")
         set_("max_position_error", _checks.positive(
             "max_position_error", 1000.0 * length_scale if self.max_position_error is None else self.max_position_error))
         if not isinstance(self.reward_weights, RewardWeights):

@@ -87,9 +87,11 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
 
     ## Starting State
 
-    Each vessel at its slot at ``t = 0`` plus uniform offsets in
-    ``±init_position_range`` (default 0.2 × spacing = 20 m, so slots 100 m apart cannot start in collision) and ``±init_heading_range`` (0.3 rad),
-    moving with the slot's velocity plus ``±init_speed_range`` (0.2 m/s).
+    Each vessel at its slot at ``t = 0`` plus uniform offsets in ``±init_position_range``
+    (default 0.2 × spacing = 20 m) and ``±init_heading_range`` (0.3 rad), moving with the
+    slot's velocity plus ``±init_speed_range`` (0.2 m/s); offsets that would put two vessels
+    within ``safety_distance`` are drawn again (an error after 100 draws), and a formation
+    whose slots are that close is rejected at construction.
     ``reset(options={"eta": ..., "nu": ...})`` starts from a given state.
 
     ## Episode End

@@ -130,7 +130,7 @@ class FormationTask:
             raise ValueError(f"reset options must be a dict or None, got {options!r}")
         box = np.array([c.init_position_range, c.init_position_range, c.init_heading_range])
         for k, rng in enumerate(rngs):
-            eta0[k] = ref0.eta + rng.uniform(-1.0, 1.0, size=(V, 3)) * box
+            eta0[k] = self._start_poses(ref0.eta, box, rng)
             nu0[k] = ned_to_body(eta0[k, :, 2], ref0.eta_dot)  # moving with the slot, seen from the vessel
             nu0[k, :, :2] += rng.uniform(-1.0, 1.0, size=(V, 2)) * c.init_speed_range
         if "eta" in options:
@@ -146,6 +146,20 @@ class FormationTask:
         self.ready[envs] = True
         self._all_ready = bool(self.ready.all())
         self._update_outputs(envs)
+
+    def _start_poses(self, slots: np.ndarray, box: np.ndarray, rng: np.random.Generator, tries: int = 100):
+        """Slots plus uniform offsets in ``±box``, redrawn until no two vessels start within ``safety_distance``."""
+        V, safety = self.n_vessels, self.config.safety_distance
+        for _ in range(tries):
+            eta = slots + rng.uniform(-1.0, 1.0, size=(V, 3)) * box
+            if V == 1:
+                return eta
+            d = np.hypot(*(eta[:, None, :2] - eta[None, :, :2]).transpose(2, 0, 1))
+            if d[~np.eye(V, dtype=bool)].min() > safety:
+                return eta
+        raise ValueError(f"no start without two vessels within safety_distance ({safety:.3g} m) in {tries} draws: "
+                         f"init_position_range ({self.config.init_position_range:.3g} m) is too large for the "
+                         "formation's spacing")
 
     # ----------------------------------------------------------------------- step
     def check_actions(self, actions) -> np.ndarray:
