@@ -77,7 +77,7 @@ def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, ex
 
 @njit(inline="always", **JIT)
 def cost_rate(e_pos, e_head, effort, params):
-    """The per-second cost of one vessel, ``>= 0`` and at most ``max_cost_rate(params)``:
+    """The per-second cost of one vessel, ``>= 0`` and at most ``FormationTask.max_cost_rate``:
     ``w_pos ln(1 + min(e_p, E_max) / p0) + w_head ln(1 + |e_psi| / psi0) + w_effort mean((tau / tau_max)^2)``."""
     w_pos, w_head, w_effort, p0, psi0, e_max = params[0], params[1], params[2], params[3], params[4], params[5]
     return (w_pos * math.log1p(min(e_pos, e_max) / p0) + w_head * math.log1p(abs(e_head) / psi0)

@@ -79,7 +79,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     ``RewardWeights(position=1, heading=0.5, effort=1, position_floor=p0=0.005 m, heading_floor=psi0=1e-3 rad)``
     (floors Froude-scaled), ``E_max = max_position_error``. The logarithm keeps the reward informative from
     hundreds of metres down to millimetres. Bounded: ``-decision_dt * c_max <= r_i <= 0`` with
-    ``c_max = w_pos ln(1 + E_max / p0) + w_head ln(1 + pi / psi0) + w_effort`` (16.9 per second at the
+    ``c_max = w_pos ln(1 + E_max / p0) + w_head ln(1 + pi / psi0) + w_effort`` (17.2 per second at the
     defaults). A terminating step also pays ``c_max`` for every second left of the nominal episode
     (``max_episode_steps * decision_dt``): a terminated episode's return is never above that of a policy
     that survives from the same state, so ending early never pays. With ``team_reward=True`` every vessel
