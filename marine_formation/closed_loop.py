@@ -264,7 +264,7 @@ class ClosedLoop:
         self._zero_load_normals = np.zeros((E, V, sim.disturbance.noise_dim))
         self._all = np.arange(E, dtype=np.int64)
         self.threads = threads
-        self._fixed: tuple | None = None  # the arguments that do not change from call to call
+        self._fixed: list | None = None  # the kernel's arguments, built once; the per-call ones are set in place
         # nothing changes from period to period: the command is held, so a call's periods are one RK4 call
         self._held = controller is None and not sensor.noisy and actuator.rate_limit is None and \
             actuator.time_constant is None
@@ -342,7 +342,7 @@ class ClosedLoop:
                    self._sensor_normals(1, None if len(envs) == self.n_envs else envs), self.ctrl_params,
                    self.ctrl_state, self.io, self.reference.record, self.guard)
 
-    def arguments(self, n_periods: int, envs: np.ndarray | None = None, record: np.ndarray | None = None) -> tuple:
+    def arguments(self, n_periods: int, envs: np.ndarray | None = None, record: np.ndarray | None = None) -> list:
         """The arguments of :func:`run_envs` after ``envs`` for a call of ``n_periods`` periods over ``envs``
         (default all): draws this call's normals and makes the slots it reads available."""
         run = self._all if envs is None else envs
@@ -352,16 +352,16 @@ class ClosedLoop:
             if self.reference.ensure(self.clock[run], n_periods + 1):
                 self._fixed = None
             self._clock_bound = int(self.clock.max()) + n_periods
-        if self._fixed is None:
-            self._fixed = ((self.n_phys, self.sim.dt, self.n_vessels, self.sim.plant, self.state_record,
-                            self.loads_record),
-                           (self.actuator_record, self.sensor_record),
-                           (self.ctrl_params, self.ctrl_state, self.policy_record, self.io, self.reference.record,
-                            self.guard))
-        a, b, c = self._fixed
-        merge = n_periods if self._held and record is None else 1
-        return (n_periods, merge, *a, self._load_normals(envs), *b, self._sensor_normals(n_periods, envs), *c,
-                self._no_record if record is None else record)
+        args = self._fixed
+        if args is None:  # the slots set per call are None here
+            args = self._fixed = [None, None, self.n_phys, self.sim.dt, self.n_vessels, self.sim.plant,
+                                  self.state_record, self.loads_record, None, self.actuator_record,
+                                  self.sensor_record, None, self.ctrl_params, self.ctrl_state, self.policy_record,
+                                  self.io, self.reference.record, self.guard, None]
+        args[0], args[1] = n_periods, n_periods if self._held and record is None else 1
+        args[8], args[11] = self._load_normals(envs), self._sensor_normals(n_periods, envs)
+        args[18] = self._no_record if record is None else record
+        return args
 
     def step(self, n_periods: int, envs: np.ndarray | None = None, record: np.ndarray | None = None) -> None:
         """Run ``n_periods`` control periods of ``envs`` (default all) with the actions in ``self.actions``

@@ -141,12 +141,16 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
     the episode metrics (:func:`marine_formation.metrics.accumulate`)."""
     state, io, ref, diverged = loop
     eta, t, clock = state[0], state[2], state[3]
-    obs, rew, pos_err, head_err, collided, separation, lost, terminated, truncated = out
+    obs, rew, pos_err, head_err, collided, separation, lost, terminated, truncated, meas = out
     acc, (limit, settle_after, settle_threshold, near_miss), add = episode
     eta_m, nu_m, tau, base = io[ETA_M], io[NU_M], io[TAU], io[BASE]
     for k in range(envs.shape[0]):
         e = envs[k]
         slot, slot_dot, _ = slot_at(ref, e, clock[e])
+        for i in range(e * n_vessels, (e + 1) * n_vessels):  # what a vessel measures: [t, eta, nu, tau]
+            meas[i, 0] = t[e]
+            for j in range(3):
+                meas[i, 1 + j], meas[i, 4 + j], meas[i, 7 + j] = eta_m[i, j], nu_m[i, j], tau[i, j]
         observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, obs_params[0], obs_params[1], obs)
         reward_env(e, n_vessels, eta, tau, slot, reward_params, pos_err, head_err, collided, separation, rew)
         end_env(e, n_vessels, steps, end_params, pos_err, collided, diverged, lost, terminated, truncated, rew)

@@ -87,8 +87,9 @@ class FormationTask:
         self.terminated = np.zeros(E, dtype=bool)
         self.truncated = np.zeros(E, dtype=bool)
         self.separation = np.zeros((E, V))  # to the nearest other vessel [m]
+        self._meas = np.zeros((E * V, MEASUREMENT_DIM))
         self._out = (self._obs, self._rew, self._pos_err, self._head_err, self.collided, self.separation, self.lost,
-                     self.terminated, self.truncated)
+                     self.terminated, self.truncated, self._meas)
         self._all = np.arange(E, dtype=np.int64)
         # episode metrics: one accumulator row per vessel (metrics.accumulate), settling window and threshold
         self.episode_acc = new_accumulator(E * V)
@@ -233,10 +234,7 @@ class FormationTask:
 
     def measurements(self) -> np.ndarray:
         """``(n_envs, n_vessels, 10)``: ``[t, eta, nu, tau_applied]`` as a vessel measures them; a new array."""
-        loop = self.loop
-        t = np.repeat(self.sim.state.t, self.n_vessels)[:, None]
-        m = np.concatenate((t, loop.eta_m, loop.nu_m, loop.tau_applied), axis=1)
-        return m.reshape(self.n_envs, self.n_vessels, MEASUREMENT_DIM)
+        return self._meas.reshape(self.n_envs, self.n_vessels, MEASUREMENT_DIM).copy()
 
     def infos(self) -> dict[str, np.ndarray]:
         info = {
