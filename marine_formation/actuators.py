@@ -60,9 +60,4 @@ def actuate(x, previous, j, actuator):
     return min(max(lagged, previous - step), previous + step)
 
 
-def first_order_step_response(t, time_constant: float) -> np.ndarray:
-    """Closed form ``1 - exp(-t / T)`` of a unit demand through the lag (tests)."""
-    return 1.0 - np.exp(-np.asarray(t, dtype=np.float64) / time_constant) if time_constant > 0 else np.ones_like(t)
-
-
-__all__ = ["Actuator", "actuate", "first_order_step_response"]
+__all__ = ["Actuator", "actuate"]

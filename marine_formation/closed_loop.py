@@ -260,7 +260,6 @@ class ClosedLoop:
         self._no_record = self.new_record(0)
         self._zero_normals: dict[int, np.ndarray] = {}
         self._noisy = sensor.noisy
-        self._loads_stochastic = sim.disturbance.stochastic
         self._zero_load_normals = np.zeros((E, V, sim.disturbance.noise_dim))
         self._all = np.arange(E, dtype=np.int64)
         self.threads = threads
@@ -316,9 +315,8 @@ class ClosedLoop:
         return blocks.take(self.sim.rngs, envs)
 
     def _load_normals(self, envs: np.ndarray | None) -> np.ndarray:
-        if self._loads_stochastic:
-            return self.sim.load_noise.take(self.sim.rngs, envs)
-        return self._zero_load_normals
+        normals = self.sim.load_normals(envs)
+        return self._zero_load_normals if normals is None else normals
 
     # -------------------------------------------------------------------- calls
     def reset(self, envs: np.ndarray, rngs, eta0: np.ndarray, nu0: np.ndarray) -> None:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import marine_formation
-from marine_formation.actuators import Actuator, first_order_step_response
+from marine_formation.actuators import Actuator
 from marine_formation.closed_loop import ClosedLoop
 from marine_formation.control import ESODSC, NonlinearPD
 from marine_formation.envs.config import FormationConfig
@@ -52,7 +52,8 @@ def test_thruster_lag_follows_the_first_order_step_response():
         loop.step(1)
         taus.append(loop.tau_applied[0].copy())
     t = np.arange(1, 301) * 0.1
-    expected = np.stack([first_order_step_response(t, Tj) for Tj in T], axis=1) * northern_clipper().tau_max
+    # closed form of a unit demand through a first-order lag: 1 - exp(-t / T)
+    expected = (1.0 - np.exp(-t[:, None] / T[None, :])) * northern_clipper().tau_max
     assert np.allclose(np.array(taus), expected, rtol=1e-12)
 
 
