@@ -13,6 +13,7 @@ from gymnasium.envs.registration import register, registry
 from .control import DSCWithoutESO, ESODSC, NonlinearPD
 from .envs import FormationConfig, MarineFormationEnv, MarineFormationParallelEnv, MarineFormationVectorEnv
 from .params import VESSEL_MODELS, VesselModel, cybership2, fss_supply_vessel, get_vessel_model, northern_clipper
+from .scenarios import SUITE, get_scenario, scenario_names
 from .sim import Simulator
 from .trajectories import Mission
 
@@ -53,4 +54,5 @@ __all__ = [
     "parallel_env", "env", "ENV_IDS", "FormationConfig", "MarineFormationEnv", "MarineFormationParallelEnv",
     "MarineFormationVectorEnv", "ESODSC", "DSCWithoutESO", "NonlinearPD", "VesselModel", "VESSEL_MODELS",
     "northern_clipper", "fss_supply_vessel", "cybership2", "get_vessel_model", "Simulator", "Mission",
+    "scenario_names", "get_scenario", "SUITE",
 ]

@@ -60,4 +60,22 @@ def actuate(x, previous, j, actuator):
     return min(max(lagged, previous - step), previous + step)
 
 
-__all__ = ["Actuator", "actuate"]
+#: Thruster response presets: ``(seconds from zero to full thrust at the rate limit, lag time constant [s])``,
+#: full scale (Froude-scaled for a model ship). ``dp``: a DP vessel's controllable-pitch tunnel and azimuth
+#: thrusters, full thrust in about 15 s plus a 2 s lag (~17 s in all, inside the 10-30 s range of
+#: docs/scenarios.md); ``slow``: about 30 s plus a 5 s lag, the first release's failing case.
+THRUSTER_PRESETS: dict[str, tuple[float, float] | None] = {"ideal": None, "dp": (15.0, 2.0), "slow": (30.0, 5.0)}
+
+
+def thruster_preset(name: str, tau_max, froude_scale: float = 1.0) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """``(rate_limit [N/s, N/s, N m/s], time_constant [s])`` of a preset for thrust limits ``tau_max``."""
+    if name not in THRUSTER_PRESETS:
+        raise ValueError(f"unknown thrusters preset {name!r}; choose one of {sorted(THRUSTER_PRESETS)}")
+    preset = THRUSTER_PRESETS[name]
+    if preset is None:
+        return None, None
+    ramp, lag = (x / np.sqrt(froude_scale) for x in preset)
+    return np.asarray(tau_max, dtype=np.float64) / ramp, np.full(3, lag)
+
+
+__all__ = ["Actuator", "actuate", "THRUSTER_PRESETS", "thruster_preset"]

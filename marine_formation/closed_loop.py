@@ -36,7 +36,7 @@ from .control.stage import NoControlParams, control_env
 from .disturbances import advance_loads_env
 from .dynamics import environmental_load, rk4_row
 from .noise import NoiseBlocks
-from .sensors import Sensor, sense
+from .sensors import NOISE_DIM, Sensor, sense, start_sensor
 from .sim import Simulator, state_ok
 from .trajectories import Mission, ReferenceTable, slot_at
 
@@ -57,6 +57,7 @@ R_ETA, R_NU, R_TAU, R_CMD, R_TAU_D, R_CURRENT, R_CTRL = 0, 3, 6, 9, 12, 15, 17
 def _restore(r0, n, e, state, io, ctrl_state, guard):
     eta, nu, t, clock = state
     snap, snap_ctrl, snap_t, snap_clock, diverged = guard[2], guard[3], guard[4], guard[5], guard[1]
+    sensor_state, snap_sensor = guard[6], guard[7]
     tau, base, base_used, eta_m, nu_m = io[TAU], io[BASE], io[BASE_USED], io[ETA_M], io[NU_M]
     for i in range(r0, r0 + n):
         for j in range(3):
@@ -65,6 +66,8 @@ def _restore(r0, n, e, state, io, ctrl_state, guard):
             tau[i, j], base[i, j], base_used[i, j] = snap[i, _TAU, j], snap[i, _BASE, j], snap[i, _BASE_USED, j]
         for j in range(ctrl_state.shape[1]):
             ctrl_state[i, j] = snap_ctrl[i, j]
+        for j in range(sensor_state.shape[1]):
+            sensor_state[i, j] = snap_sensor[i, j]
     t[e], clock[e] = snap_t[e], snap_clock[e]
     diverged[e] = True
 
@@ -95,7 +98,7 @@ def start_env(e, n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_sta
     eta_m, nu_m = io[ETA_M], io[NU_M]
     r0 = e * n_vessels
     for v in range(n_vessels):
-        sense(r0 + v, sensor_normals[e, 0, v], eta, nu, sensor, eta_m, nu_m)
+        start_sensor(r0 + v, sensor_normals[e, 0, v], eta, nu, sensor, eta_m, nu_m)
     if not _control(e, r0, n_vessels, state, ctrl_params, ctrl_state, io, ref):
         for i in range(r0, r0 + n_vessels):
             io[BASE, i, 0] = io[BASE, i, 1] = io[BASE, i, 2] = 0.0
@@ -116,6 +119,7 @@ def run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads,
     scale, actions, clipped = policy
     tau, base, base_used, eta_m, nu_m, cmd = io[TAU], io[BASE], io[BASE_USED], io[ETA_M], io[NU_M], io[CMD]
     max_speed2, snap, snap_ctrl, snap_t, snap_clock = guard[0], guard[2], guard[3], guard[4], guard[5]
+    sensor_state, snap_sensor = guard[6], guard[7]
     control_dt = dt * n_phys
     for k in range(envs.shape[0]):
         e = envs[k]
@@ -134,6 +138,8 @@ def run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads,
                 snap[i, _TAU, j], snap[i, _BASE, j], snap[i, _BASE_USED, j] = tau[i, j], base[i, j], base_used[i, j]
             for j in range(ctrl_state.shape[1]):
                 snap_ctrl[i, j] = ctrl_state[i, j]
+            for j in range(sensor_state.shape[1]):
+                snap_sensor[i, j] = sensor_state[i, j]
         snap_t[e], snap_clock[e] = t[e], clock[e]
         ok = True
         for p in range(n_periods // merge):
@@ -151,7 +157,7 @@ def run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads,
             clock[e] = q + merge
             t[e] = clock[e] * control_dt
             for v in range(n_vessels):
-                sense(r0 + v, sensor_normals[e, p, v], eta, nu, sensor, eta_m, nu_m)
+                sense(r0 + v, sensor_normals[e, p, v], clock[e], eta, nu, sensor, eta_m, nu_m)
             ok = (state_ok(r0, n_vessels, eta, nu, max_speed2) and _finite_rows(eta_m, r0, n_vessels)
                   and _finite_rows(nu_m, r0, n_vessels)
                   and _control(e, r0, n_vessels, state, ctrl_params, ctrl_state, io, ref))
@@ -253,19 +259,21 @@ class ClosedLoop:
         self.clipped = np.zeros(N, dtype=bool)
         self.io = np.zeros((6, N, 3))  # planes TAU, BASE, BASE_USED, ETA_M, NU_M, CMD
         self.diverged = sim.diverged
+        self.sensor_state = np.zeros((N, sensor.state_dim(self.control_dt)))
         self.guard = (sim.max_speed ** 2, self.diverged, np.zeros((N, 7, 3)), np.zeros_like(self.ctrl_state),
-                      np.zeros(E), np.zeros(E, dtype=np.int64))
+                      np.zeros(E), np.zeros(E, dtype=np.int64), self.sensor_state, np.zeros_like(self.sensor_state))
         self.reference = ReferenceTable(mission, self.control_dt, E, horizon)
         self.sensor_noise: dict[int, NoiseBlocks] = {}
         self._no_record = self.new_record(0)
         self._zero_normals: dict[int, np.ndarray] = {}
         self._noisy = sensor.noisy
+        self._sensor_dim = 6 if sensor.record(self.control_dt)[6, 0] == 0.0 else NOISE_DIM
         self._zero_load_normals = np.zeros((E, V, sim.disturbance.noise_dim))
         self._all = np.arange(E, dtype=np.int64)
         self.threads = threads
         self._fixed: list | None = None  # the kernel's arguments, built once; the per-call ones are set in place
         # nothing changes from period to period: the command is held, so a call's periods are one RK4 call
-        self._held = controller is None and not sensor.noisy and actuator.rate_limit is None and \
+        self._held = controller is None and sensor.ideal and actuator.rate_limit is None and \
             actuator.time_constant is None
         self._records()
 
@@ -275,7 +283,7 @@ class ClosedLoop:
         # plain tuples: numba types a plain tuple of arrays on its fast path, a NamedTuple through Python
         self.loads_record = (tuple(sim.disturbance.field), tuple(sim.disturbance.gm))
         self.actuator_record = self.actuator.record(self.control_dt)
-        self.sensor_record = self.sensor.record()
+        self.sensor_record = (self.sensor.record(self.control_dt), self.sensor_state)
         self.policy_record = (self.scale, self.actions, self.clipped)
 
     # ------------------------------------------------------------------- views
@@ -307,11 +315,11 @@ class ClosedLoop:
         if not self._noisy:
             z = self._zero_normals.get(periods)
             if z is None:
-                z = self._zero_normals[periods] = np.zeros((self.n_envs, periods, self.n_vessels, 6))
+                z = self._zero_normals[periods] = np.zeros((self.n_envs, periods, self.n_vessels, self._sensor_dim))
             return z
         blocks = self.sensor_noise.get(periods)
         if blocks is None:
-            blocks = self.sensor_noise[periods] = NoiseBlocks(self.n_envs, (periods, self.n_vessels, 6))
+            blocks = self.sensor_noise[periods] = NoiseBlocks(self.n_envs, (periods, self.n_vessels, self._sensor_dim))
         return blocks.take(self.sim.rngs, envs)
 
     def _load_normals(self, envs: np.ndarray | None) -> np.ndarray:

@@ -116,6 +116,15 @@ def _write_all(envs, n_vessels, gm, field):
         write_field_env(e, n_vessels, gm, field)
 
 
+def load_scale(model: VesselModel, moment_arm: float | None) -> np.ndarray:
+    """``[force, force, moment]`` scale of a load: the model's ``disturbance_scale``, with the moment
+    ``force * moment_arm * L`` when ``moment_arm`` is set (a load's centre of effort off midship)."""
+    scale = np.array(model.disturbance_scale, dtype=np.float64)
+    if moment_arm is not None:
+        scale[2] = scale[0] * moment_arm * model.length
+    return scale
+
+
 class Component:
     """Interface of a disturbance component (see module doc).
 
@@ -165,19 +174,21 @@ class PaperLoad(Component):
                            _checks.value_range("PaperLoad", "amplitude_range", self.amplitude_range, 0.0))
         _checks.boolean("PaperLoad.random_phase", self.random_phase)
 
-    def allocate(self, n_envs, n_vessels):
-        return {"gain": np.ones((n_envs, n_vessels, 3)), "phase": np.zeros((n_envs, n_vessels))}
-
     def sample(self, state, env, rng, model, gm):
         n = state["phase"].shape[1]
         factor = rng.uniform(*self.amplitude_range, size=(n, 1))
         state["gain"][env] = factor * model.disturbance_scale
         state["phase"][env] = rng.uniform(0.0, 2 * math.pi, size=n) if self.random_phase else 0.0
+        state["omega"][env] = _PAPER_OMEGA * math.sqrt(model.froude_scale)  # 200 s at full scale (Froude)
+
+    def allocate(self, n_envs, n_vessels):
+        return {"gain": np.ones((n_envs, n_vessels, 3)), "phase": np.zeros((n_envs, n_vessels)),
+                "omega": np.full((n_envs, n_vessels), _PAPER_OMEGA)}
 
     def contribute(self, state, field, k0):
         field["body_const"] += state["gain"] * _PAPER_CONST
         field["amp"][:, :, k0] = state["gain"] * _PAPER_AMP
-        field["omega"][:, :, k0] = _PAPER_OMEGA
+        field["omega"][:, :, k0] = state["omega"]
         field["phase"][:, :, k0] = state["phase"][..., None]
 
 
@@ -190,12 +201,15 @@ class BiasLoad(Component):
     ``mean_moment_range`` times the moment scale, sign random.
     ``sigma``: stationary standard deviation of each channel, fraction of the scale.
     ``time_constant``: correlation time [s] at full scale (Froude-scaled).
+    ``moment_arm``: None (the moment scale is ``disturbance_scale[2]``, the paper's 1e6 N m) or a
+    fraction of the hull length: the moment scale is then the force scale times ``moment_arm * L``.
     """
 
     mean_range: tuple[float, float] = (0.0, 0.05)
     mean_moment_range: tuple[float, float] = (0.0, 0.01)
     sigma: float = 0.01
     time_constant: float = 300.0
+    moment_arm: float | None = None
 
     gm_kinds = (BIAS_N, BIAS_E, BIAS_YAW)
 
@@ -209,10 +223,11 @@ class BiasLoad(Component):
                            _checks.value_range("BiasLoad", "mean_moment_range", self.mean_moment_range, 0.0))
         _checks.number("BiasLoad.sigma", self.sigma, 0.0)
         _checks.positive("BiasLoad.time_constant", self.time_constant)
+        _checks.positive("BiasLoad.moment_arm", self.moment_arm, allow_none=True)
 
     def sample(self, state, env, rng, model, gm):
         n = gm.value.shape[0]
-        scale = model.disturbance_scale
+        scale = load_scale(model, self.moment_arm)
         mag = rng.uniform(*self.mean_range, size=n) * scale[0]
         angle = rng.uniform(-math.pi, math.pi, size=n)
         moment = rng.uniform(*self.mean_moment_range, size=n) * scale[2] * rng.choice([-1.0, 1.0], size=n)
@@ -230,18 +245,20 @@ class WaveLoad(Component):
 
     ``amplitude``: amplitude of the sum (each component gets ``amplitude / sqrt(n)``),
     fraction of the model's scale. ``period_range`` [s] at full scale (Froude-scaled);
-    frequencies and per-channel phases are random.
+    frequencies and per-channel phases are random. ``moment_arm``: as :class:`BiasLoad`'s.
     """
 
     n_components: int = 4
     amplitude: float = 0.02
     period_range: tuple[float, float] = (6.0, 14.0)
+    moment_arm: float | None = None
 
     def __post_init__(self):
         _checks.integer("WaveLoad.n_components", self.n_components, 1)
         _checks.number("WaveLoad.amplitude", self.amplitude, 0.0)
         object.__setattr__(self, "period_range",
                            _checks.value_range("WaveLoad", "period_range", self.period_range, 1e-6))
+        _checks.positive("WaveLoad.moment_arm", self.moment_arm, allow_none=True)
 
     @property
     def n_sinusoids(self) -> int:  # type: ignore[override]
@@ -257,7 +274,7 @@ class WaveLoad(Component):
         tscale = math.sqrt(model.froude_scale)
         periods = rng.uniform(*self.period_range, size=(n, k)) / tscale
         state["omega"][env] = 2 * math.pi / periods
-        state["amp"][env] = self.amplitude / math.sqrt(k) * model.disturbance_scale
+        state["amp"][env] = self.amplitude / math.sqrt(k) * load_scale(model, self.moment_arm)
         state["phase"][env] = rng.uniform(0.0, 2 * math.pi, size=(n, k, 3))
 
     def contribute(self, state, field, k0):
@@ -325,7 +342,39 @@ def default_disturbance() -> tuple[Component, ...]:
     )
 
 
-DISTURBANCE_PRESETS = {"none": lambda: (), "paper": paper_disturbance, "default": default_disturbance}
+#: Lever of the wind and wave-drift yaw moment, fraction of L. Estimate: a beam wind of 15 m/s on a 76 m supply
+#: vessel gives Y = 0.5 rho_a V^2 C_Y A_L ~ 9e4 N and N = 0.5 rho_a V^2 C_N A_L L ~ 8e5 N m
+#: (A_L ~ 760 m^2, C_Y ~ 0.9, C_N ~ 0.1; Fossen 2011, sec. 8.1), so N / Y ~ 0.12 L.
+MOMENT_ARM = 0.12
+
+
+def sea_state(name: str) -> tuple[Component, ...]:
+    """Wind, waves and current of a sea state, for a full-scale vessel (Froude-scaled for a model ship):
+
+    ``calm`` (Beaufort 3, ~4 m/s wind, Hs ~0.5 m, current <= 0.2 m/s), ``moderate`` (Beaufort 5, ~10 m/s,
+    Hs ~2 m, current 0.1-0.5 m/s varying), ``rough`` (Beaufort 7, ~15 m/s, Hs ~4 m, current 0.2-0.6 m/s
+    varying). The slowly varying part (mean wind and wave drift) is a :class:`BiasLoad`, the wave-frequency
+    part a :class:`WaveLoad` (its periods the sea state's), yaw moments on the ``MOMENT_ARM`` lever.
+    Magnitudes: docs/scenarios.md.
+    """
+    if name == "calm":
+        return (BiasLoad((0.0, 0.01), (0.0, 0.01), 0.003, 300.0, MOMENT_ARM),
+                WaveLoad(4, 0.005, (4.0, 8.0), MOMENT_ARM), OceanCurrent((0.0, 0.2)))
+    if name == "moderate":
+        return (BiasLoad((0.02, 0.06), (0.02, 0.06), 0.01, 300.0, MOMENT_ARM),
+                WaveLoad(4, 0.02, (6.0, 10.0), MOMENT_ARM),
+                OceanCurrent((0.1, 0.5), time_constant=600.0, speed_sigma=0.05, direction_sigma=0.1))
+    if name == "rough":
+        return (BiasLoad((0.06, 0.15), (0.06, 0.15), 0.03, 300.0, MOMENT_ARM),
+                WaveLoad(4, 0.05, (8.0, 14.0), MOMENT_ARM),
+                OceanCurrent((0.2, 0.6), time_constant=600.0, speed_sigma=0.1, direction_sigma=0.15))
+    raise ValueError(f"unknown sea state {name!r}; choose one of {sorted(SEA_STATES)}")
+
+
+SEA_STATES = ("calm", "moderate", "rough")
+
+DISTURBANCE_PRESETS = {"none": lambda: (), "paper": paper_disturbance, "default": default_disturbance,
+                       **{name: (lambda name=name: sea_state(name)) for name in SEA_STATES}}
 
 
 def as_components(spec) -> tuple[Component, ...]:

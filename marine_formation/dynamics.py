@@ -37,9 +37,10 @@ __all__ = [
 ]
 
 
-def plant_params(model: VesselModel) -> tuple:
-    """The plant stage's record ``(M, M_inv, D_stack)`` of a vessel model, as the kernels take it."""
-    return (model.M, model.M_inv, model.damping_stack)
+def plant_params(model: VesselModel, rows: int = 1) -> tuple:
+    """The plant stage's record ``(M, M_inv, D_stack)`` of a vessel model, as the kernels take it: ``rows``
+    copies along a leading axis (1: every vessel shares them; one per vessel: randomised plants)."""
+    return tuple(np.repeat(np.asarray(a)[None], rows, axis=0) for a in (model.M, model.M_inv, model.damping_stack))
 
 
 class LoadField(NamedTuple):
@@ -145,12 +146,13 @@ def _derivative(i, psi, u, v, r, lx, ly, ln, tau, M, M_inv, Dk, fbias, fcur):
 @njit(inline="always", **_JIT)
 def rk4_row(i, eta, nu, tau, t0, dt, n_steps, plant, field):
     """Advance row ``i`` of ``eta, nu`` (N, 3) in place by ``n_steps`` RK4 steps of ``dt`` from time ``t0``,
-    with ``tau[i]`` held; ``plant = (M, M_inv, D_stack)``, ``field`` a :class:`LoadField`.
+    with ``tau[i]`` held; ``plant = (M, M_inv, D_stack)`` (see :func:`plant_params`), ``field`` a :class:`LoadField`.
 
     The time-only load is evaluated at ``t``, ``t + dt/2`` and ``t + dt``; the two middle
     stages share one value and each step reuses the last one of the step before.
     """
-    M, M_inv, Dk = plant
+    k = i if plant[0].shape[0] > 1 else 0  # one plant per row, or one for all
+    M, M_inv, Dk = plant[0][k], plant[1][k], plant[2][k]
     fb, fa, fw, fp, fbias, fcur = field
     h2 = 0.5 * dt
     h6 = dt / 6.0

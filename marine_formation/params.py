@@ -126,6 +126,16 @@ class VesselModel:
         """Factor from full-scale speeds [m/s] to this model's (Froude similarity)."""
         return 1.0 / np.sqrt(self.froude_scale)
 
+    def scaled(self, mass: float = 1.0, damping: float = 1.0) -> "VesselModel":
+        """This model with ``M`` (rigid body and added mass) times ``mass`` and every damping term times
+        ``damping``: the model-error and plant-variation law of the scenarios (docs/scenarios.md)."""
+        for name, value in (("mass", mass), ("damping", damping)):
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"VesselModel.scaled {name} factor must be a finite positive number, got {value!r}")
+        changes = {"M": self.M * mass, "name": f"{self.name}(M x{mass:g}, D x{damping:g})"}
+        changes.update({k: getattr(self, k) * damping for k in ("D_linear", "D_abs_u", "D_abs_v", "D_abs_r", "D_uu")})
+        return self.replace(**changes)
+
     def replace(self, **changes) -> "VesselModel":
         """A copy with some fields changed, validated again."""
         kwargs = {name: getattr(self, name) for name in _INIT_FIELDS}

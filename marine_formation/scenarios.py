@@ -54,3 +54,61 @@ def paper_formation_test(model: VesselModel | None = None) -> Scenario:
         name="formation_test", model=model or northern_clipper(),
         mission=Mission(PaperPath(), PAPER_OFFSETS.copy()), eta0=PAPER_ETA0.copy(), duration=2000.0,
     )
+
+
+# ------------------------------------------------------------------------------------------- the scenario suite
+
+
+@dataclass(frozen=True)
+class SuiteScenario:
+    """One scenario of the environments' suite: env options with a version (a changed scenario gets a new one,
+    so results stay comparable) and why it exists. Table: docs/scenarios.md."""
+
+    name: str
+    version: int
+    summary: str
+    options: dict
+
+    @property
+    def id(self) -> str:
+        return f"{self.name}-v{self.version}"
+
+
+_MISMATCH = {"mass": 1.25, "damping": 0.75}  # the controller's model: M 25 % heavy, damping 25 % light
+
+SUITE: dict[str, SuiteScenario] = {s.name: s for s in (
+    SuiteScenario("nominal", 1, "the environments' defaults: perfect sensors, instant thrusters within the "
+                  "model's limits, eq. 35 (random amplitude and phase) + slow bias + constant current", {}),
+    SuiteScenario("paper", 1, "the paper's section 4 conditions: eq. 35 exactly, perfect sensors, instant thrust "
+                  "(saturated at the model's limits: the env needs them)", {"disturbance": "paper"}),
+    SuiteScenario("rtk", 1, "RTK GNSS + GNSS compass (1 cm, 1e-3 rad, bias, 10 Hz, 0.1 s latency, dropouts)",
+                  {"sensor": "rtk"}),
+    SuiteScenario("dgps", 1, "DGPS + gyro compass (0.3 m white + 0.5 m bias, 1 Hz, 0.2 s latency)",
+                  {"sensor": "dgps"}),
+    SuiteScenario("slow_thrusters", 1, "thrusters reaching full thrust in ~35 s (30 s ramp + 5 s lag)",
+                  {"thrusters": "slow"}),
+    SuiteScenario("mismatch", 1, "the controller's M 25 % too heavy and damping 25 % too light",
+                  {"expert_model": dict(_MISMATCH)}),
+    SuiteScenario("rough_sea", 1, "Beaufort 7: 15 m/s wind, Hs ~4 m, 0.2-0.6 m/s varying current",
+                  {"disturbance": "rough"}),
+    SuiteScenario("hard", 1, "rtk + slow thrusters + mismatch + rough sea",
+                  {"sensor": "rtk", "thrusters": "slow", "expert_model": dict(_MISMATCH), "disturbance": "rough"}),
+    SuiteScenario("fleet10", 1, "10 vessels in a wedge, nominal conditions", {"n_vessels": 10, "formation": "wedge"}),
+)}
+
+
+def scenario_names() -> list[str]:
+    """The names of the scenario suite, in the table's order."""
+    return list(SUITE)
+
+
+def get_scenario(name: str) -> SuiteScenario:
+    if not isinstance(name, str) or name not in SUITE:
+        raise ValueError(f"unknown scenario {name!r}; choose one of {scenario_names()}")
+    return SUITE[name]
+
+
+def scenario_options(name: str) -> dict:
+    """The env options of scenario ``name`` (a fresh copy), with ``scenario`` set to its name."""
+    s = get_scenario(name)
+    return {**{k: (dict(v) if isinstance(v, dict) else v) for k, v in s.options.items()}, "scenario": s.name}

@@ -13,6 +13,7 @@ continuously (not wrapped); wrap them where they are compared.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
 import numpy as np
@@ -68,6 +69,41 @@ def _integrate(plant, state, field, tau, dt, n_steps, n_vessels, max_speed2, div
             diverged[e] = True
 
 
+@dataclass(frozen=True)
+class PlantVariation:
+    """Domain randomisation of the plant: at each reset every vessel's ``M`` is scaled by a factor drawn
+    uniformly from ``mass`` and all its damping terms by one from ``damping``
+    (:meth:`VesselModel.scaled`; loading condition and hull fouling, docs/scenarios.md)."""
+
+    mass: tuple[float, float] = (1.0, 1.0)
+    damping: tuple[float, float] = (1.0, 1.0)
+
+    def __post_init__(self):
+        for name in ("mass", "damping"):
+            object.__setattr__(self, name, _checks.value_range("plant_variation", name, getattr(self, name), 1e-3))
+
+    @staticmethod
+    def of(spec) -> "PlantVariation | None":
+        if spec is None or isinstance(spec, PlantVariation):
+            return spec
+        if not isinstance(spec, dict):
+            raise ValueError(f"plant_variation must be None, a PlantVariation or a dict with keys 'mass' and "
+                             f"'damping' (factor ranges), got {spec!r}")
+        unknown = set(spec) - {"mass", "damping"}
+        if unknown:
+            raise ValueError(f"plant_variation keys must be 'mass' and 'damping', got {sorted(unknown)}")
+        return PlantVariation(**spec)
+
+    def draw(self, model: VesselModel, rng: np.random.Generator, plant: tuple, row0: int, n: int) -> None:
+        """Rows ``row0 .. row0 + n - 1`` of the plant record from new factors."""
+        M, M_inv, Dk = plant
+        for i in range(row0, row0 + n):
+            m, d = rng.uniform(*self.mass), rng.uniform(*self.damping)
+            M[i] = model.M * m
+            M_inv[i] = model.M_inv / m
+            Dk[i] = model.damping_stack * d
+
+
 class Simulator:
     """Fossen 3-DOF vessels in a batch, integrated with RK4.
 
@@ -85,14 +121,17 @@ class Simulator:
     """
 
     def __init__(self, model: str | VesselModel = "northern_clipper", n_envs: int = 1, n_vessels: int = 1,
-                 dt: float = 0.1, disturbance=None, max_speed: float = 50.0):
+                 dt: float = 0.1, disturbance=None, max_speed: float = 50.0,
+                 plant_variation: "PlantVariation | dict | None" = None):
         self.model = get_vessel_model(model)
         self.n_envs = _checks.integer("n_envs", n_envs, 1)
         self.n_vessels = _checks.integer("n_vessels", n_vessels, 1)
         self.dt = _checks.positive("dt [s]", dt)
         self.shape = (self.n_envs, self.n_vessels, 3)
         self.max_speed = _checks.positive("max_speed [m/s]", max_speed) * self.model.speed_scale
-        self.plant = plant_params(self.model)
+        self.plant_variation = PlantVariation.of(plant_variation)
+        N = self.n_envs * self.n_vessels
+        self.plant = plant_params(self.model, N if self.plant_variation is not None else 1)
         self.disturbance = DisturbanceProcess(disturbance, self.model, self.n_envs, self.n_vessels)
         self.load_noise = NoiseBlocks(self.n_envs, (self.n_vessels, self.disturbance.noise_dim))
         N = self.n_envs * self.n_vessels
@@ -144,6 +183,10 @@ class Simulator:
         self.diverged[envs] = False
         self.disturbance.sample(envs, [self.rngs[i] for i in envs])
         self.load_noise.reset(envs)
+        if self.plant_variation is not None:  # drawn after the loads: without variation the streams are unchanged
+            for e in envs:
+                self.plant_variation.draw(self.model, self.rngs[e], self.plant, int(e) * self.n_vessels,
+                                          self.n_vessels)
 
     def step(self, tau, n_steps: int = 1) -> None:
         """Apply ``tau (n_envs, n_vessels, 3)`` for ``n_steps`` RK4 steps of ``dt``, then let the loads evolve

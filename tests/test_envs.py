@@ -173,7 +173,7 @@ def test_residual_with_zero_action_is_the_expert():
 
 
 @pytest.mark.parametrize("config", [
-    dict(n_vessels=50, formation="circle", spacing=400.0),
+    dict(n_vessels=50, formation="circle", spacing=700.0),
     dict(model="cybership2", path="figure_eight", n_vessels=3, action_mode="residual"),
     dict(model="fss_supply", formation="column", n_vessels=4, disturbance="paper"),
 ])

@@ -14,9 +14,10 @@ def test_expert_through_the_env_reproduces_the_paper_run():
     s = paper_formation_test()
     duration = 600.0
     limit = np.array([1e12, 1e12, 1e14])  # never binds: the paper has no saturation
+    # the paper's vessels 1 and 3 start with overlapping hulls (docs/reproduction.md): no collision ending
     env = marine_formation.parallel_env(
         disturbance="paper", physics_dt=0.1, control_dt=0.1, decision_dt=0.1, thrust_limit=limit,
-        max_episode_steps=int(duration / 0.1), safety_distance=0.0, max_position_error=1e4,
+        max_episode_steps=int(duration / 0.1), safety_distance=-np.inf, max_position_error=1e4,
     )
     expert = ESODSC(env.config.model, env.config.mission, action_scale=limit)
     _, infos = env.reset(seed=0, options={"eta": s.eta0, "nu": np.zeros((3, 3))})

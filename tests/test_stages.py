@@ -167,7 +167,7 @@ def test_the_base_controller_can_have_its_own_vessel_model():
     off = plant.replace(M=plant.M * 1.25, D_linear=plant.D_linear * 0.75)
     task = _task(action_mode="residual", expert_model=off)
     assert task.base.model is off and task.sim.model is not off
-    assert np.array_equal(task.base.params.M, off.M) and np.array_equal(task.sim.plant[0], plant.M)
+    assert np.array_equal(task.base.params.M, off.M) and np.array_equal(task.sim.plant[0][0], plant.M)
     same = _task(action_mode="residual")
     assert not np.allclose(task.loop.tau_base, same.loop.tau_base)  # the command reflects the controller's model
 
@@ -205,19 +205,69 @@ def test_the_loads_stage_in_the_loop_has_the_gauss_markov_statistics():
     assert np.allclose(corr, np.exp(-1.0), atol=0.12)
 
 
-def test_formations_with_slots_inside_the_safety_distance_fail_at_construction():
+def test_formations_whose_hulls_overlap_or_come_within_the_safety_distance_fail_at_construction():
+    L, B = northern_clipper().length, northern_clipper().beam  # 76.2 m x 18.8 m
+    # side by side the clearance is spacing - B, bow to stern spacing - L (closed forms of the capsule hull)
     with pytest.raises(ValueError, match="safety_distance"):
-        marine_formation.parallel_env(n_vessels=40, formation="circle")  # chord 15.7 m < L/4 = 19 m
-    marine_formation.parallel_env(n_vessels=30, formation="circle")  # chord 20.9 m: allowed
+        marine_formation.parallel_env(formation="line_abreast", spacing=B - 0.1)
+    marine_formation.parallel_env(formation="line_abreast", spacing=B + 0.1)
+    with pytest.raises(ValueError, match="safety_distance"):
+        marine_formation.parallel_env(formation="line_abreast", spacing=B + 5.0, safety_distance=5.5)
+    with pytest.raises(ValueError, match="safety_distance"):
+        marine_formation.parallel_env(formation="column", spacing=L - 0.1)
+    marine_formation.parallel_env(formation="column", spacing=L + 0.1)
+    with pytest.raises(ValueError, match="safety_distance"):  # 9 on a 100 m circle: neighbours 68 m apart, bow to stern
+        marine_formation.parallel_env(n_vessels=9, formation="circle")
 
 
-def test_random_starts_never_put_two_vessels_within_the_safety_distance():
-    # 12 slots 51.8 m apart with offsets up to +-20 m: some draws overlap and are drawn again
-    env = marine_formation.parallel_env(n_vessels=12, formation="circle")
-    for seed in range(40):
+def _sampled_clearance(eta, L, B, n=401):
+    """Hull clearance by brute force: the closest pair of points on the hulls' centre segments, minus B."""
+    s = np.linspace(-0.5, 0.5, n) * (L - B)
+    pts = eta[:, None, :2] + s[None, :, None] * np.stack([np.cos(eta[:, 2]), np.sin(eta[:, 2])], -1)[:, None, :]
+    best = np.inf
+    for i in range(len(eta)):
+        for j in range(i + 1, len(eta)):
+            best = min(best, np.hypot(*(pts[i][:, None] - pts[j][None]).transpose(2, 0, 1)).min())
+    return best - B
+
+
+def test_random_starts_never_overlap():
+    # 12 slots on a 150 m circle (neighbours 78 m apart) with offsets up to +-30 m and +-0.3 rad: some draws
+    # overlap and are drawn again
+    env = marine_formation.parallel_env(n_vessels=12, formation="circle", spacing=150.0)
+    model = env.config.model
+    for seed in range(20):
         env.reset(seed=seed)
-        eta = env.task.sim.eta[0]
-        d = np.hypot(*(eta[:, None, :2] - eta[None, :, :2]).transpose(2, 0, 1))
-        assert d[~np.eye(12, dtype=bool)].min() > env.config.safety_distance
+        eta = np.array(env.task.sim.eta[0])
+        assert _sampled_clearance(eta, model.length, model.beam) > 0.0
+
+
+def test_hull_clearance_matches_closed_forms_and_brute_force():
+    from marine_formation.safety import clearance_matrix
+
+    L, B = 76.2, 18.8
+    cases = {  # placements and their clearance, by hand
+        "side by side": ([[0, 0, 0], [0, 50, 0]], 50 - B),
+        "bow to stern": ([[0, 0, 0], [100, 0, 0]], 100 - L),
+        "T ahead": ([[0, 0, 0], [80, 0, np.pi / 2]], 80 - L / 2 - B / 2),
+        "crossing": ([[0, 0, 0], [0, 0, np.pi / 2]], -B),
+        "diagonal ends": ([[0, 0, 0], [L - B + 30 / np.sqrt(2), 30 / np.sqrt(2) * 1, 0]], None),
+    }
+    for name, (eta, expected) in cases.items():
+        eta = np.array(eta, dtype=float)
+        got = clearance_matrix(eta, L, B)[0, 1]
+        if expected is not None:
+            assert got == pytest.approx(expected, abs=1e-9), name
+        assert got == pytest.approx(_sampled_clearance(eta, L, B), abs=0.2), name
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        eta = np.column_stack([rng.uniform(-120, 120, 2), rng.uniform(-120, 120, 2), rng.uniform(-np.pi, np.pi, 2)])
+        got = clearance_matrix(eta, L, B)[0, 1]
+        assert got == pytest.approx(_sampled_clearance(eta, L, B), abs=0.2) or (got < 0 and _sampled_clearance(
+            eta, L, B) < 0.2)
+
+
+def test_start_draws_fail_clearly_when_the_box_cannot_fit_the_formation():
+    # 12 hulls side by side with 1.2 m of clearance, turned up to +-0.3 rad: some pair always overlaps
     with pytest.raises(ValueError, match="init_position_range"):
-        marine_formation.parallel_env(n_vessels=30, formation="circle", init_position_range=8.0).reset(seed=0)
+        marine_formation.parallel_env(n_vessels=12, spacing=20.0, init_position_range=10.0).reset(seed=0)

@@ -3,6 +3,8 @@ ending early, and one meaning of ``max_episode_steps`` in every entry point."""
 
 import gymnasium as gym
 import numpy as np
+
+from test_stages import _sampled_clearance
 import pytest
 
 import marine_formation
@@ -145,8 +147,9 @@ def test_episode_metrics_in_info_equal_metrics_py_on_the_same_rollout():
     assert info["saturation"] == pytest.approx(m["saturated"])
     # independent check of the separation: the closest pair over the recorded states
     eta = np.array(eta)
-    d = min(np.hypot(*(eta[:, i, :2] - eta[:, j, :2]).T).min() for i in range(3) for j in range(i + 1, 3))
-    assert info["min_separation"] == pytest.approx(d, rel=1e-9)
+    model = env.config.model
+    d = min(_sampled_clearance(e, model.length, model.beam) for e in eta)  # brute force on the hulls
+    assert info["min_separation"] == pytest.approx(d, abs=0.05)
     assert info["collisions"] == 0 and all(np.isfinite(v) for v in info.values() if isinstance(v, float))
 
 

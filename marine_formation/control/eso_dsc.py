@@ -200,3 +200,9 @@ def DSCWithoutESO(model, mission: Mission, n_envs: int = 1, gains="default", act
     cancels it all the same (measured in docs/reproduction.md).
     """
     return ESODSC(model, mission, n_envs, gains, observer=False, action_scale=action_scale)
+
+
+def ESODSCRobust(model, mission: Mission, n_envs: int = 1, action_scale=None) -> ESODSC:
+    """The paper's ESO + DSC with the robust tuning (``gains="robust"``, docs/tuning.md): the same structure,
+    observer and controller bandwidths chosen for noisy, slow and mis-modelled vessels."""
+    return ESODSC(model, mission, n_envs, "robust", use_velocity=True, action_scale=action_scale)

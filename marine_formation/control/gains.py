@@ -89,7 +89,11 @@ PAPER_GAINS = ESODSCGains(ESOGains(), DSCGains(K_D=(6.5e4, 6.5e4, 6.5e4)))
 #: The project's default: the printed observer, Lambda1 and T, with K_D = 0.5 1/s.
 DEFAULT_GAINS = ESODSCGains()
 
-GAIN_PRESETS = {"paper": PAPER_GAINS, "default": DEFAULT_GAINS}
+#: The robust tuning (docs/tuning.md): placeholder, tuned below.
+ROBUST_GAINS = ESODSCGains(ESOGains(beta=(0.9, 0.27, 0.027), alpha=(1.0, 1.0, 1.0)),
+                           DSCGains(Lambda1=(0.05, 0.05, 0.05), T=(2.0, 2.0, 2.0), K_D=(0.2, 0.2, 0.2)))
+
+GAIN_PRESETS = {"paper": PAPER_GAINS, "default": DEFAULT_GAINS, "robust": ROBUST_GAINS}
 
 
 def get_gains(spec) -> ESODSCGains:

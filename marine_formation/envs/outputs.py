@@ -14,6 +14,7 @@ from .._jit import JIT
 from ..closed_loop import BASE, ETA_M, NU_M, TAU, run_envs
 from ..frames import unrotate, wrap
 from ..metrics import accumulate
+from ..safety import hull_clearance
 from ..trajectories import slot_at
 
 
@@ -86,22 +87,23 @@ def cost_rate(e_pos, e_head, effort, params):
 
 @njit(**JIT)
 def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided, separation, rew):
-    """Errors, separations, collisions and rewards of env ``e`` from the true state (see the env's Rewards
-    section): ``r_i = -decision_dt * cost_rate_i`` (the fleet mean for every vessel if ``team``)."""
-    weights, action_scale, team, safety, decision_dt = params
+    """Errors, hull clearances (:mod:`marine_formation.safety`), collisions and rewards of env ``e`` from the true
+    state (see the env's Rewards section): ``r_i = -decision_dt * cost_rate_i`` (the fleet mean if ``team``)."""
+    weights, action_scale, team, safety, decision_dt, length, beam = params
     r0 = e * n_vessels
     for v in range(n_vessels):
         i = r0 + v
         dn, de = eta[i, 0] - slot[v, 0], eta[i, 1] - slot[v, 1]
         pos_err[e, v] = math.sqrt(dn * dn + de * de)
         head_err[e, v] = wrap(eta[i, 2] - slot[v, 2])
-        nearest2 = math.inf
+        nearest = math.inf
         for w in range(n_vessels):
             if w != v:
-                a, b = eta[r0 + w, 0] - eta[i, 0], eta[r0 + w, 1] - eta[i, 1]
-                nearest2 = min(nearest2, a * a + b * b)
-        separation[e, v] = math.sqrt(nearest2)
-        collided[e, v] = nearest2 < safety * safety
+                j = r0 + w
+                nearest = min(nearest, hull_clearance(eta[i, 0], eta[i, 1], eta[i, 2], eta[j, 0], eta[j, 1],
+                                                      eta[j, 2], length, beam))
+        separation[e, v] = nearest
+        collided[e, v] = nearest < safety
         effort = 0.0
         for j in range(3):
             x = tau[i, j] / action_scale[j]

@@ -20,7 +20,7 @@ from ..control.base import MEASUREMENT_DIM
 from ..control.eso_dsc import K_HAT, V_HAT
 from ..frames import ned_to_body, wrap_angle
 from ..metrics import episode_summary, new_accumulator, reset_accumulator
-from ..sensors import Sensor
+from ..safety import nearest_clearance
 from ..sim import Simulator
 from ..trajectories import Reference
 from .config import FormationConfig
@@ -37,7 +37,7 @@ def neighbour_indices(n_vessels: int, n_neighbours: int) -> np.ndarray:
 
 def base_controller(config: FormationConfig, n_envs: int):
     """The residual-mode base controller named by ``config.base_controller``, built from ``config.expert_model``."""
-    kwargs = {} if config.base_controller == "pd" else {"gains": config.expert_gains}
+    kwargs = {} if config.base_controller in ("pd", "eso_dsc_robust") else {"gains": config.expert_gains}
     return make_controller(config.base_controller, config.expert_model, config.mission, n_envs, **kwargs)
 
 
@@ -50,12 +50,12 @@ class FormationTask:
         E, V = self.n_envs, self.n_vessels
         self.model, self.mission = c.model, c.mission
         self.residual = c.action_mode == "residual"
-        self.sim = Simulator(c.model, E, V, c.physics_dt, c.disturbance)
+        self.sim = Simulator(c.model, E, V, c.physics_dt, c.disturbance, plant_variation=c.plant_variation)
         self.base = base_controller(c, E) if self.residual else None
         scale = c.residual_gain * c.action_scale if self.residual else c.action_scale
         horizon = (c.max_episode_steps + 1) * c.n_control_per_decision + 1
         self.loop = ClosedLoop(self.sim, c.mission, self.base, Actuator(c.thrust_limit, c.thrust_rate_limit,
-                               c.thrust_time_constant), Sensor(c.measurement_noise), c.control_dt, scale, horizon,
+                               c.thrust_time_constant), c.sensor, c.control_dt, scale, horizon,
                                threads)
         self.neighbours = neighbour_indices(V, c.n_neighbours)
         estimates = c.observe_base_estimates
@@ -75,7 +75,8 @@ class FormationTask:
         #: the largest per-second cost of a vessel: the bound behind the termination penalty
         self.max_cost_rate = float(w.position * np.log1p(c.max_position_error / weights[3])
                                    + w.heading * np.log1p(np.pi / w.heading_floor) + w.effort)
-        self._reward_params = (weights, c.action_scale, c.team_reward, c.safety_distance, c.decision_dt)
+        self._reward_params = (weights, c.action_scale, c.team_reward, c.safety_distance, c.decision_dt,
+                               c.model.length, c.model.beam)
         self._end_params = (c.max_episode_steps, c.max_position_error, self.max_cost_rate, c.decision_dt)
         self.steps = np.zeros(E, dtype=np.int64)
         self._obs = np.zeros((E, V, self.obs_dim), dtype=np.float32)
@@ -149,16 +150,15 @@ class FormationTask:
         self._update_outputs(envs)
 
     def _start_poses(self, slots: np.ndarray, box: np.ndarray, rng: np.random.Generator, tries: int = 100):
-        """Slots plus uniform offsets in ``±box``, redrawn until no two vessels start within ``safety_distance``."""
-        V, safety = self.n_vessels, self.config.safety_distance
+        """Slots plus uniform offsets in ``±box``, redrawn until every two hulls start more than
+        ``safety_distance`` apart (and never overlap)."""
+        V, safety, model = self.n_vessels, max(self.config.safety_distance, 0.0), self.model
         for _ in range(tries):
             eta = slots + rng.uniform(-1.0, 1.0, size=(V, 3)) * box
-            if V == 1:
+            if V == 1 or nearest_clearance(eta, model.length, model.beam) > safety:
                 return eta
-            d = np.hypot(*(eta[:, None, :2] - eta[None, :, :2]).transpose(2, 0, 1))
-            if d[~np.eye(V, dtype=bool)].min() > safety:
-                return eta
-        raise ValueError(f"no start without two vessels within safety_distance ({safety:.3g} m) in {tries} draws: "
+        raise ValueError(f"no start with every two hulls more than safety_distance ({safety:.3g} m) apart in {tries} "
+                         "draws: "
                          f"init_position_range ({self.config.init_position_range:.3g} m) is too large for the "
                          "formation's spacing")
 
