@@ -43,6 +43,7 @@ def main(argv=None) -> None:
     p.add_argument("--kd", default="0.1,0.2,0.4", help="K_D [1/s]")
     p.add_argument("--lambda1", default="0.05", help="Lambda1 [1/s]")
     p.add_argument("--T", default="2.0", help="DSC filter time constants [s]")
+    p.add_argument("--controller", default="eso_dsc_robust", help="eso_dsc_robust (sample-aware observer) or eso_dsc")
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--seed-start", type=int, default=20_000)
     p.add_argument("--seconds", type=float, default=600.0)
@@ -56,7 +57,7 @@ def main(argv=None) -> None:
         gains = bandwidth_gains(omega, k_d, lam, T)
         cells, worst = [], 0.0
         for name in scenarios:
-            r = run_scenario(name, "eso_dsc", args.seeds, args.seed_start, args.seconds,
+            r = run_scenario(name, args.controller, args.seeds, args.seed_start, args.seconds,
                              {"expert_gains": gains})
             rms = float(np.nanmean(r["formation_rms_settled"]))
             lost = int(np.nansum(r["terminated"]))

@@ -23,10 +23,12 @@ from .gains import ESODSCGains, get_gains
 from .stage import register
 
 # State layout, one row per vessel: the observer's estimates, the filter, the last error, the last
-# measurement's heading and time, and whether the next measurement starts the row afresh.
+# measurement's heading and time, whether the next measurement starts the row afresh, and (sample-aware
+# observer) the last sample of each channel and its time.
 ETA_HAT, V_HAT, K_HAT, V_D, V_R, Z1 = 0, 3, 6, 9, 12, 15
 PSI_PREV, T_PREV, FRESH = 18, 19, 20
-STATE_DIM = 21
+SAMPLE, T_SAMPLE = 21, 24
+STATE_DIM = 27
 STATE_SLICES = {"eta_hat": slice(0, 3), "v_hat": slice(3, 6), "K_hat": slice(6, 9), "v_d": slice(9, 12),
                 "v_r": slice(12, 15), "z1": slice(15, 18)}
 
@@ -43,6 +45,7 @@ class ESODSCParams(NamedTuple):
     imex: bool
     observer: bool
     use_velocity: bool
+    sample_aware: bool
     Lambda1: np.ndarray
     T: np.ndarray
     K_D: np.ndarray
@@ -77,7 +80,31 @@ def eso_dsc_step(p, state, r0, n, t, eta_m, nu_m, tau_applied, ref, ref_dot, ref
             s[T_PREV] = t
             s[PSI_PREV] = psi
         h = t - s[T_PREV]
-        if h > 0.0 and p.observer:
+        if fresh:
+            for j in range(3):
+                s[SAMPLE + j], s[T_SAMPLE + j] = eta_m[i, j], t
+        if h > 0.0 and p.observer and p.sample_aware:
+            m0 = M_inv[0, 0] * tau_applied[i, 0] + M_inv[0, 1] * tau_applied[i, 1] + M_inv[0, 2] * tau_applied[i, 2]
+            m1 = M_inv[1, 0] * tau_applied[i, 0] + M_inv[1, 1] * tau_applied[i, 1] + M_inv[1, 2] * tau_applied[i, 2]
+            m2 = M_inv[2, 0] * tau_applied[i, 0] + M_inv[2, 1] * tau_applied[i, 1] + M_inv[2, 2] * tau_applied[i, 2]
+            c0, s0 = math.cos(s[PSI_PREV]), math.sin(s[PSI_PREV])
+            u0, u1 = rotate(c0, s0, m0, m1)
+            for j in range(3):  # prediction over h, then a correction only from a new sample, over its interval
+                uj = u0 if j == 0 else (u1 if j == 1 else m2)
+                s[ETA_HAT + j] += h * s[V_HAT + j]
+                s[V_HAT + j] += h * (s[K_HAT + j] + uj)
+                if eta_m[i, j] != s[SAMPLE + j]:
+                    H = t - s[T_SAMPLE + j]
+                    w = eta_m[i, j] - s[ETA_HAT + j]
+                    if j == 2:
+                        w = wrap(w)
+                    z = solve_injection(w, H * b1, a1, delta, paper)
+                    s[ETA_HAT + j] = eta_m[i, j] - z
+                    s[V_HAT + j] += H * b2 * fal(z, a2, delta, paper)
+                    s[K_HAT + j] += H * b3 * fal(z, a3, delta, paper)
+                    s[Z1 + j] = z  # held until the next sample: the injection terms of the law are sampled too
+                    s[SAMPLE + j], s[T_SAMPLE + j] = eta_m[i, j], t
+        elif h > 0.0 and p.observer:
             # u over the last interval: R(psi_prev) M^-1 tau_applied
             c0, s0 = math.cos(s[PSI_PREV]), math.sin(s[PSI_PREV])
             m0 = M_inv[0, 0] * tau_applied[i, 0] + M_inv[0, 1] * tau_applied[i, 1] + M_inv[0, 2] * tau_applied[i, 2]
@@ -160,10 +187,14 @@ class ESODSC(Controller):
             instead of zero. The observer itself uses ``eta`` only, as printed.
         observer: if False there is no ESO: the DSC acts on the measured
             ``eta`` and ``R(psi) nu`` with ``K_hat = 0`` (see :func:`DSCWithoutESO`).
+        sample_aware: the observer predicts every period and corrects a channel only when its
+            measurement is a new sample (a held one repeats exactly: a slow or dropped sensor
+            update), with the correction gains of the interval since that channel's last sample;
+            the law's injection terms use the last sample's error (the robust tuning).
     """
 
     def __init__(self, model, mission: Mission, n_envs: int = 1, gains="default", use_velocity: bool = False,
-                 observer: bool = True, action_scale=None):
+                 observer: bool = True, action_scale=None, sample_aware: bool = False):
         super().__init__(model, mission, n_envs, action_scale)
         self.gains: ESODSCGains = get_gains(gains)
         self.observer = bool(observer)
@@ -172,7 +203,7 @@ class ESODSC(Controller):
         eso, dsc = self.gains.eso, self.gains.dsc
         self.params = ESODSCParams(
             self.model.M, self.model.M_inv, np.array(eso.beta), np.array(eso.alpha), float(eso.delta),
-            eso.fal == "paper", eso.integrator == "imex", self.observer, self.use_velocity,
+            eso.fal == "paper", eso.integrator == "imex", self.observer, self.use_velocity, bool(sample_aware),
             np.array(dsc.Lambda1), np.array(dsc.T), np.array(dsc.K_D),
         )
         self.state = np.zeros((self.n_envs * self.n_vessels, STATE_DIM))
@@ -202,7 +233,7 @@ def DSCWithoutESO(model, mission: Mission, n_envs: int = 1, gains="default", act
     return ESODSC(model, mission, n_envs, gains, observer=False, action_scale=action_scale)
 
 
-def ESODSCRobust(model, mission: Mission, n_envs: int = 1, action_scale=None) -> ESODSC:
-    """The paper's ESO + DSC with the robust tuning (``gains="robust"``, docs/tuning.md): the same structure,
-    observer and controller bandwidths chosen for noisy, slow and mis-modelled vessels."""
-    return ESODSC(model, mission, n_envs, "robust", use_velocity=True, action_scale=action_scale)
+def ESODSCRobust(model, mission: Mission, n_envs: int = 1, gains="robust", action_scale=None) -> ESODSC:
+    """The paper's ESO + DSC with the robust tuning (docs/tuning.md): the same structure, its bandwidths chosen
+    for noisy, slow and mis-modelled vessels, the observer sample-aware and started from the measured speed."""
+    return ESODSC(model, mission, n_envs, gains, use_velocity=True, action_scale=action_scale, sample_aware=True)

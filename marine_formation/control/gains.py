@@ -89,9 +89,13 @@ PAPER_GAINS = ESODSCGains(ESOGains(), DSCGains(K_D=(6.5e4, 6.5e4, 6.5e4)))
 #: The project's default: the printed observer, Lambda1 and T, with K_D = 0.5 1/s.
 DEFAULT_GAINS = ESODSCGains()
 
-#: The robust tuning (docs/tuning.md): placeholder, tuned below.
-ROBUST_GAINS = ESODSCGains(ESOGains(beta=(0.9, 0.27, 0.027), alpha=(1.0, 1.0, 1.0)),
-                           DSCGains(Lambda1=(0.05, 0.05, 0.05), T=(2.0, 2.0, 2.0), K_D=(0.2, 0.2, 0.2)))
+#: The robust tuning (docs/tuning.md, ``benchmarks/tune_robust.py``): the ESO linear (alpha = 1) with a triple
+#: pole at -0.2 rad/s (beta = 3w, 3w^2, w^3), Lambda1 = 0.05 1/s, T = 3 s, K_D = 0.1 1/s; used by
+#: ``ESODSCRobust`` with the sample-aware observer.
+ROBUST_OMEGA = 0.2
+ROBUST_GAINS = ESODSCGains(
+    ESOGains(beta=(3 * ROBUST_OMEGA, 3 * ROBUST_OMEGA ** 2, ROBUST_OMEGA ** 3), alpha=(1.0, 1.0, 1.0)),
+    DSCGains(Lambda1=(0.05, 0.05, 0.05), T=(3.0, 3.0, 3.0), K_D=(0.1, 0.1, 0.1)))
 
 GAIN_PRESETS = {"paper": PAPER_GAINS, "default": DEFAULT_GAINS, "robust": ROBUST_GAINS}
 

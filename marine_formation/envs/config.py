@@ -73,7 +73,7 @@ class FormationConfig:
     settle_after: float | None = None  # s: start of the "settled" window of the episode metrics; default 100 s
     near_miss_distance: float | None = None  # m of hull clearance: a near miss in the metrics; default L / 2
     n_neighbours: int = 2
-    expert_gains: object = "default"
+    expert_gains: object = None  # ESO + DSC gains; None: the base controller's own (default or robust)
     base_controller: str = "eso_dsc"  # residual mode: the controller the action corrects
     observe_base_estimates: bool = False  # residual mode over eso_dsc: add the observer's v_hat and K_hat
     observe_time: bool = False  # add the elapsed fraction of the episode
@@ -163,7 +163,8 @@ class FormationConfig:
             "near_miss_distance", 0.5 * model.length if self.near_miss_distance is None else self.near_miss_distance,
             0.0))
         set_("n_neighbours", min(_checks.integer("n_neighbours", self.n_neighbours, 0), self.n_vessels - 1))
-        set_("expert_gains", get_gains(self.expert_gains))
+        set_("expert_gains", get_gains(self.expert_gains if self.expert_gains is not None else
+                                       "robust" if self.base_controller == "eso_dsc_robust" else "default"))
         set_("expert_model", self._expert_model(model))
         if self.render_mode not in (None, "human", "rgb_array"):
             raise ValueError(f"render_mode must be None, 'human' or 'rgb_array', got {self.render_mode!r}")

@@ -37,7 +37,7 @@ def neighbour_indices(n_vessels: int, n_neighbours: int) -> np.ndarray:
 
 def base_controller(config: FormationConfig, n_envs: int):
     """The residual-mode base controller named by ``config.base_controller``, built from ``config.expert_model``."""
-    kwargs = {} if config.base_controller in ("pd", "eso_dsc_robust") else {"gains": config.expert_gains}
+    kwargs = {} if config.base_controller == "pd" else {"gains": config.expert_gains}
     return make_controller(config.base_controller, config.expert_model, config.mission, n_envs, **kwargs)
 
 

@@ -1,0 +1,218 @@
+"""Realistic conditions, each model against an independent fact: noise statistics and the bias's correlation
+time, update rate, latency and dropouts; thruster presets; Froude scaling of load periods; sea states; plant
+variation and model mismatch; the scenario suite through every entry point and the library checkers."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from pettingzoo.test import parallel_api_test
+
+import marine_formation
+from marine_formation.actuators import Actuator, thruster_preset
+from marine_formation.closed_loop import ClosedLoop
+from marine_formation.disturbances import DisturbanceProcess, PaperLoad, WaveLoad, sea_state
+from marine_formation.envs.config import FormationConfig
+from marine_formation.envs.task import FormationTask
+from marine_formation.params import cybership2, northern_clipper
+from marine_formation.sensors import SENSOR_PRESETS, Sensor, sensor_preset
+from marine_formation.sim import Simulator
+from marine_formation.trajectories import Mission, StraightLine
+
+
+def _drifting_loop(sensor, n_envs=1, dt=0.1, speed=1.0):
+    """Vessels gliding north at ``speed`` with no load and no thrust (a known true state), seen by ``sensor``."""
+    model = northern_clipper()
+    sim = Simulator(model, n_envs, 1, dt=dt)
+    mission = Mission(StraightLine(), np.zeros((1, 3)))
+    loop = ClosedLoop(sim, mission, None, Actuator(), sensor, dt, model.tau_max, horizon=100_000)
+    nu0 = np.zeros((n_envs, 1, 3))
+    nu0[..., 0] = speed
+    loop.reset(np.arange(n_envs), [np.random.default_rng(k) for k in range(n_envs)], np.zeros((n_envs, 1, 3)), nu0)
+    return loop
+
+
+def _errors(loop, periods):
+    out = []
+    for _ in range(periods):
+        loop.step(1)
+        out.append(np.concatenate([loop.eta_m - loop.sim.state.eta, loop.nu_m - loop.sim.state.nu], axis=1))
+    return np.array(out)  # (periods, envs, 6)
+
+
+def test_the_bias_is_gauss_markov_with_the_stated_deviation_and_correlation_time():
+    T, std = 5.0, (0.4, 0.01, 0.1, 0.002)
+    loop = _drifting_loop(Sensor(bias_std=std, bias_time_constant=(T,) * 4), n_envs=40)
+    err = _errors(loop, 2000)  # 200 s = 40 correlation times, 40 envs
+    expected = np.array(std)[[0, 0, 1, 2, 2, 3]]
+    assert np.allclose(err.reshape(-1, 6).std(axis=0), expected, rtol=0.1)
+    lag = int(T / 0.1)  # the autocorrelation of a first-order Gauss-Markov process at one T is exp(-1)
+    corr = np.mean(err[:-lag] * err[lag:], axis=(0, 1)) / expected ** 2
+    assert np.allclose(corr, math.exp(-1.0), atol=0.1)
+    assert np.allclose(np.mean(err[:-1] * err[1:], axis=(0, 1)) / expected ** 2, math.exp(-0.1 / T), atol=0.05)
+
+
+def test_updates_arrive_at_the_stated_rate_and_latency():
+    # no noise: between updates the output is held; at update k it is the true state of `latency` earlier
+    loop = _drifting_loop(Sensor(update_period=(1.0, 0.5, 1.0, 0.1), latency=(0.3, 0.0, 0.2, 0.0)), speed=2.0)
+    history, outputs = [loop.sim.state.eta[0].copy()], []
+    for _ in range(60):
+        loop.step(1)
+        history.append(loop.sim.state.eta[0].copy())
+        outputs.append(loop.eta_m[0].copy())
+    history, outputs = np.array(history), np.array(outputs)
+    for q in range(1, 61):
+        last_update = (q // 10) * 10  # position: every 10 periods
+        delayed = history[max(last_update - 3, 0), 0]
+        assert outputs[q - 1, 0] == pytest.approx(delayed, abs=1e-12), q
+
+
+def test_dropouts_hold_the_output_at_the_stated_rate():
+    p = 0.3
+    loop = _drifting_loop(Sensor(noise_std=(0.1, 0.0, 0.0, 0.0), dropout=(p, 0.0, 0.0, 0.0)), n_envs=20)
+    north = []
+    for _ in range(500):
+        loop.step(1)
+        north.append(loop.eta_m[:, 0].copy())
+    held = np.diff(np.array(north), axis=0) == 0.0  # a fresh noisy sample never repeats the last one exactly
+    assert held.mean() == pytest.approx(p, abs=0.03)
+    assert not held[:, :, None].all(axis=0).any()
+
+
+def test_presets_carry_the_cited_orders_of_magnitude_and_froude_scale():
+    rtk, dgps = SENSOR_PRESETS["rtk"], SENSOR_PRESETS["dgps"]
+    total = lambda s: np.hypot(s.noise_std, s.bias_std)  # noqa: E731
+    assert 0.01 <= total(rtk)[0] <= 0.02 and 0.5 <= total(dgps)[0] <= 1.0  # m, the issue's orientation
+    assert 1e-3 <= total(rtk)[1] <= 3e-3 and 1e-3 <= total(dgps)[1] <= 3e-3  # rad
+    assert 0.02 <= rtk.noise_std[2] <= 0.05 and 0.02 <= dgps.noise_std[2] <= 0.05  # m/s
+    assert SENSOR_PRESETS["perfect"].ideal
+    model = sensor_preset("rtk", 70.0)
+    assert model.noise_std[0] == pytest.approx(rtk.noise_std[0] / 70) and \
+        model.update_period[0] == pytest.approx(rtk.update_period[0] / math.sqrt(70))
+    with pytest.raises(ValueError, match="unknown sensor preset 'gps'"):
+        sensor_preset("gps")
+    with pytest.raises(ValueError, match="whole multiples of the control period"):
+        _drifting_loop(Sensor(latency=(0.15, 0, 0, 0)))
+    with pytest.raises(ValueError, match="dropout must lie in"):
+        Sensor(dropout=(1.0, 0, 0, 0))
+
+
+def test_the_policy_and_the_expert_read_the_same_measurement():
+    env = marine_formation.parallel_env(scenario="dgps", action_mode="residual")
+    env.reset(seed=4)
+    for _ in range(5):
+        _, _, _, _, infos = env.step({a: np.zeros(3) for a in env.agents})
+    task = env.task
+    measured = np.stack([infos[a]["measurement"][1:4] for a in env.possible_agents])
+    assert np.array_equal(measured, task.loop.eta_m)  # what the observation is built from
+    assert np.abs(measured - task.sim.state.eta).max() > 0.05  # and it is not the truth
+
+
+@pytest.mark.parametrize("preset, ramp, lag", [("dp", 15.0, 2.0), ("slow", 30.0, 5.0)])
+def test_thruster_presets_reach_full_thrust_in_the_stated_time(preset, ramp, lag):
+    model = northern_clipper()
+    rate, T = thruster_preset(preset, model.tau_max)
+    assert np.allclose(model.tau_max / rate, ramp) and np.allclose(T, lag)
+    loop = _drifting_loop(Sensor())
+    loop.actuator = Actuator(model.tau_max, rate, T)
+    loop._records()
+    loop._fixed = None
+    loop.actions[:] = 1.0
+    thrust = np.array([(loop.step(1), loop.tau_applied[0, 0])[1] for _ in range(int((ramp + 6 * lag) / 0.1))])
+    t95 = 0.1 * (np.argmax(thrust >= 0.95 * model.tau_max[0]) + 1)
+    assert ramp <= t95 <= ramp + 4 * lag  # the ramp, then the lag catches up
+    small, _ = thruster_preset(preset, cybership2().tau_max, 70.0)
+    assert np.allclose(cybership2().tau_max / small, ramp / math.sqrt(70))  # Froude-scaled time
+
+
+def test_every_load_period_is_froude_scaled():
+    ship, model = northern_clipper(), cybership2()
+    for spec in [(PaperLoad(),), (WaveLoad(period_range=(10.0, 10.0)),)]:
+        omegas = []
+        for m in (ship, model):
+            d = DisturbanceProcess(spec, m, 1, 1)
+            d.sample(0, np.random.default_rng(0))
+            omegas.append(d.field.omega[0, 0])
+        assert omegas[1] / omegas[0] == pytest.approx(math.sqrt(70.0))  # T_model = T_ship / sqrt(lambda)
+    d = DisturbanceProcess("paper", ship, 1, 1)
+    d.sample(0, np.random.default_rng(0))
+    assert d.field.omega[0, 0] == pytest.approx(math.pi / 100)  # the paper preset stays eq. 35 on the ship
+
+
+def test_sea_states_grow_and_their_yaw_moments_fit_the_hull():
+    ship = northern_clipper()
+    sizes = []
+    for name in ("calm", "moderate", "rough"):
+        d = DisturbanceProcess(sea_state(name), ship, 200, 1)
+        d.sample(range(200), [np.random.default_rng(k) for k in range(200)])
+        force = np.hypot(d.gm.mean[:, 0], d.gm.mean[:, 1])
+        moment = np.abs(d.gm.mean[:, 2])
+        sizes.append((force.mean(), moment.mean(), d.field.current.std()))
+        # a moment of the force on a lever of about a tenth of the hull (the wind estimate of disturbances.py)
+        assert 0.05 * ship.length < moment.mean() / force.mean() < 0.2 * ship.length
+    assert sizes[0][0] < sizes[1][0] < sizes[2][0] and sizes[0][1] < sizes[1][1] < sizes[2][1]
+    # rough: mean wind + drift up to 1.5e5 N and 1.1e6 N m, inside the thrusters' 4e5 N and 1.2e7 N m
+    assert sizes[2][0] < 0.5 * ship.tau_max[1] and sizes[2][1] < 0.2 * ship.tau_max[2]
+
+
+def test_model_mismatch_changes_the_controller_model_only():
+    task = FormationTask(FormationConfig.build(scenario="mismatch", action_mode="residual"), 1)
+    plant = northern_clipper()
+    assert np.allclose(task.base.params.M, 1.25 * plant.M)
+    assert np.array_equal(task.sim.plant[0][0], plant.M) and np.array_equal(task.sim.plant[2][0],
+                                                                             plant.damping_stack)
+    assert task.config.model.name == plant.name
+
+
+def test_plant_variation_draws_each_vessel_a_scaled_plant_that_integrates_like_the_scaled_model():
+    cfg = FormationConfig.build(plant_variation={"mass": (0.8, 1.2), "damping": (0.5, 1.5)}, disturbance="none",
+                                n_vessels=3)
+    task = FormationTask(cfg, 2)
+    task.reset(None, [np.random.default_rng(1), np.random.default_rng(2)])
+    M = task.sim.plant[0]
+    factors = M[:, 0, 0] / northern_clipper().M[0, 0]
+    assert np.all((0.8 <= factors) & (factors <= 1.2)) and len(np.unique(factors)) == 6
+    d_factors = task.sim.plant[2][:, 0, 0, 0] / northern_clipper().D_linear[0, 0]
+    # the first vessel's plant integrates exactly like a simulator of the scaled model
+    alone = Simulator(northern_clipper().scaled(factors[0], d_factors[0]), 1, 1, dt=0.1)
+    alone.reset(eta=task.sim.eta[:1, :1], nu=task.sim.nu[:1, :1])
+    tau = np.array([[[3e5, -1e5, 2e6]]])
+    both = np.zeros((2, 3, 3))
+    both[0, 0] = tau[0, 0]
+    for _ in range(50):
+        alone.step(tau)
+        task.sim.step(both)
+    assert np.allclose(alone.eta[0, 0], task.sim.eta[0, 0], rtol=0, atol=1e-9)
+    again = FormationTask(cfg, 2)
+    again.reset(None, [np.random.default_rng(1), np.random.default_rng(2)])
+    assert np.array_equal(again.sim.plant[0], M)  # reproducible from the seeds
+
+
+def test_scenarios_are_listed_versioned_and_overridable():
+    names = marine_formation.scenario_names()
+    assert {"nominal", "paper", "rtk", "dgps", "slow_thrusters", "mismatch", "rough_sea", "hard",
+            "fleet10"} <= set(names)
+    assert all(marine_formation.get_scenario(n).version >= 1 for n in names)
+    env = marine_formation.parallel_env(scenario="hard", sensor="perfect")  # an explicit option wins
+    assert env.config.sensor.ideal and env.config.thrust_time_constant is not None
+    assert env.config.scenario == "hard"
+    with pytest.raises(ValueError, match="unknown scenario 'stormy'.*nominal"):
+        marine_formation.parallel_env(scenario="stormy")
+    assert gym.make("MarineFormation-v1", scenario="fleet10").unwrapped.config.n_vessels == 10
+    venv = gym.make_vec("MarineFormation-v1", num_envs=2, vectorization_mode="vector_entry_point", scenario="rtk")
+    assert venv.unwrapped.task.config.sensor is SENSOR_PRESETS["rtk"]
+    from marine_formation.envs.sb3 import SharedPolicyVecEnv
+
+    sb3 = SharedPolicyVecEnv(n_fleets=1, scenario="slow_thrusters")
+    assert sb3.task.config.thrust_rate_limit is not None
+    aec = marine_formation.env(scenario="dgps")
+    assert aec.unwrapped.config.sensor is SENSOR_PRESETS["dgps"]
+
+
+@pytest.mark.parametrize("name", marine_formation.scenario_names())
+def test_every_scenario_passes_the_pettingzoo_and_gymnasium_checkers(name):
+    parallel_api_test(marine_formation.parallel_env(scenario=name, max_episode_steps=30), num_cycles=30)
+    check_env(gym.make("MarineFormationResidual-v1", scenario=name, max_episode_steps=30).unwrapped,
+              skip_render_check=True)
