@@ -26,7 +26,7 @@ ENV_KWARGS = dict(decision_dt=0.1, max_episode_steps=1000)
 
 
 def collect(episodes: int = 10, seed: int = 0, env_kwargs: dict | None = None, env: gym.Env | None = None) -> dict:
-    env = env or gym.make("MarineFormation-v1", **{**ENV_KWARGS, **(env_kwargs or {})})
+    env = env or gym.make("MarineFormation-v2", **{**ENV_KWARGS, **(env_kwargs or {})})
     cfg = env.unwrapped.config
     expert = ESODSC(cfg.model, cfg.mission, action_scale=cfg.action_scale)
     keys = ("observations", "actions", "rewards", "terminations", "truncations", "episode")
@@ -54,7 +54,7 @@ def collect_minari(dataset_id: str, episodes: int = 10, seed: int = 0, env_kwarg
         import minari
     except ImportError as exc:
         raise ImportError("Minari datasets need minari: pip install 'marine-formation[datasets]'") from exc
-    env = minari.DataCollector(gym.make("MarineFormation-v1", **{**ENV_KWARGS, **(env_kwargs or {})}))
+    env = minari.DataCollector(gym.make("MarineFormation-v2", **{**ENV_KWARGS, **(env_kwargs or {})}))
     collect(episodes, seed, env=env)
     return env.create_dataset(dataset_id=dataset_id, algorithm_name="ESO+DSC expert (Liu et al. 2013)")
 

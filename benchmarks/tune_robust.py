@@ -1,7 +1,8 @@
 """The robust tuning's trade-off: ESO + DSC gains against the realistic scenarios (docs/tuning.md).
 
     python benchmarks/tune_robust.py                    # the sweep of docs/tuning.md (3 seeds, 600 s)
-    python benchmarks/tune_robust.py --seeds 5 --omega 0.3,0.5 --kd 0.2
+    python benchmarks/tune_robust.py --omega 0.2 --kd 0.1 --lambda1 0.05 --T 1,2,3,5 --seeds 10
+    python benchmarks/tune_robust.py --controller eso_dsc --omega 0.2 --kd 0.1 --lambda1 0.05 --T 3
 
 The observer is the paper's ESO made linear (``alpha = 1``) with its three poles at ``-omega``
 (Gao's bandwidth parameterisation: ``beta = (3 omega, 3 omega^2, omega^3)``); the DSC keeps the
@@ -39,10 +40,10 @@ def floats(text: str) -> list[float]:
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--scenarios", default=SCENARIOS)
-    p.add_argument("--omega", default="0.2,0.4,0.8", help="ESO bandwidths [rad/s]")
-    p.add_argument("--kd", default="0.1,0.2,0.4", help="K_D [1/s]")
-    p.add_argument("--lambda1", default="0.05", help="Lambda1 [1/s]")
-    p.add_argument("--T", default="2.0", help="DSC filter time constants [s]")
+    p.add_argument("--omega", default="0.1,0.15,0.2,0.3,0.5", help="ESO bandwidths [rad/s]")
+    p.add_argument("--kd", default="0.07,0.1,0.2", help="K_D [1/s]")
+    p.add_argument("--lambda1", default="0.05,0.08", help="Lambda1 [1/s]")
+    p.add_argument("--T", default="3.0", help="DSC filter time constants [s]")
     p.add_argument("--controller", default="eso_dsc_robust", help="eso_dsc_robust (sample-aware observer) or eso_dsc")
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--seed-start", type=int, default=20_000)

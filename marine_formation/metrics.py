@@ -190,9 +190,9 @@ EPISODE_METRICS = {
     "settling_time": ("settle_time", "time from which every slot error stays below 1 m (full scale) [s]"),
     "effort": ("effort", "mean ||tau / tau_max||^2 over samples and vessels (3: every channel at its limit)"),
     "saturation": ("saturated", "fraction of decision steps with a channel at its limit, worst vessel"),
-    "collisions": ("collisions", "decision steps with two vessels closer than safety_distance"),
-    "near_misses": ("near_misses", "decision steps with two vessels closer than near_miss_distance"),
-    "min_separation": ("min_separation", "smallest distance between two vessels [m] (fleets of 2 or more)"),
+    "collisions": ("collisions", "decision steps with two hulls closer than safety_distance (clearance)"),
+    "near_misses": ("near_misses", "decision steps with a hull clearance below near_miss_distance"),
+    "min_separation": ("min_separation", "smallest clearance between two hulls [m] (fleets of 2 or more)"),
 }
 
 

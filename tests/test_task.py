@@ -79,7 +79,7 @@ def _steps_until_truncation(step, reset):
 
 @pytest.mark.parametrize("n", [7, 1300])  # shorter and longer than the registered 1200
 def test_gym_make_max_episode_steps_reaches_the_env(n):
-    env = gym.make("MarineFormationResidual-v1", max_episode_steps=n)
+    env = gym.make("MarineFormationResidual-v2", max_episode_steps=n)
     assert env.unwrapped.config.max_episode_steps == n
     env.reset(seed=0)
     for k in range(1, n + 1):
@@ -93,7 +93,7 @@ def test_gym_make_max_episode_steps_reaches_the_env(n):
 
 def test_every_entry_point_truncates_at_max_episode_steps():
     n = 9
-    venv = gym.make_vec("MarineFormation-v1", num_envs=2, max_episode_steps=n)
+    venv = gym.make_vec("MarineFormation-v2", num_envs=2, max_episode_steps=n)
     venv.reset(seed=0)
     truncs = [venv.step(np.zeros(venv.action_space.shape))[3] for _ in range(n)]
     assert not any(t.any() for t in truncs[:-1]) and truncs[-1].all()
@@ -155,13 +155,13 @@ def test_episode_metrics_in_info_equal_metrics_py_on_the_same_rollout():
 
 def test_every_view_reports_the_episode_metrics_at_its_end():
     n = 6
-    gym_env = gym.make("MarineFormation-v1", max_episode_steps=n)
+    gym_env = gym.make("MarineFormation-v2", max_episode_steps=n)
     gym_env.reset(seed=0)
     for _ in range(n):
         _, _, term, trunc, info = gym_env.step(np.zeros(gym_env.action_space.shape))
     assert trunc and "formation_rms" in info and info["episode_seconds"] == pytest.approx(n * 0.5)
 
-    venv = gym.make_vec("MarineFormation-v1", num_envs=2, max_episode_steps=n)
+    venv = gym.make_vec("MarineFormation-v2", num_envs=2, max_episode_steps=n)
     venv.reset(seed=0)
     for k in range(n):
         _, _, _, trunc, infos = venv.step(np.zeros(venv.action_space.shape))

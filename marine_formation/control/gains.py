@@ -90,12 +90,12 @@ PAPER_GAINS = ESODSCGains(ESOGains(), DSCGains(K_D=(6.5e4, 6.5e4, 6.5e4)))
 DEFAULT_GAINS = ESODSCGains()
 
 #: The robust tuning (docs/tuning.md, ``benchmarks/tune_robust.py``): the ESO linear (alpha = 1) with a triple
-#: pole at -0.2 rad/s (beta = 3w, 3w^2, w^3), Lambda1 = 0.05 1/s, T = 3 s, K_D = 0.1 1/s; used by
+#: pole at -0.15 rad/s (beta = 3w, 3w^2, w^3), Lambda1 = 0.07 1/s, T = 3 s, K_D = 0.07 1/s; used by
 #: ``ESODSCRobust`` with the sample-aware observer.
-ROBUST_OMEGA = 0.2
+ROBUST_OMEGA = 0.15
 ROBUST_GAINS = ESODSCGains(
     ESOGains(beta=(3 * ROBUST_OMEGA, 3 * ROBUST_OMEGA ** 2, ROBUST_OMEGA ** 3), alpha=(1.0, 1.0, 1.0)),
-    DSCGains(Lambda1=(0.05, 0.05, 0.05), T=(3.0, 3.0, 3.0), K_D=(0.1, 0.1, 0.1)))
+    DSCGains(Lambda1=(0.07, 0.07, 0.07), T=(3.0, 3.0, 3.0), K_D=(0.07, 0.07, 0.07)))
 
 GAIN_PRESETS = {"paper": PAPER_GAINS, "default": DEFAULT_GAINS, "robust": ROBUST_GAINS}
 

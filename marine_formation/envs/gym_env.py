@@ -49,8 +49,8 @@ class MarineFormationEnv(RenderMixin, gym.Env):
     arguments are those of the parallel env; ``info`` holds the per-vessel arrays
     ``(n_vessels, ...)``.
 
-    Registered as ``MarineFormation-v1`` (force mode), ``MarineFormationResidual-v1``
-    (``action_mode="residual"``) and ``MarineVesselTracking-v1`` (one vessel), 1200 steps;
+    Registered as ``MarineFormation-v2`` (force mode), ``MarineFormationResidual-v2``
+    (``action_mode="residual"``) and ``MarineVesselTracking-v2`` (one vessel), 1200 steps;
     ``gym.make(ID, max_episode_steps=N)`` gives the env itself N steps, as ``make_vec`` does.
     """
 

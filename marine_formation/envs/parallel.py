@@ -89,15 +89,16 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
 
     Each vessel at its slot at ``t = 0`` plus uniform offsets in ``±init_position_range``
     (default 0.2 × spacing = 20 m) and ``±init_heading_range`` (0.3 rad), moving with the
-    slot's velocity plus ``±init_speed_range`` (0.2 m/s); offsets that would put two vessels
-    within ``safety_distance`` are drawn again (an error after 100 draws), and a formation
-    whose slots are that close is rejected at construction.
+    slot's velocity plus ``±init_speed_range`` (0.2 m/s); offsets that would put two hulls
+    within ``safety_distance`` of each other (or overlapping) are drawn again (an error after 100
+    draws), and a formation whose slots' hulls are that close is rejected at construction.
     ``reset(options={"eta": ..., "nu": ...})`` starts from a given state.
 
     ## Episode End
 
-    * ``terminated`` (all agents): two vessels closer than ``safety_distance``
-      (default a quarter hull length), a slot error above ``max_position_error``
+    * ``terminated`` (all agents): two hulls closer than ``safety_distance`` (clearance between
+      capsule footprints of the hull's length and beam, ``marine_formation.safety``; default 0:
+      contact), a slot error above ``max_position_error``
       (1000 m, ``info["formation_lost"]``), or a diverged simulation
       (``info["diverged"]``: a state, measurement or base command that is not finite,
       or a speed above 50 m/s; the diverging step is undone, so every output comes
@@ -121,18 +122,22 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``residual_gain`` | 0.2 | ``kappa`` |
     | ``thrust_limit`` | ``"model"`` | saturation ``[X, Y, N]`` (the model's ``tau_max``) or None |
     | ``thrust_rate_limit`` | None | ``[N/s, N/s, N m/s]`` |
-    | ``measurement_noise`` | 0 | std of ``(position m, heading rad, speed m/s, yaw rate rad/s)`` |
+    | ``measurement_noise`` | 0 | white-noise std of ``(position m, heading rad, speed m/s, yaw rate rad/s)`` |
+    | ``sensor`` | None | ``perfect``, ``rtk``, ``dgps`` (Froude-scaled), a ``Sensor`` or a dict of its fields: noise, Gauss-Markov bias, update period, latency, dropouts (docs/scenarios.md) |
+    | ``thrusters`` | None | response preset ``ideal``, ``dp`` (~17 s to full thrust) or ``slow`` (~35 s): fills ``thrust_rate_limit`` and ``thrust_time_constant`` when they are None |
+    | ``plant_variation`` | None | ``{"mass": (lo, hi), "damping": (lo, hi)}``: every vessel's ``M`` and damping scaled by factors drawn at each reset (domain randomisation) |
+    | ``scenario`` | None | a name of ``marine_formation.scenario_names()``: its options, under any given explicitly |
     | ``init_position_range``, ``init_heading_range``, ``init_speed_range`` | 0.2 × spacing, 0.3 rad, 0.2 m/s | start randomisation |
-    | ``safety_distance`` / ``max_position_error`` | L/4 / 1000 m | episode ends |
+    | ``safety_distance`` / ``max_position_error`` | 0 m of hull clearance (``-inf``: no collisions) / 1000 m | episode ends |
     | ``reward_weights`` / ``team_reward`` | see Rewards / False | reward |
     | ``max_episode_steps`` | 1200 | episode length in decision steps; ``gym.make(ID, max_episode_steps=N)`` sets it too |
     | ``n_neighbours`` | 2 | neighbours observed |
-    | ``base_controller`` | ``"eso_dsc"`` | residual mode's base: ``eso_dsc``, ``dsc_no_eso`` or ``pd`` |
-    | ``expert_gains`` | ``"default"`` | gains of an ESO + DSC base (``default``, ``paper`` or ``ESODSCGains``) |
-    | ``expert_model`` | None (the plant's) | the vessel model the base controller is built from (model mismatch) |
+    | ``base_controller`` | ``"eso_dsc"`` | residual mode's base: ``eso_dsc``, ``eso_dsc_robust`` (docs/tuning.md), ``dsc_no_eso`` or ``pd`` |
+    | ``expert_gains`` | None (the base's own) | gains of an ESO + DSC base (``default``, ``paper``, ``robust`` or ``ESODSCGains``) |
+    | ``expert_model`` | None (the plant's) | the base controller's vessel model: a preset, a ``VesselModel`` or ``{"mass": f, "damping": f}`` factors on the plant's (model mismatch) |
     | ``thrust_time_constant`` | None | first-order thruster lag ``[s, s, s]`` |
     | ``observe_base_estimates`` / ``observe_time`` | False / False | observation options (see the table) |
-    | ``settle_after`` / ``near_miss_distance`` | 100 s / one hull length | episode metrics (see Info) |
+    | ``settle_after`` / ``near_miss_distance`` | 100 s / half a hull length of clearance | episode metrics (see Info) |
     | ``render_mode`` | None | ``"human"`` or ``"rgb_array"`` |
 
     ## Info
@@ -147,12 +152,16 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     "settled" from ``settle_after``, default 100 s): ``formation_rms``, ``formation_max``,
     ``formation_rms_settled``, ``formation_max_settled`` [m], ``heading_rms`` [rad],
     ``settling_time`` [s] and ``settled``, ``effort``, ``saturation``, ``collisions``,
-    ``near_misses`` (closer than ``near_miss_distance``, default one hull length),
-    ``min_separation`` [m] (2 or more vessels) and ``episode_seconds`` — e.g. for SB3's
+    ``near_misses`` (hull clearance below ``near_miss_distance``, default half a hull length),
+    ``min_separation`` [m] (the smallest hull clearance, 2 or more vessels) and ``episode_seconds`` — e.g. for SB3's
     ``VecMonitor(venv, info_keywords=("formation_rms_settled",))``.
 
     ## Version History
 
+    * v2: collisions, near misses and starts from the clearance between hull footprints (length and
+      beam) instead of centre distances (``safety_distance`` is now a clearance, default contact;
+      ``near_miss_distance`` default L/2 of clearance); eq. 35's period Froude-scaled on model ships;
+      sensors with bias, update rate, latency and dropouts; the scenario suite.
     * v1: reward per simulated second, logarithmic and bounded, with a termination penalty;
       residual on the saturated base command; ``max_episode_steps`` the same through
       ``gym.make``; ``diverged`` means a diverged simulation (a vessel far from its slot
