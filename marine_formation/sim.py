@@ -104,6 +104,11 @@ class PlantVariation:
             Dk[i] = model.damping_stack * d
 
 
+#: A suggested domain-randomisation range (docs/scenarios.md): M 0.85-1.15 (ballast to full load), damping 0.8-1.2
+#: (draft, hull fouling). An assumption of this project, not a measured spread.
+DOMAIN_RANDOMIZATION = {"mass": (0.85, 1.15), "damping": (0.8, 1.2)}
+
+
 class Simulator:
     """Fossen 3-DOF vessels in a batch, integrated with RK4.
 

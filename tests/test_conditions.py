@@ -216,3 +216,44 @@ def test_every_scenario_passes_the_pettingzoo_and_gymnasium_checkers(name):
     parallel_api_test(marine_formation.parallel_env(scenario=name, max_episode_steps=30), num_cycles=30)
     check_env(gym.make("MarineFormationResidual-v2", scenario=name, max_episode_steps=30).unwrapped,
               skip_render_check=True)
+
+
+def _observer_pair_commands(hold_every: int, periods: int = 400):
+    """Commands of the robust ESO + DSC with and without the sample-aware observer on one measurement
+    sequence (a vessel in a noisy drift; the measurement refreshed every ``hold_every`` periods)."""
+    from marine_formation.control import ESODSC
+
+    model = northern_clipper()
+    mission = Mission(StraightLine(speed=1.0), np.zeros((1, 3)))
+    rng = np.random.default_rng(7)
+    aware = ESODSC(model, mission, gains="robust", use_velocity=True, sample_aware=True)
+    plain = ESODSC(model, mission, gains="robust", use_velocity=True)
+    out, states = [], []
+    eta = np.array([[3.0, -2.0, 0.1]])
+    held = eta.copy()
+    for k in range(periods):
+        t = 0.1 * k
+        eta = eta + [[0.1, 0.0, 0.0]]
+        if k % hold_every == 0:
+            held = eta + rng.normal(0.0, [0.05, 0.05, 1e-3])
+        tau = np.array([[1e4, -2e4, 1e5]])
+        ref = mission.reference(np.array([t]))
+        a = aware.act(np.array([t]), held, tau, ref, nu=np.array([[1.0, 0.0, 0.0]]))
+        b = plain.act(np.array([t]), held, tau, ref, nu=np.array([[1.0, 0.0, 0.0]]))
+        out.append((a.copy(), b.copy()))
+        states.append(aware.estimates()["K_hat"][0, 0].copy())
+    return np.array(out), np.array(states)
+
+
+def test_the_sample_aware_observer_is_the_imex_observer_when_every_sample_is_new():
+    commands, _ = _observer_pair_commands(hold_every=1)
+    scale = np.abs(commands[:, 1]).max()
+    assert np.abs(commands[:, 0] - commands[:, 1]).max() < 1e-9 * scale  # the same equations, reordered
+
+
+def test_the_sample_aware_observer_does_not_correct_on_a_held_sample():
+    commands, k_hat = _observer_pair_commands(hold_every=10)
+    steps = np.abs(np.diff(k_hat, axis=0)).max(axis=1)
+    corrected = np.arange(1, len(k_hat)) % 10 == 0  # k_hat[k] - k_hat[k - 1] moves only at a new sample
+    assert np.all(steps[~corrected[:len(steps)]] == 0.0) and np.all(steps[corrected[:len(steps)]] > 0.0)
+    assert np.abs(commands[:, 0] - commands[:, 1]).max() > 0.0  # and the plain observer does correct
