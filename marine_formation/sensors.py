@@ -103,7 +103,10 @@ class Sensor:
         return rec
 
     def state_dim(self, dt: float) -> int:
-        """Columns of the stage's per-vessel state: 6 biases and the latency ring buffer."""
+        """Columns of the stage's per-vessel state: 6 biases and the latency ring buffer (none for white noise
+        only)."""
+        if self.record(dt)[_FLAGS, 0] == 0.0:
+            return 0
         return 6 + 6 * int(self.periods("latency", dt).max() + 1)
 
     def stationary_bias_std(self) -> np.ndarray:
@@ -148,15 +151,22 @@ def sensor_preset(spec, froude_scale: float = 1.0) -> Sensor:
 SENSOR_FIELDS = tuple(f.name for f in fields(Sensor))
 
 
-@njit(**JIT)
+@njit(inline="always", **JIT)
 def sense(i, w, q, eta, nu, sensor, eta_m, nu_m):
     """Row ``i``'s measurement at control instant ``q`` from the true state and its normals ``w``."""
-    p, state = sensor
-    if p[_FLAGS, 0] == 0.0:  # white noise only, every period, no latency
+    p = sensor[0]
+    if p[_FLAGS, 0] == 0.0:  # white noise only, every period, no latency: inline, no state
         for j in range(3):
             eta_m[i, j] = eta[i, j] + p[_WHITE, j] * w[j]
             nu_m[i, j] = nu[i, j] + p[_WHITE, 3 + j] * w[3 + j]
-        return
+    else:
+        _sense_held(i, w, q, eta, nu, sensor, eta_m, nu_m)
+
+
+# A plain call, not inlined: it writes the stage's state (see closed_loop._restore on numba's inliner).
+@njit(**JIT)
+def _sense_held(i, w, q, eta, nu, sensor, eta_m, nu_m):
+    p, state = sensor
     slots = int(p[_FLAGS, 1])
     here = 6 + 6 * (q % slots)
     for j in range(6):  # this period's sample: the bias takes its step, white noise is added
