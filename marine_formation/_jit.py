@@ -66,7 +66,7 @@ JIT = dict(cache=CACHE, nogil=True, error_model="numpy")
 FAST_JIT = dict(JIT, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
 
 
-def announce_cold_cache(dispatcher, seconds: str = "about 30 s") -> None:
+def announce_cold_cache(dispatcher, seconds: str = "30-50 s") -> None:
     """One line on standard error when ``dispatcher``'s cache index does not exist yet: the first use compiles."""
     cache = getattr(dispatcher, "_cache", None)
     index = getattr(cache, "_index_path", None) if cache is not None else None

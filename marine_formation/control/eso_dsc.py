@@ -80,7 +80,7 @@ def eso_dsc_step(p, state, r0, n, t, eta_m, nu_m, tau_applied, ref, ref_dot, ref
             s[T_PREV] = t
             s[PSI_PREV] = psi
         h = t - s[T_PREV]
-        if fresh:
+        if fresh and p.sample_aware:
             for j in range(3):
                 s[SAMPLE + j], s[T_SAMPLE + j] = eta_m[i, j], t
         if h > 0.0 and p.observer and p.sample_aware:
