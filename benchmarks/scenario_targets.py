@@ -70,8 +70,8 @@ def main(argv=None) -> None:
     p.add_argument("--seed-start", type=int, default=SEED_START)
     p.add_argument("--seconds", type=float, default=600.0)
     args = p.parse_args(argv)
-    print(f"| scenario | controller | formation RMS settled [m] | max settled [m] | heading RMS [rad] | "
-          f"settling [s] | saturation | collisions | min clearance [m] | terminated | target |")
+    print("| scenario | controller | formation RMS settled [m] | max settled [m] | heading RMS [rad] | "
+          "settling [s] | saturation | collisions | min clearance [m] | terminated | target |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     t0 = time.perf_counter()
     for name in args.scenarios.split(","):
