@@ -1,4 +1,5 @@
-"""Command line: ``marine-formation reproduce --out DIR`` and ``marine-formation bench``."""
+"""Command line: ``marine-formation reproduce --out DIR``, ``marine-formation benchmark`` and
+``marine-formation bench``."""
 
 from __future__ import annotations
 
@@ -16,7 +17,15 @@ def main(argv: list[str] | None = None) -> int:
     bench = sub.add_parser("bench", help="print throughput figures")
     bench.add_argument("--quick", action="store_true", help="shorter timings (noisier)")
     bench.add_argument("--skip-peers", action="store_true", help="do not time PettingZoo MPE")
+    from .benchmark import add_arguments
+
+    add_arguments(sub.add_parser("benchmark", help="controllers x scenarios x seeds with confidence intervals"))
     args = parser.parse_args(argv)
+    if args.command == "benchmark":
+        from .benchmark import main as benchmark
+
+        benchmark(args, None if argv is None else argv[1:])
+        return 0
     if args.command == "reproduce":
         from .reproduce import reproduce
 

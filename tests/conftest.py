@@ -14,3 +14,9 @@ def model(request):
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))  # test-only plugins (benchmark_plugin) import by module name

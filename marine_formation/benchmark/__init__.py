@@ -1,0 +1,76 @@
+"""``marine-formation benchmark``: controllers x scenarios x seeds, physical metrics with confidence
+intervals, paired against a reference controller (docs/benchmarks.md).
+
+    marine-formation benchmark --scenarios nominal,hard --controllers eso_dsc_robust,mpc,sb3:model.zip \\
+        --seeds 10 --out results/benchmark
+
+Cells (a scenario and a seed) run serially, on ``--workers K`` processes or as Ray tasks (``--ray``);
+the records are the same whichever way. See :mod:`.policies` for the controller specs, :mod:`.run` for
+the cells and :mod:`.report` for the outputs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..scenarios import scenario_names
+from .policies import BUILTIN, MPC, resolve
+from .report import machine, summarize, write
+from .run import SEED_START, BenchmarkConfig, default_controllers, run, run_cell
+
+DEFAULT_REFERENCE = "eso_dsc_robust"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenarios", default=",".join(scenario_names()), help="comma-separated (default: the suite)")
+    p.add_argument("--controllers", default=None,
+                   help=f"comma-separated specs: {', '.join(BUILTIN + (MPC,))}, sb3:PATH.zip, module:callable "
+                        "(default: every built-in; mpc where CasADi is installed)")
+    p.add_argument("--seeds", type=int, default=10)
+    p.add_argument("--seed-start", type=int, default=SEED_START, help="first seed (default: the held-out range)")
+    p.add_argument("--seconds", type=float, default=600.0, help="episode length [s]")
+    p.add_argument("--decision-dt", type=float, default=0.5, help="decision step [s] of every controller")
+    p.add_argument("--reference", default=DEFAULT_REFERENCE,
+                   help="the controller the paired differences are taken against ('none' for no differences)")
+    p.add_argument("--workers", type=int, default=1, help="processes running cells in parallel")
+    p.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                   help="run the cells as Ray tasks (a local cluster, or the one at ADDRESS)")
+    p.add_argument("--out", default="results/benchmark", help="output folder")
+    p.add_argument("--doc", default=None, help="also write the summary table to this Markdown file")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def main(args: argparse.Namespace, argv: list[str] | None = None) -> dict:
+    controllers = tuple(args.controllers.split(",")) if args.controllers else default_controllers()
+    config = BenchmarkConfig(tuple(args.scenarios.split(",")), controllers, args.seeds, args.seed_start,
+                             args.seconds, args.decision_dt)
+    names = [resolve(s).name for s in controllers]
+    reference = None if args.reference in ("none", "") or args.reference not in names else args.reference
+    result = run(config, workers=args.workers, ray_address=args.ray or None, use_ray=args.ray is not None,
+                 quiet=args.quiet)
+    rows = summarize(result["records"], reference)
+    solve = {}
+    for name, times in result["solve_times"].items():
+        t = np.asarray(times)
+        solve[name] = {"mean": float(t.mean()), "median": float(np.median(t)), "p95": float(np.percentile(t, 95)),
+                       "solves": int(t.size)}
+    command = "marine-formation benchmark " + " ".join(shlex.quote(a) for a in (argv if argv is not None else
+                                                                                    sys.argv[2:]))
+    workers = f"Ray{' at ' + args.ray if args.ray else ''}" if args.ray is not None else (
+        f"{args.workers} worker processes" if args.workers > 1 else "1 process")
+    header = {"command": command.strip(), "machine": machine(), "wall_s": result["wall_s"], "workers": workers,
+              "seeds": config.seeds, "seed_start": config.seed_start, "seconds": config.seconds,
+              "decision_dt": config.decision_dt, "controller_wall_s": result["controller_wall_s"],
+              "solve_times": solve}
+    files = write(Path(args.out), result, rows, reference, header, Path(args.doc) if args.doc else None)
+    print(files[2].read_text())
+    print("wrote " + ", ".join(str(f) for f in files))
+    return {"result": result, "rows": rows, "files": files}
+
+
+__all__ = ["BenchmarkConfig", "run", "run_cell", "summarize", "resolve", "main", "add_arguments"]

@@ -1,0 +1,140 @@
+"""The benchmark's controllers: how a spec string becomes an env configuration and a policy.
+
+=====================  =====================================================================================
+spec                   what runs
+=====================  =====================================================================================
+``eso_dsc``,           a built-in controller, inside the loop at the controller's rate, through the residual
+``eso_dsc_robust``,    env with the zero action (``a = 0`` is exactly the base controller, tested)
+``dsc_no_eso``, ``pd``
+``mpc``                :class:`~marine_formation.control.mpc.FormationMPC` (the ``mpc`` extra) through
+                       ``predict`` on the measurement, in force mode; it knows the thrusters' limits, rate
+                       and lag, and is built from the controller's model (``expert_model``)
+``sb3:PATH.zip``       a Stable-Baselines3 model (PPO, SAC, TD3, A2C or DDPG, found by loading); the env
+                       options it was trained with are read from ``PATH.json`` (``{"env": {...}}``, as
+                       ``baselines/train.py`` writes) or default to residual over ``eso_dsc``; a per-vessel
+                       policy (``SharedPolicyVecEnv``) is applied to every vessel
+``module:callable``    ``callable(env)`` returns a policy with SB3's ``predict``; the callable's attribute
+                       ``env_options`` (a dict, optional) configures the env before it is built
+=====================  =====================================================================================
+
+Env options may include ``"observation": "measurement"`` (the harness wraps the env in
+``MeasurementObservation``). Every controller meets the same scenario, seed, decision rate and
+episode length; only the options above differ.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+BUILTIN = ("eso_dsc", "eso_dsc_robust", "dsc_no_eso", "pd")
+MPC = "mpc"
+SB3_ALGOS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A resolved controller: its name in the results, its env options and how to build its policy."""
+
+    name: str
+    env_options: dict = field(default_factory=dict)
+    build: Callable | None = None  # build(env) -> policy with predict; None: the zero action
+
+
+class ZeroAction:
+    """The residual env's ``a = 0``: the base controller alone."""
+
+    def __init__(self, env):
+        self.shape = env.action_space.shape
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.zeros(self.shape, dtype=np.float32), None
+
+
+class PerVessel:
+    """A per-vessel SB3 policy (trained on ``SharedPolicyVecEnv``) applied to every vessel of the centralised env."""
+
+    def __init__(self, model, n_vessels: int):
+        self.model, self.n_vessels = model, n_vessels
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.asarray(observation).reshape(self.n_vessels, -1)
+        action, _ = self.model.predict(obs, deterministic=deterministic)
+        return np.asarray(action, dtype=np.float32).reshape(-1), None
+
+
+def _load_sb3(path: Path):
+    from .._optional import require
+
+    sb3 = require("stable_baselines3", "rl", "scoring an SB3 model")
+    errors = []
+    for algo in SB3_ALGOS:
+        try:
+            return getattr(sb3, algo).load(str(path), device="cpu")
+        except Exception as exc:  # noqa: BLE001 - the zip names its class only through a failed load
+            errors.append(f"{algo}: {type(exc).__name__}")
+    raise ValueError(f"{path} is not a Stable-Baselines3 model of {list(SB3_ALGOS)} ({'; '.join(errors)})")
+
+
+def _sb3_spec(spec: str) -> ControllerSpec:
+    path = Path(spec[4:])
+    if not path.exists():
+        raise ValueError(f"controller {spec!r}: no file {path}")
+    sidecar = path.with_suffix(".json")
+    env = {"action_mode": "residual", "base_controller": "eso_dsc"}
+    if sidecar.exists():
+        env = dict(json.loads(sidecar.read_text()).get("env", env))
+    model = _load_sb3(path)
+
+    def build(gym_env):
+        n_vessels = gym_env.unwrapped.config.n_vessels
+        per_vessel = model.observation_space.shape[0] * n_vessels == gym_env.observation_space.shape[0]
+        if not per_vessel and model.observation_space.shape != gym_env.observation_space.shape:
+            raise ValueError(f"{path}: the model observes {model.observation_space.shape}, the env with options "
+                             f"{env} gives {gym_env.observation_space.shape}; put its env options in {sidecar}")
+        return PerVessel(model, n_vessels) if per_vessel and n_vessels > 1 else model
+
+    return ControllerSpec(path.stem, env, build)
+
+
+def _module_spec(spec: str) -> ControllerSpec:
+    module, _, name = spec.partition(":")
+    try:
+        factory = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as exc:
+        raise ValueError(f"controller {spec!r}: cannot import {name!r} from {module!r} ({exc})") from exc
+    options = dict(getattr(factory, "env_options", {}))
+    return ControllerSpec(spec, options, factory)
+
+
+def _mpc_build(env):
+    from ..control.mpc import FormationMPC
+
+    cfg = env.unwrapped.config
+    return FormationMPC(cfg.expert_model, cfg.mission, action_scale=cfg.action_scale, tau_max=cfg.thrust_limit,
+                        rate_limit=cfg.thrust_rate_limit, time_constant=cfg.thrust_time_constant)
+
+
+def resolve(spec: str) -> ControllerSpec:
+    """The :class:`ControllerSpec` of a spec string (see the module doc); a clear error for a bad one."""
+    if not isinstance(spec, str) or not spec:
+        raise ValueError(f"a controller spec must be a non-empty string, got {spec!r}")
+    if spec in BUILTIN:
+        return ControllerSpec(spec, {"action_mode": "residual", "base_controller": spec}, None)
+    if spec == MPC:
+        return ControllerSpec(MPC, {"action_mode": "force", "observation": "measurement"}, _mpc_build)
+    if spec.startswith("sb3:"):
+        return _sb3_spec(spec)
+    if ":" in spec:
+        return _module_spec(spec)
+    raise ValueError(f"unknown controller {spec!r}; use one of {list(BUILTIN) + [MPC]}, 'sb3:PATH.zip' or "
+                     "'module:callable'")
+
+
+def mpc_available() -> bool:
+    return importlib.util.find_spec("casadi") is not None

@@ -1,0 +1,180 @@
+"""The benchmark's outputs: per-record tables, summaries with 95 % confidence intervals and paired
+differences, and figures.
+
+Intervals are Student-t intervals of the mean over seeds (``scipy.stats``, the ``benchmark`` extra); a
+paired difference is the mean over seeds of ``metric(controller) - metric(reference)`` with its own
+Student-t interval, so the variation that seeds share (starts, loads) cancels.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from .._optional import require, require_matplotlib
+from .run import RECORD_FIELDS
+
+SUMMARY_METRICS = ("formation_rms_settled", "formation_max_settled", "heading_rms", "settling_time", "effort",
+                   "saturation", "collisions", "near_misses", "min_separation", "return")
+TABLE = (("formation_rms_settled", "formation RMS settled [m]", ".3g"), ("formation_max_settled", "max settled [m]",
+         ".3g"), ("heading_rms", "heading RMS [rad]", ".2g"), ("settling_time", "settling [s]", ".0f"),
+         ("effort", "effort", ".3f"), ("saturation", "saturation", ".2f"))
+
+
+def interval(values, level: float = 0.95) -> tuple[float, float, int]:
+    """``(mean, half-width, n)`` of the Student-t interval of the finite ``values`` (half-width NaN for n < 2)."""
+    stats = require("scipy.stats", "benchmark", "confidence intervals")
+    x = np.asarray(values, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return math.nan, math.nan, 0
+    if x.size < 2:
+        return float(x.mean()), math.nan, 1
+    half = float(stats.t.ppf(0.5 + level / 2, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    return float(x.mean()), half, int(x.size)
+
+
+def summarize(records: list[dict], reference: str | None) -> list[dict]:
+    """One row per (scenario, controller): mean, half-width and n of each metric; with a reference, the
+    paired difference ``metric - metric(reference)`` over the seeds both ran."""
+    rows = []
+    keys = list(dict.fromkeys((r["scenario"], r["controller"]) for r in records))
+    for scenario, controller in keys:
+        mine = {r["seed"]: r for r in records if r["scenario"] == scenario and r["controller"] == controller}
+        ref = {r["seed"]: r for r in records if r["scenario"] == scenario and r["controller"] == reference}
+        clearances = [r["min_separation"] for r in mine.values() if np.isfinite(r["min_separation"])]
+        row = {"scenario": scenario, "scenario_version": next(iter(mine.values()))["scenario_version"],
+               "controller": controller, "seeds": len(mine),
+               "terminated": int(sum(r["terminated"] for r in mine.values())),
+               "collisions_total": int(sum(r["collisions"] for r in mine.values())),
+               "min_clearance": float(min(clearances)) if clearances else math.nan}
+        for m in SUMMARY_METRICS:
+            row[m] = interval([r[m] for r in mine.values()])
+            if reference is not None and ref and controller != reference:
+                common = sorted(set(mine) & set(ref))
+                row[f"{m}_diff"] = interval([mine[s][m] - ref[s][m] for s in common])
+        rows.append(row)
+    return rows
+
+
+def _cell(stat, fmt: str) -> str:
+    mean, half, n = stat
+    if n == 0:
+        return "-"
+    return f"{mean:{fmt}}" if not math.isfinite(half) else f"{mean:{fmt}} ± {half:{fmt}}"
+
+
+def machine() -> str:
+    return (f"{platform.system()} {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
+            f"{platform.processor() or 'unknown processor'}")
+
+
+def markdown(rows: list[dict], reference: str | None, header: dict) -> str:
+    lines = ["# Benchmark", "", f"Command: `{header['command']}`", "",
+             f"Machine: {header['machine']}. Wall time: {header['wall_s']:.0f} s "
+             f"({header['workers']}).", "",
+             f"{header['seeds']} seeds from {header['seed_start']} (held out from training), {header['seconds']:g} s "
+             f"episodes at a decision step of {header['decision_dt']:g} s; mean ± 95 % Student-t half-width over "
+             "seeds; \"settled\" from 100 s on; collisions: decision steps with hulls in contact, summed over seeds; "
+             "min clearance: the smallest hull clearance of any seed; every controller meets the same starts and "
+             "loads (paired); the last column is the paired difference of the settled formation RMS.", ""]
+    if header.get("controller_wall_s"):
+        lines += ["Wall time per controller (all cells): " + ", ".join(
+            f"{k} {v:.0f} s" for k, v in header["controller_wall_s"].items()) + ".", ""]
+    for name, s in header.get("solve_times", {}).items():
+        lines += [f"`{name}` solve time per step: mean {s['mean'] * 1e3:.1f} ms, median {s['median'] * 1e3:.1f} ms, "
+                  f"95th percentile {s['p95'] * 1e3:.1f} ms over {s['solves']} solves (one per vessel and decision "
+                  "step).", ""]
+    cols = " | ".join(label for _, label, _ in TABLE)
+    diff = f" | vs `{reference}`: RMS difference [m]" if reference else ""
+    lines += [f"| scenario | controller | {cols} | collisions | min clearance [m] | terminated{diff} |",
+              "|---|---|" + "---|" * len(TABLE) + "---|---|---|" + ("---|" if reference else "")]
+    for row in rows:
+        cells = " | ".join(_cell(row[key], fmt) for key, _, fmt in TABLE)
+        d = ""
+        if reference:
+            d = " | " + (_cell(row["formation_rms_settled_diff"], ".3g")
+                         if "formation_rms_settled_diff" in row else "(reference)")
+        lines.append(f"| {row['scenario']}-v{row['scenario_version']} | {row['controller']} | {cells} | "
+                     f"{row['collisions_total']} | {row['min_clearance']:.3g} | {row['terminated']}/{row['seeds']}{d} |")
+    return "\n".join(lines) + "\n"
+
+
+def write(out: Path, result: dict, rows: list[dict], reference: str | None, header: dict,
+          doc: Path | None = None) -> list[Path]:
+    """``results.csv``, ``results.json``, ``summary.md``, ``summary.json`` and the figures, in ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    records = result["records"]
+    written = [out / "results.csv", out / "results.json", out / "summary.md", out / "summary.json"]
+    with open(written[0], "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=RECORD_FIELDS)
+        w.writeheader()
+        w.writerows(records)
+    written[1].write_text(json.dumps({"header": header, "records": records}, indent=1))
+    text = markdown(rows, reference, header)
+    written[2].write_text(text)
+    as_json = [{k: (dict(zip(("mean", "half_width", "n"), v)) if isinstance(v, tuple) else v)
+                for k, v in row.items()} for row in rows]
+    written[3].write_text(json.dumps({"header": header, "reference": reference, "rows": as_json}, indent=1))
+    if doc is not None:
+        doc.parent.mkdir(parents=True, exist_ok=True)
+        doc.write_text(text)
+        written.append(doc)
+    written += figures(out, rows, result["paths"])
+    return written
+
+
+def figures(out: Path, rows: list[dict], paths: dict) -> list[Path]:
+    """Late formation RMS per scenario and controller with intervals, and one seed's paths per scenario
+    (skipped, with a note, without the ``plot`` extra)."""
+    try:
+        plt = require_matplotlib()
+    except ImportError as exc:
+        print(f"figures skipped: {exc}")
+        return []
+    scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
+    controllers = list(dict.fromkeys(r["controller"] for r in rows))
+    fig, ax = plt.subplots(figsize=(max(6, 1.2 * len(scenarios) * max(1, len(controllers)) / 2), 4))
+    width = 0.8 / max(1, len(controllers))
+    for k, c in enumerate(controllers):
+        xs, ys, es = [], [], []
+        for j, s in enumerate(scenarios):
+            row = next((r for r in rows if r["scenario"] == s and r["controller"] == c), None)
+            if row is None:
+                continue
+            mean, half, _ = row["formation_rms_settled"]
+            xs.append(j + (k - (len(controllers) - 1) / 2) * width)
+            ys.append(mean)
+            es.append(half if math.isfinite(half) else 0.0)
+        ax.bar(xs, ys, width, yerr=es, capsize=2, label=c)
+    ax.set_xticks(range(len(scenarios)), scenarios, rotation=30, ha="right")
+    ax.set_yscale("log")
+    ax.set_ylabel("formation RMS after settling [m]")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    files = [out / "formation_rms.png"]
+    fig.savefig(files[0], dpi=110)
+    plt.close(fig)
+    if paths:
+        n = len(paths)
+        fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.4), squeeze=False)
+        for ax, (scenario, per_controller) in zip(axes[0], paths.items()):
+            for k, (c, path) in enumerate(per_controller.items()):
+                for v in range(path.shape[1]):
+                    ax.plot(path[:, v, 1], path[:, v, 0], lw=0.8, color=f"C{k}", label=c if v == 0 else None)
+            ax.set_title(scenario, fontsize=9)
+            ax.set_xlabel("east [m]")
+            ax.set_aspect("equal", adjustable="datalim")
+        axes[0, 0].set_ylabel("north [m]")
+        axes[0, 0].legend(fontsize=6)
+        fig.tight_layout()
+        files.append(out / "trajectories.png")
+        fig.savefig(files[-1], dpi=110)
+        plt.close(fig)
+    return files

@@ -1,0 +1,194 @@
+"""Running the benchmark: scenario x seed cells, each played by every controller, serially, on worker
+processes or as Ray tasks, with the same results whichever way.
+
+A cell builds, for each controller, the env of its scenario with the controller's options, resets it
+with the cell's seed (so every controller starts from the same poses under the same loads: paired), and
+plays one episode. A record holds the scenario, its version, the controller, the seed, the return,
+``terminated`` and every episode metric of the env (:data:`marine_formation.metrics.EPISODE_METRICS`).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from ..metrics import EPISODE_METRICS
+from ..scenarios import get_scenario, scenario_names
+from .policies import BUILTIN, MPC, ZeroAction, mpc_available, resolve
+
+#: Held-out seeds: no training script of this project draws seeds from here on (baselines/ uses 0-9999).
+SEED_START = 10_000
+METRICS = tuple(EPISODE_METRICS) + ("settled",)
+RECORD_FIELDS = ("scenario", "scenario_version", "controller", "seed", "return", "terminated") + METRICS
+
+
+@dataclass(frozen=True)
+class BenchmarkConfig:
+    """What to run: ``scenarios`` x ``seeds`` cells for every controller spec, ``seconds``-long episodes at
+    ``decision_dt``; ``trajectory_seed`` (default the first seed): the seed whose paths are kept for figures."""
+
+    scenarios: tuple[str, ...]
+    controllers: tuple[str, ...]
+    seeds: int = 10
+    seed_start: int = SEED_START
+    seconds: float = 600.0
+    decision_dt: float = 0.5
+
+    def __post_init__(self):
+        for name in self.scenarios:
+            get_scenario(name)
+        for spec in self.controllers:
+            resolve(spec)  # a bad spec fails here, before any cell runs
+        if int(self.seeds) != self.seeds or self.seeds < 1:
+            raise ValueError(f"seeds must be a positive integer, got {self.seeds!r}")
+        if not (math.isfinite(self.seconds) and self.seconds >= self.decision_dt > 0):
+            raise ValueError(f"seconds ({self.seconds!r}) must be at least decision_dt ({self.decision_dt!r}) > 0")
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.seconds / self.decision_dt))
+
+    def cells(self) -> list[tuple[str, int]]:
+        return [(s, self.seed_start + k) for s in self.scenarios for k in range(self.seeds)]
+
+
+def default_controllers() -> tuple[str, ...]:
+    """Every built-in controller; ``mpc`` where CasADi (the ``mpc`` extra) is installed."""
+    return BUILTIN + ((MPC,) if mpc_available() else ())
+
+
+def default_config(**changes) -> BenchmarkConfig:
+    return BenchmarkConfig(**{"scenarios": tuple(scenario_names()), "controllers": default_controllers(), **changes})
+
+
+def make_env(scenario: str, options: dict, config: BenchmarkConfig):
+    """The centralised Gymnasium env of ``scenario`` with a controller's ``options``."""
+    from ..envs import MeasurementObservation
+
+    options = dict(options)
+    measurement = options.pop("observation", None) == "measurement"
+    env = gym.make("MarineFormation-v2", scenario=scenario, decision_dt=config.decision_dt,
+                   max_episode_steps=config.steps, **options)
+    return MeasurementObservation(env) if measurement else env
+
+
+def play(env, policy, seed: int, keep_path: bool = False):
+    """One episode from ``reset(seed)``: ``(return, terminated, final info, path or None)``; ``path``:
+    true positions ``(steps + 1, n_vessels, 2)``."""
+    obs, _ = env.reset(seed=int(seed))
+    if hasattr(policy, "reset"):
+        policy.reset()
+    sim = env.unwrapped.task.sim
+    path = [sim.eta[0, :, :2].copy()] if keep_path else None
+    total, done, info, terminated = 0.0, False, {}, False
+    while not done:
+        action, _ = policy.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += float(reward)
+        done = terminated or truncated
+        if keep_path:
+            path.append(sim.eta[0, :, :2].copy())
+    return total, bool(terminated), info, (np.array(path) if keep_path else None)
+
+
+def run_cell(cell: tuple[str, int], config: BenchmarkConfig) -> dict:
+    """Every controller on one ``(scenario, seed)``: ``{"records": [...], "paths": {controller: path},
+    "solve_times": {controller: [s, ...]}, "wall_s": {controller: s}}`` (times are not part of a record)."""
+    scenario, seed = cell
+    keep = seed == config.seed_start
+    out = {"records": [], "paths": {}, "solve_times": {}, "wall_s": {}}
+    version = get_scenario(scenario).version
+    for spec in config.controllers:
+        c = resolve(spec)
+        env = make_env(scenario, c.env_options, config)
+        policy = ZeroAction(env) if c.build is None else c.build(env)
+        start = time.perf_counter()
+        total, terminated, info, path = play(env, policy, seed, keep)
+        record = {"scenario": scenario, "scenario_version": version, "controller": c.name, "seed": int(seed),
+                  "return": total, "terminated": terminated}
+        out["wall_s"][c.name] = time.perf_counter() - start
+        record.update({k: float(info[k]) if k in info else float("nan") for k in METRICS})
+        out["records"].append(record)
+        if keep:
+            out["paths"][c.name] = path
+        if hasattr(policy, "solve_times"):
+            out["solve_times"][c.name] = list(policy.solve_times)
+        env.close()
+    return out
+
+
+def _progress(total: int, quiet: bool):
+    try:
+        from tqdm import tqdm
+
+        return tqdm(total=total, desc="benchmark cells", disable=quiet, file=sys.stderr)
+    except ImportError:  # a counter on stderr
+        class Counter:
+            n = 0
+
+            def update(self, k=1):
+                self.n += k
+                if not quiet:
+                    print(f"\rbenchmark cells {self.n}/{total}", end="", file=sys.stderr, flush=True)
+
+            def close(self):
+                if not quiet:
+                    print(file=sys.stderr)
+
+        return Counter()
+
+
+def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = None, use_ray: bool = False,
+        quiet: bool = False) -> dict:
+    """All cells of ``config``; results are sorted by (scenario, controller, seed), so they are the same
+    whether the cells ran serially, on ``workers`` processes or as Ray tasks."""
+    cells = config.cells()
+    bar = _progress(len(cells), quiet)
+    results = []
+    start = time.perf_counter()
+    if use_ray:
+        results = _run_ray(cells, config, ray_address, bar)
+    elif workers > 1:
+        with ProcessPoolExecutor(max_workers=int(workers)) as pool:
+            for r in pool.map(run_cell, cells, [config] * len(cells)):
+                results.append(r)
+                bar.update(1)
+    else:
+        for cell in cells:
+            results.append(run_cell(cell, config))
+            bar.update(1)
+    bar.close()
+    order = {name: k for k, name in enumerate(resolve(s).name for s in config.controllers)}
+    records = sorted((r for res in results for r in res["records"]),
+                     key=lambda r: (config.scenarios.index(r["scenario"]), order[r["controller"]], r["seed"]))
+    paths = {cell[0]: res["paths"] for cell, res in zip(cells, results) if res["paths"]}
+    solve_times: dict[str, list[float]] = {}
+    controller_wall: dict[str, float] = {}
+    for res in results:
+        for name, times in res["solve_times"].items():
+            solve_times.setdefault(name, []).extend(times)
+        for name, seconds in res["wall_s"].items():
+            controller_wall[name] = controller_wall.get(name, 0.0) + seconds
+    return {"records": records, "paths": paths, "solve_times": solve_times, "controller_wall_s": controller_wall,
+            "wall_s": time.perf_counter() - start}
+
+
+def _run_ray(cells, config, address, bar) -> list[dict]:
+    from .._optional import require
+
+    ray = require("ray", "ray", "the benchmark's --ray mode")
+    if not ray.is_initialized():
+        ray.init(address=address or None, include_dashboard=False, log_to_driver=False)
+    task = ray.remote(run_cell)
+    pending = [task.remote(cell, config) for cell in cells]
+    results = []
+    for ref in pending:  # in submission order: the same order as serially
+        results.append(ray.get(ref))
+        bar.update(1)
+    return results

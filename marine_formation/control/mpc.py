@@ -1,0 +1,226 @@
+"""Nonlinear model-predictive control of the 3-DOF vessels: the benchmark's classical reference (`mpc`).
+
+Per vessel (the formation is slot tracking, as for ESO + DSC), at each call:
+
+    min   sum_k  |p_k - p_d,k|^2 / P^2 + (psi_k - psi_d,k)^2 / H^2 + |(u, v)_k - (u, v)_d,k|^2 / V^2
+                 + (r_k - r_d,k)^2 / R^2 + |tau_k / tau_max|^2 w_u
+                 + |(tau_k - tau_k-1) / tau_max|^2 w_du   + terminal state terms (x w_terminal)
+    s.t.  x_k+1 = RK4(f(x_k, tau_k, d_hat), h)      Fossen's 3-DOF model of the controller's own vessel model
+          |tau_k| <= tau_max,  |tau_k - tau_k-1| <= rate h       (tau_-1: the thrust applied last)
+
+``f`` is :func:`casadi_dynamics`: the same terms as :mod:`marine_formation.dynamics` (``C(nu)`` from
+``M``, the damping stack), written in CasADi's symbols; ``tests/test_mpc.py`` pins it to the compiled
+plant. The load is a body-frame force ``d_hat`` estimated from the one-step prediction error of the
+measured velocity (offset-free MPC; a first-order update of gain ``disturbance_gain`` per call). The
+NLP is built once (multiple shooting, horizon ``horizon`` steps of ``step`` seconds) and solved with
+IPOPT, warm-started from the last solution. CasADi is the ``mpc`` extra, imported when an MPC is built.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .. import _checks
+from .._optional import require
+from ..frames import wrap_angle
+from ..trajectories import Mission, Reference
+from .base import Controller
+
+
+def casadi_dynamics(model):
+    """``f(x, tau, d) -> x_dot`` of ``model`` as a CasADi ``Function`` (``x = [n, e, psi, u, v, r]``)."""
+    ca = require("casadi", "mpc", "the MPC controller")
+    x, tau, d = ca.SX.sym("x", 6), ca.SX.sym("tau", 3), ca.SX.sym("d", 3)
+    psi, u, v, r = x[2], x[3], x[4], x[5]
+    M, M_inv, Dk = (np.asarray(a) for a in (model.M, model.M_inv, model.damping_stack))
+    m23 = 0.5 * (M[1, 2] + M[2, 1])
+    c13, c23 = -M[1, 1] * v - m23 * r, M[0, 0] * u  # C(nu) = [[0, 0, c13], [0, 0, c23], [-c13, -c23, 0]]
+    nu = ca.vertcat(u, v, r)
+    D = Dk[0] + ca.fabs(u) * Dk[1] + ca.fabs(v) * Dk[2] + ca.fabs(r) * Dk[3] + u * u * Dk[4]
+    coriolis = ca.vertcat(c13 * r, c23 * r, -c13 * u - c23 * v)
+    nu_dot = ca.mtimes(M_inv, tau + d - coriolis - ca.mtimes(D, nu))
+    c, s = ca.cos(psi), ca.sin(psi)
+    eta_dot = ca.vertcat(c * u - s * v, s * u + c * v, r)
+    return ca.Function("f", [x, tau, d], [ca.vertcat(eta_dot, nu_dot)])
+
+
+def _rk4(ca, f, x, tau, d, h):
+    k1 = f(x, tau, d)
+    k2 = f(x + 0.5 * h * k1, tau, d)
+    k3 = f(x + 0.5 * h * k2, tau, d)
+    k4 = f(x + h * k3, tau, d)
+    return x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+class FormationMPC(Controller):
+    """Nonlinear MPC of each vessel's slot (see the module doc), with the shared controller interface.
+
+    It is not a compiled stage: it acts from outside the loop, through :meth:`act` / ``predict``
+    on the measurement (``MeasurementObservation``), in force mode.
+
+    Arguments (besides :class:`Controller`'s):
+        tau_max: thrust limits [N, N, N m] (default the model's); rate_limit: [N/s, N/s, N m/s] or None;
+            time_constant: the thrusters' first-order lag [s] or None. With a lag the delivered thrust is a
+            state of the prediction (started from the measured one) and the rate limit bounds its change.
+        horizon, step: prediction steps and their length [s] (full scale; Froude-scaled).
+        weights: ``(P [m], H [rad], V [m/s], R [rad/s], w_u, w_du, w_terminal)``: error scales (full scale) and
+            the weights of thrust, thrust change and the terminal state.
+        disturbance_gain: per-call gain of the load estimate (0: no estimate).
+        max_iter: IPOPT iterations per solve.
+    """
+
+    needs_velocity = True
+
+    def __init__(self, model, mission: Mission, n_envs: int = 1, action_scale=None, tau_max=None, rate_limit=None,
+                 time_constant=None, horizon: int = 15, step: float = 2.0, weights=(1.0, 0.02, 0.2, 0.01, 0.02, 0.2, 5.0),
+                 disturbance_gain: float = 0.1, max_iter: int = 30):
+        super().__init__(model, mission, n_envs, action_scale)
+        ca = require("casadi", "mpc", "the MPC controller")
+        self.tau_max = self.model.tau_max.copy() if tau_max is None else _checks.vector(
+            "mpc tau_max", tau_max, 3, 0.0, strict=True)
+        self.rate_limit = None if rate_limit is None else _checks.vector("mpc rate_limit", rate_limit, 3, 0.0,
+                                                                         strict=True)
+        self.horizon = _checks.integer("mpc horizon", horizon, 1)
+        lam = self.model.froude_scale
+        self.step = _checks.positive("mpc step", step) / math.sqrt(lam)
+        P, H, V, R, w_u, w_du, w_T = (float(w) for w in _checks.vector("mpc weights", weights, 7, 0.0, strict=True))
+        P, V, R = P / lam, V / math.sqrt(lam), R * math.sqrt(lam)
+        self.disturbance_gain = _checks.number("mpc disturbance_gain", disturbance_gain, 0.0)
+        lag = None if time_constant is None else _checks.vector("mpc time_constant", time_constant, 3, 0.0)
+        self.lagged = lag is not None and bool(np.any(lag > 0))
+        plant = casadi_dynamics(self.model)
+        if self.lagged:  # x = [eta, nu, delivered tau]: the thrusters' lag in the prediction
+            xs, us, ds = ca.SX.sym("x", 9), ca.SX.sym("u", 3), ca.SX.sym("d", 3)
+            T = ca.DM(np.maximum(lag, 1e-6))
+            self._f = ca.Function("f", [xs, us, ds], [ca.vertcat(plant(xs[:6], xs[6:], ds), (us - xs[6:]) / T)])
+        else:
+            self._f = plant
+        nx = 9 if self.lagged else 6
+        self._nx = nx
+        N, h = self.horizon, self.step
+        X, U = ca.SX.sym("X", nx, N + 1), ca.SX.sym("U", 3, N)
+        x0, ref, u_prev, d = ca.SX.sym("x0", nx), ca.SX.sym("ref", 6, N + 1), ca.SX.sym("u_prev", 3), ca.SX.sym("d", 3)
+        scale = ca.DM(self.tau_max)
+        state_w = ca.DM([1 / P ** 2, 1 / P ** 2, 1 / H ** 2, 1 / V ** 2, 1 / V ** 2, 1 / R ** 2])
+        cost, g, lbg, ubg = 0, [X[:, 0] - x0], [0.0] * nx, [0.0] * nx
+        rate_step = None if self.rate_limit is None else self.rate_limit * h
+        for k in range(N):
+            e = X[:6, k + 1] - ref[:, k + 1]
+            cost += ca.sum1(state_w * e ** 2) * (w_T if k == N - 1 else 1.0)
+            un = U[:, k] / scale
+            dun = (U[:, k] - (u_prev if k == 0 else U[:, k - 1])) / scale
+            cost += w_u * ca.sumsqr(un) + w_du * ca.sumsqr(dun)
+            g.append(X[:, k + 1] - _rk4(ca, self._f, X[:, k], U[:, k], d, h))
+            lbg += [0.0] * nx
+            ubg += [0.0] * nx
+            if rate_step is not None:  # the delivered thrust's change (the command's, without a lag)
+                g.append(X[6:, k + 1] - X[6:, k] if self.lagged else U[:, k] - (u_prev if k == 0 else U[:, k - 1]))
+                lbg += list(-rate_step)
+                ubg += list(rate_step)
+        w = ca.vertcat(ca.reshape(X, -1, 1), ca.reshape(U, -1, 1))
+        p = ca.vertcat(x0, ca.reshape(ref, -1, 1), u_prev, d)
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": int(max_iter),
+                "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-3, "ipopt.warm_start_init_point": "yes"}
+        self._solver = ca.nlpsol("mpc", "ipopt", {"x": w, "f": cost, "g": ca.vertcat(*g), "p": p}, opts)
+        inf = np.inf
+        self._lbw = np.concatenate([np.full(nx * (N + 1), -inf), np.tile(-self.tau_max, N)])
+        self._ubw = np.concatenate([np.full(nx * (N + 1), inf), np.tile(self.tau_max, N)])
+        self._lbg, self._ubg = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
+        dt_sym = ca.SX.sym("dt")
+        xp = ca.SX.sym("xp", 6)
+        self._predict_one = ca.Function("predict", [xp, u_prev, d, dt_sym], [_rk4(ca, plant, xp, u_prev, d, dt_sym)])
+        n = self.n_envs * self.n_vessels
+        self.state = np.zeros((n, 0))
+        self._warm = [None] * n
+        self._last_x = np.full((n, 6), np.nan)
+        self._last_t = np.full(n, np.nan)
+        self._d_hat = np.zeros((n, 3))
+        #: seconds of every solve so far (the benchmark prints their statistics)
+        self.solve_times: list[float] = []
+
+    @property
+    def stage(self):
+        raise ValueError("the MPC is not a compiled stage of the closed loop: run it through act / predict "
+                         "(force mode), not as a residual base controller")
+
+    def reset(self, mask=None) -> None:
+        rows = np.repeat(self._mask(mask), self.n_vessels)
+        for i in np.flatnonzero(rows):
+            self._warm[i] = None
+        self._last_x[rows] = np.nan
+        self._last_t[rows] = np.nan
+        self._d_hat[rows] = 0.0
+
+    def _references(self, t: float, v: int, psi_now: float) -> np.ndarray:
+        times = t + self.step * np.arange(self.horizon + 1)
+        ref: Reference = self.mission.reference(times)
+        eta_d, eta_d_dot = ref.eta[:, v], ref.eta_dot[:, v]
+        c, s = np.cos(eta_d[:, 2]), np.sin(eta_d[:, 2])
+        out = np.empty((self.horizon + 1, 6))
+        out[:, :3] = eta_d
+        out[:, 3] = c * eta_d_dot[:, 0] + s * eta_d_dot[:, 1]
+        out[:, 4] = -s * eta_d_dot[:, 0] + c * eta_d_dot[:, 1]
+        out[:, 5] = eta_d_dot[:, 2]
+        return out
+
+    def act(self, t, eta, tau_applied, reference: Reference | None = None, nu=None) -> np.ndarray:
+        """``tau (n_envs, n_vessels, 3)`` from the measurement at ``t (n_envs,)`` (``reference`` is not used: the
+        MPC reads the mission over its horizon)."""
+        if nu is None:
+            raise ValueError("FormationMPC needs the measured velocity nu")
+        n = self.n_envs * self.n_vessels
+        t = np.broadcast_to(np.asarray(t, dtype=np.float64).reshape(-1), (self.n_envs,))
+        eta, nu = np.asarray(eta, dtype=np.float64).reshape(n, 3), np.asarray(nu, dtype=np.float64).reshape(n, 3)
+        tau_applied = np.asarray(tau_applied, dtype=np.float64).reshape(n, 3)
+        out = np.empty((n, 3))
+        N = self.horizon
+        for i in range(n):
+            e, v = divmod(i, self.n_vessels)
+            ref = self._references(float(t[e]), v, eta[i, 2])
+            x = np.concatenate([eta[i], nu[i]])
+            x[2] = ref[0, 2] + wrap_angle(x[2] - ref[0, 2])  # the measured heading next to the continuous reference
+            self._update_disturbance(i, float(t[e]), x, tau_applied[i])
+            if self.lagged:
+                x = np.concatenate([x, tau_applied[i]])
+            params = np.concatenate([x, ref.T.reshape(-1, order="F"), tau_applied[i], self._d_hat[i]])
+            if self._warm[i] is None:
+                x_guess = np.tile(x, N + 1)
+                w0 = np.concatenate([x_guess, np.tile(np.clip(tau_applied[i], -self.tau_max, self.tau_max), N)])
+                lam_g0 = None
+            else:
+                w0, lam_g0 = self._warm[i]
+            start = time.perf_counter()
+            kw = {} if lam_g0 is None else {"lam_g0": lam_g0}
+            sol = self._solver(x0=w0, p=params, lbx=self._lbw, ubx=self._ubw, lbg=self._lbg, ubg=self._ubg, **kw)
+            self.solve_times.append(time.perf_counter() - start)
+            w = np.asarray(sol["x"]).reshape(-1)
+            if not np.all(np.isfinite(w)):
+                w = w0
+            self._warm[i] = (w, np.asarray(sol["lam_g"]).reshape(-1))
+            u0 = self._nx * (N + 1)
+            out[i] = np.clip(w[u0:u0 + 3], -self.tau_max, self.tau_max)
+            self._last_x[i], self._last_t[i] = x[:6], t[e]
+        return out.reshape(self.shape)
+
+    def _update_disturbance(self, i: int, t: float, x: np.ndarray, tau: np.ndarray) -> None:
+        """The load estimate from the velocity the model predicted since the last call and the one measured."""
+        if self.disturbance_gain == 0.0 or not np.isfinite(self._last_t[i]) or t <= self._last_t[i]:
+            return
+        last = self._last_x[i].copy()
+        last[2] = x[2] + wrap_angle(last[2] - x[2])
+        dt = t - self._last_t[i]
+        predicted = np.asarray(self._predict_one(last, tau, self._d_hat[i], dt)).reshape(-1)
+        surprise = self.model.M @ (x[3:] - predicted[3:]) / dt  # the force that would explain the difference
+        self._d_hat[i] += self.disturbance_gain * surprise
+
+    def solve_time_summary(self) -> dict[str, float]:
+        """Mean, median and 95th percentile [s] of the solves so far."""
+        s = np.array(self.solve_times) if self.solve_times else np.zeros(1)
+        return {"mean": float(s.mean()), "median": float(np.median(s)), "p95": float(np.percentile(s, 95)),
+                "solves": len(self.solve_times)}
+
+
+__all__ = ["FormationMPC", "casadi_dynamics"]

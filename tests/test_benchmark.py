@@ -1,0 +1,131 @@
+"""``marine-formation benchmark``: metrics equal metrics.py on the same rollout, paired starts and loads,
+the confidence interval against a table value, workers equal to serial, plugins, outputs, and the MPC's
+model pinned to the plant."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from marine_formation.benchmark import BenchmarkConfig, run, summarize
+from marine_formation.benchmark.policies import resolve
+from marine_formation.benchmark.report import interval
+from marine_formation.benchmark.run import make_env, play
+from marine_formation.cli import main as cli
+
+TINY = dict(seeds=2, seconds=40.0)
+
+
+def test_the_interval_matches_a_t_table():
+    mean, half, n = interval([1.0, 2.0, 3.0, 4.0, 5.0])
+    # t(0.975, 4) = 2.776 (any t table); s = sqrt(2.5)
+    assert (mean, n) == (3.0, 5) and half == pytest.approx(2.776 * math.sqrt(2.5) / math.sqrt(5), rel=1e-3)
+    assert math.isnan(interval([2.0])[1]) and interval([])[2] == 0
+
+
+def test_records_equal_metrics_py_on_the_same_rollout():
+    from marine_formation.metrics import fleet_summary, formation_metrics
+
+    config = BenchmarkConfig(("rtk",), ("eso_dsc_robust",), seeds=1, seconds=150.0)
+    record = run(config, quiet=True)["records"][0]
+    env = make_env("rtk", resolve("eso_dsc_robust").env_options, config)  # the same rollout, recorded by hand
+    env.reset(seed=config.seed_start)
+    task = env.unwrapped.task
+    t, eta, ref, tau, done = [], [], [], [], False
+    while not done:
+        _, _, term, trunc, _ = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+        done = term or trunc
+        t.append(task.sim.t[0])
+        eta.append(task.sim.eta[0].copy())
+        ref.append(task.slots().eta[0])
+        tau.append(task.tau_applied[0].copy())
+    m = fleet_summary(formation_metrics(np.array(t), np.array(eta), np.array(ref), np.array(tau),
+                                        task.config.action_scale, settle_after=100.0))
+    assert record["formation_rms_settled"] == pytest.approx(m["pos_rms"], rel=1e-9)
+    assert record["formation_max_settled"] == pytest.approx(m["pos_max"], rel=1e-9)
+    assert record["heading_rms"] == pytest.approx(m["head_rms_all"], rel=1e-9)
+    assert record["effort"] == pytest.approx(m["effort"], rel=1e-9)
+
+
+def test_every_controller_meets_the_same_starts_and_loads():
+    config = BenchmarkConfig(("hard",), ("eso_dsc", "pd", "mpc", "benchmark_plugin:make_ahead"), **TINY)
+    seen = []
+    for spec in config.controllers:
+        env = make_env("hard", resolve(spec).env_options, config)
+        env.reset(seed=12345)
+        sim = env.unwrapped.task.sim
+        seen.append((sim.eta.copy(), sim.nu.copy(), [a.copy() for a in sim.disturbance.field],
+                     sim.disturbance.gm.value.copy()))
+    for other in seen[1:]:
+        assert np.array_equal(other[0], seen[0][0]) and np.array_equal(other[1], seen[0][1])
+        assert all(np.array_equal(a, b) for a, b in zip(other[2], seen[0][2]))
+        assert np.array_equal(other[3], seen[0][3])
+    modes = {resolve(s).env_options.get("action_mode") for s in config.controllers}
+    assert modes == {"residual", "force"}  # the same conditions across env modes
+
+
+def test_two_workers_give_the_serial_records_bit_for_bit():
+    config = BenchmarkConfig(("nominal", "dgps"), ("eso_dsc_robust", "dsc_no_eso"), **TINY)
+    serial, parallel = run(config, quiet=True), run(config, workers=2, quiet=True)
+    assert serial["records"] == parallel["records"] and len(serial["records"]) == 8
+    assert all(np.array_equal(serial["paths"][s][c], parallel["paths"][s][c]) for s in serial["paths"]
+               for c in serial["paths"][s])
+
+
+def test_a_ray_run_gives_the_serial_records():
+    ray = pytest.importorskip("ray")
+    config = BenchmarkConfig(("nominal",), ("eso_dsc_robust",), **TINY)
+    try:
+        assert run(config, use_ray=True, quiet=True)["records"] == run(config, quiet=True)["records"]
+    finally:
+        ray.shutdown()
+
+
+def test_the_command_writes_every_output_and_scores_plugins_and_sb3_models(tmp_path, monkeypatch):
+    from stable_baselines3 import PPO
+
+    import gymnasium as gym
+
+    env = gym.make("MarineFormationResidual-v2", max_episode_steps=20)
+    model = PPO("MlpPolicy", env, n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(32)
+    model.save(tmp_path / "tiny.zip")
+    (tmp_path / "tiny.json").write_text(json.dumps({"env": {"action_mode": "residual"}}))
+    out = tmp_path / "bench"
+    cli(["benchmark", "--scenarios", "nominal,slow_thrusters", "--controllers",
+         f"eso_dsc_robust,eso_dsc,benchmark_plugin:make_ahead,sb3:{tmp_path / 'tiny.zip'}", "--seeds", "2",
+         "--seconds", "30", "--out", str(out), "--doc", str(tmp_path / "doc.md"), "--quiet"])
+    for name in ("results.csv", "results.json", "summary.md", "summary.json", "formation_rms.png",
+                 "trajectories.png"):
+        assert (out / name).stat().st_size > 0, name
+    records = json.loads((out / "results.json").read_text())["records"]
+    assert {r["controller"] for r in records} == {"eso_dsc_robust", "eso_dsc", "benchmark_plugin:make_ahead", "tiny"}
+    assert len(records) == 2 * 2 * 4 and all(r["seed"] in (10_000, 10_001) for r in records)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["reference"] == "eso_dsc_robust"
+    row = next(r for r in summary["rows"] if r["controller"] == "eso_dsc" and r["scenario"] == "nominal")
+    nominal = {c: np.array([r["formation_rms_settled"] for r in records
+                            if r["scenario"] == "nominal" and r["controller"] == c]) for c in ("eso_dsc", "eso_dsc_robust")}
+    paired = nominal["eso_dsc"] - nominal["eso_dsc_robust"]
+    assert row["formation_rms_settled_diff"]["mean"] == pytest.approx(paired.mean())
+    assert (tmp_path / "doc.md").read_text() == (out / "summary.md").read_text()
+
+
+def test_bad_specs_fail_before_any_cell_runs():
+    with pytest.raises(ValueError, match="unknown controller 'esodsc'"):
+        BenchmarkConfig(("nominal",), ("esodsc",))
+    with pytest.raises(ValueError, match="no file"):
+        BenchmarkConfig(("nominal",), ("sb3:/nonexistent/model.zip",))
+    with pytest.raises(ValueError, match="unknown scenario"):
+        BenchmarkConfig(("stormy",), ("pd",))
+
+
+def test_summaries_pair_by_seed():
+    records = [{"scenario": "s", "scenario_version": 1, "controller": c, "seed": k, "terminated": False,
+                **{m: v for m in ("formation_rms_settled", "formation_max_settled", "heading_rms", "settling_time",
+                                  "effort", "saturation", "collisions", "near_misses", "min_separation", "return")}}
+               for c, values in (("a", [1.0, 2.0, 3.0]), ("b", [1.5, 2.5, 3.5])) for k, v in enumerate(values)]
+    rows = summarize(records, "a")
+    diff = next(r for r in rows if r["controller"] == "b")["formation_rms_settled_diff"]
+    assert diff[0] == pytest.approx(0.5) and diff[1] == pytest.approx(0.0, abs=1e-12)  # paired: no spread

@@ -1,0 +1,54 @@
+"""The MPC reference: its prediction model is the plant's equations (pinned to the compiled dynamics), it
+keeps its thrust inside the limits and holds a slot."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("casadi")
+
+import gymnasium as gym  # noqa: E402
+
+import marine_formation  # noqa: E402,F401
+from marine_formation.control.mpc import FormationMPC, casadi_dynamics  # noqa: E402
+from marine_formation.dynamics import nu_dot  # noqa: E402
+from marine_formation.envs import MeasurementObservation  # noqa: E402
+from marine_formation.frames import body_to_ned  # noqa: E402
+
+
+def test_the_prediction_model_is_the_compiled_plant(model):
+    f = casadi_dynamics(model)
+    rng = np.random.default_rng(0)
+    s = model.speed_scale
+    for _ in range(30):
+        eta = rng.normal(0, [50, 50, 2])
+        nu = rng.normal(0, [2 * s, 0.5 * s, 0.05 / s])
+        tau, d = rng.normal(0, 0.3, 3) * model.tau_max, rng.normal(0, 0.1, 3) * model.tau_max
+        x_dot = np.asarray(f(np.concatenate([eta, nu]), tau, d)).reshape(-1)
+        expected = nu_dot(eta, nu, tau + d, model)
+        assert np.allclose(x_dot[3:], expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
+        assert np.allclose(x_dot[:3], body_to_ned(eta[2], nu), rtol=1e-12, atol=1e-12)
+
+
+def test_the_mpc_holds_its_slots_within_the_thrust_and_rate_limits():
+    env = MeasurementObservation(gym.make("MarineFormation-v2", scenario="slow_thrusters", max_episode_steps=300))
+    cfg = env.unwrapped.config
+    mpc = FormationMPC(cfg.expert_model, cfg.mission, action_scale=cfg.action_scale, rate_limit=cfg.thrust_rate_limit,
+                       time_constant=cfg.thrust_time_constant)
+    obs, _ = env.reset(seed=3)
+    info, commanded = {}, []
+    for _ in range(300):
+        action, _ = mpc.predict(obs)
+        commanded.append(action.copy())
+        obs, _, term, trunc, info = env.step(action)
+        assert not term
+    assert np.abs(np.array(commanded)).max() <= 1.0  # the command never asks beyond the limits
+    assert info["formation_rms_settled"] < 0.5  # measured: ~0.05 m; the default gains' ESO + DSC: 44 m
+    assert mpc.solve_time_summary()["solves"] == 300 * 3
+
+
+def test_the_mpc_is_not_a_loop_stage():
+    from marine_formation.trajectories import Mission, StraightLine
+
+    mpc = FormationMPC("northern_clipper", Mission(StraightLine(), np.zeros((1, 3))))
+    with pytest.raises(ValueError, match="not a compiled stage"):
+        _ = mpc.stage
