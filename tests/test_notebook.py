@@ -1,4 +1,4 @@
-"""The quickstart notebook executes from top to bottom."""
+"""The notebooks execute from top to bottom."""
 
 from pathlib import Path
 
@@ -16,3 +16,15 @@ def test_quickstart_notebook_executes():
     assert not any(o.get("output_type") == "error" for o in outputs)
     text = "".join(o.get("text", "") for o in outputs)
     assert "final position errors" in text
+
+
+def test_benchmark_notebook_executes():
+    path = NOTEBOOK.parent / "02_benchmark.ipynb"
+    nb = nbformat.read(path, as_version=4)
+    nbclient.NotebookClient(nb, timeout=600, kernel_name="python3",
+                            resources={"metadata": {"path": str(path.parent)}}).execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+    assert not any(o.get("output_type") == "error" for o in outputs)
+    text = "".join(o.get("text", "") for o in outputs)
+    assert "against the reference" in text and "formation_rms_settled" in text
+    assert any("image/png" in o.get("data", {}) for o in outputs)
