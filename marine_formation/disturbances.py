@@ -162,10 +162,13 @@ class PaperLoad(Component):
 
     ``amplitude_range``: factor on the whole load, sampled per vessel (default exact).
     ``random_phase``: add a phase in [0, 2 pi) per vessel (default off: exact eq. 35).
+    ``moment_arm``: None (the yaw channel on the paper's 1e6 N m scale, exact eq. 35) or a fraction of
+    the hull length, as :class:`BiasLoad`'s: the yaw moment of the load's force on that lever.
     """
 
     amplitude_range: tuple[float, float] = (1.0, 1.0)
     random_phase: bool = False
+    moment_arm: float | None = None
 
     n_sinusoids = 1
 
@@ -173,11 +176,12 @@ class PaperLoad(Component):
         object.__setattr__(self, "amplitude_range",
                            _checks.value_range("PaperLoad", "amplitude_range", self.amplitude_range, 0.0))
         _checks.boolean("PaperLoad.random_phase", self.random_phase)
+        _checks.positive("PaperLoad.moment_arm", self.moment_arm, allow_none=True)
 
     def sample(self, state, env, rng, model, gm):
         n = state["phase"].shape[1]
         factor = rng.uniform(*self.amplitude_range, size=(n, 1))
-        state["gain"][env] = factor * model.disturbance_scale
+        state["gain"][env] = factor * load_scale(model, self.moment_arm)
         state["phase"][env] = rng.uniform(0.0, 2 * math.pi, size=n) if self.random_phase else 0.0
         state["omega"][env] = _PAPER_OMEGA * math.sqrt(model.froude_scale)  # 200 s at full scale (Froude)
 
@@ -327,6 +331,12 @@ class OceanCurrent(Component):
             gm.T[:] = math.inf
 
 
+#: Lever of the wind and wave-drift yaw moment, fraction of L. Estimate: a beam wind of 15 m/s on a 76 m supply
+#: vessel gives Y = 0.5 rho_a V^2 C_Y A_L ~ 9e4 N and N = 0.5 rho_a V^2 C_N A_L L ~ 8e5 N m
+#: (A_L ~ 760 m^2, C_Y ~ 0.9, C_N ~ 0.1; Fossen 2011, sec. 8.1), so N / Y ~ 0.12 L.
+MOMENT_ARM = 0.12
+
+
 def paper_disturbance() -> tuple[Component, ...]:
     """Exactly eq. 35 of the paper."""
     return (PaperLoad(),)
@@ -334,18 +344,15 @@ def paper_disturbance() -> tuple[Component, ...]:
 
 def default_disturbance() -> tuple[Component, ...]:
     """The environments' default: eq. 35 with random amplitude (0.5-1.5) and phase,
-    a slowly varying earth-fixed bias, and a constant current up to 0.2 m/s (full scale)."""
+    a slowly varying earth-fixed bias, and a constant current up to 0.2 m/s (full scale);
+    yaw moments on the vessel's lever (``MOMENT_ARM``), not the paper's 1e6 N m scale."""
     return (
-        PaperLoad(amplitude_range=(0.5, 1.5), random_phase=True),
-        BiasLoad(),
+        PaperLoad(amplitude_range=(0.5, 1.5), random_phase=True, moment_arm=MOMENT_ARM),
+        BiasLoad(moment_arm=MOMENT_ARM),
         OceanCurrent(speed_range=(0.0, 0.2)),
     )
 
 
-#: Lever of the wind and wave-drift yaw moment, fraction of L. Estimate: a beam wind of 15 m/s on a 76 m supply
-#: vessel gives Y = 0.5 rho_a V^2 C_Y A_L ~ 9e4 N and N = 0.5 rho_a V^2 C_N A_L L ~ 8e5 N m
-#: (A_L ~ 760 m^2, C_Y ~ 0.9, C_N ~ 0.1; Fossen 2011, sec. 8.1), so N / Y ~ 0.12 L.
-MOMENT_ARM = 0.12
 
 
 def sea_state(name: str) -> tuple[Component, ...]:

@@ -78,7 +78,8 @@ _MISMATCH = {"mass": 1.25, "damping": 0.75}  # the controller's model: M 25 % he
 
 SUITE: dict[str, SuiteScenario] = {s.name: s for s in (
     SuiteScenario("nominal", 1, "the environments' defaults: perfect sensors, instant thrusters within the "
-                  "model's limits, eq. 35 (random amplitude and phase) + slow bias + constant current", {}),
+                  "model's limits, eq. 35 (random amplitude and phase, yaw on the hull's lever) + slow bias + constant "
+                  "current", {}),
     SuiteScenario("paper", 1, "the paper's section 4 conditions: eq. 35 exactly, perfect sensors, instant thrust "
                   "(saturated at the model's limits: the env needs them)", {"disturbance": "paper"}),
     SuiteScenario("rtk", 1, "RTK GNSS + GNSS compass (1 cm, 1e-3 rad, bias, 10 Hz, 0.1 s latency, dropouts)",
