@@ -1,0 +1,232 @@
+"""Train a residual or from-scratch policy on a scenario, with validation, the best checkpoint, logs and a curve.
+
+    python baselines/train.py --algo ppo --mode residual --base eso_dsc_robust --scenario hard \\
+        --timesteps 300000 --seed 0 --out runs/ppo_residual_hard
+    marine-formation benchmark --controllers eso_dsc_robust,sb3:runs/ppo_residual_hard/best_model.zip
+
+One shared policy for every vessel, trained on ``SharedPolicyVecEnv`` (every vessel of every fleet is one
+SB3 env: the fastest view, batched in one compiled call) under ``VecMonitor``; PPO gets ``--fleets`` fleets
+(default 8), SAC and TD3 two. In residual mode the policy's output layer starts at zero, so training starts
+exactly from the base controller. Every ``--eval-every`` timesteps the deterministic policy plays the
+validation seeds (9000 + k: never a training fleet's seed, never the benchmark's held-out range from
+10 000) through the centralised env, the same way the benchmark scores it; the checkpoint with the lowest
+late formation RMS is kept as ``best_model.zip``. Written to ``--out``: ``model.zip`` (last),
+``best_model.zip``, a ``.json`` beside each (the env options, which ``marine-formation benchmark`` reads,
+and the whole config), ``progress.csv`` (SB3's logger; TensorBoard events too where ``tensorboard`` is
+installed), ``validation.csv`` and ``curve.png`` (validation return and late formation RMS against
+timesteps, with the base controller's level).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shlex
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from marine_formation.benchmark.policies import PerVessel, ZeroAction
+from marine_formation.benchmark.run import BenchmarkConfig, make_env, play
+
+ALGOS = ("ppo", "sac", "td3")
+BASES = ("eso_dsc_robust", "eso_dsc", "dsc_no_eso", "pd")
+VALIDATION_SEED = 9000
+
+
+def env_options(args) -> dict:
+    """The env options of the run (what the benchmark needs to rebuild its env)."""
+    options = {"scenario": args.scenario, "action_mode": args.mode, "decision_dt": args.decision_dt}
+    if args.mode == "residual":
+        options.update(base_controller=args.base, residual_gain=args.kappa)
+        if args.observe_estimates and args.base.startswith("eso_dsc"):
+            options["observe_base_estimates"] = True
+    return options
+
+
+def zero_init_residual(model, algo: str) -> None:
+    """The policy's mean output exactly zero: a residual starts as its base controller."""
+    import torch
+
+    layers = {"ppo": lambda p: [p.action_net], "sac": lambda p: [p.actor.mu],
+              "td3": lambda p: [p.actor.mu[-2], p.actor_target.mu[-2]]}[algo](model.policy)
+    with torch.no_grad():
+        for layer in layers:
+            layer.weight.zero_()
+            layer.bias.zero_()
+
+
+def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float):
+    from stable_baselines3 import PPO, SAC, TD3
+
+    if algo == "ppo":
+        n_steps = max(16, min(512, steps // venv.num_envs))
+        batch = max(16, min(256, n_steps * venv.num_envs // 4))
+        return PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=batch, learning_rate=3e-4, gamma=0.99,
+                   seed=seed, device="cpu", policy_kwargs=dict(log_std_init=log_std_init), verbose=0)
+    if algo == "sac":
+        return SAC("MlpPolicy", venv, learning_starts=min(1000, steps // 2), seed=seed, device="cpu", verbose=0)
+    return TD3("MlpPolicy", venv, learning_starts=min(1000, steps // 2), seed=seed, device="cpu", verbose=0)
+
+
+def validate(model, options: dict, seeds: int, seconds: float) -> dict[str, float]:
+    """Mean return and late formation RMS of ``model`` (None: the base controller alone) on the validation
+    seeds, through the benchmark's centralised env."""
+    config = BenchmarkConfig(("nominal",), ("eso_dsc",), seeds=1, seconds=seconds,
+                             decision_dt=options["decision_dt"])
+    opts = {k: v for k, v in options.items() if k not in ("scenario", "decision_dt")}
+    env = make_env(options["scenario"], opts, config)
+    n = env.unwrapped.config.n_vessels
+    policy = ZeroAction(env) if model is None else PerVessel(model, n)
+    returns, errors = [], []
+    for k in range(seeds):
+        total, _, info, _ = play(env, policy, VALIDATION_SEED + k)
+        returns.append(total)
+        errors.append(float(info["formation_rms_settled"]))
+    env.close()
+    return {"return": float(np.mean(returns)), "formation_rms_settled": float(np.mean(errors))}
+
+
+def curve(path: Path, rows: list[dict], base: dict) -> None:
+    from marine_formation._optional import require_matplotlib
+
+    plt = require_matplotlib()
+    steps = [r["timesteps"] for r in rows]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
+    for ax, key, label in ((axes[0], "return", "validation return"),
+                           (axes[1], "formation_rms_settled", "late formation RMS [m]")):
+        ax.plot(steps, [r[key] for r in rows], marker="o", label="policy")
+        ax.axhline(base[key], color="k", ls="--", lw=1, label="base controller")
+        ax.set_xlabel("timesteps")
+        ax.set_ylabel(label)
+    axes[1].set_yscale("log")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def train(args) -> dict:
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from marine_formation.envs.sb3 import SharedPolicyVecEnv
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    options = env_options(args)
+    steps = int(round(args.episode_seconds / args.decision_dt))
+    fleets = args.fleets or (8 if args.algo == "ppo" else 2)
+    venv = VecMonitor(SharedPolicyVecEnv(n_fleets=fleets, max_episode_steps=steps, **options),
+                      info_keywords=("formation_rms_settled",))
+    venv.seed(args.seed)
+    model = make_model(args.algo, venv, args.seed, max(args.timesteps, 1), args.log_std_init)
+    if args.mode == "residual":
+        zero_init_residual(model, args.algo)
+    formats = ["csv"]
+    try:
+        import tensorboard  # noqa: F401
+
+        formats.append("tensorboard")
+    except ImportError:
+        print("tensorboard is not installed: CSV logs only (pip install tensorboard)", file=sys.stderr)
+    model.set_logger(configure(str(out), formats))
+    config = {"env": options, "algo": args.algo, "mode": args.mode, "timesteps": args.timesteps, "seed": args.seed,
+              "fleets": fleets, "episode_seconds": args.episode_seconds, "validation_seeds":
+              [VALIDATION_SEED, VALIDATION_SEED + args.eval_seeds - 1], "command": "python baselines/train.py " +
+              " ".join(shlex.quote(a) for a in args.argv)}
+    base = validate(None, options if args.mode == "residual" else {**options, "action_mode": "residual",
+                                                                   "base_controller": args.base},
+                    args.eval_seeds, args.episode_seconds)
+    rows: list[dict] = []
+    best = {"formation_rms_settled": np.inf}
+    start = time.perf_counter()
+
+    def save(name: str, extra: dict) -> None:
+        model.save(out / f"{name}.zip")
+        (out / f"{name}.json").write_text(json.dumps({**config, **extra}, indent=1))
+
+    def evaluate_now(timesteps: int) -> None:
+        score = validate(model, options, args.eval_seeds, args.episode_seconds)
+        rows.append({"timesteps": timesteps, "wall_s": time.perf_counter() - start, **score})
+        model.logger.record("validation/return", score["return"])
+        model.logger.record("validation/formation_rms_settled", score["formation_rms_settled"])
+        if score["formation_rms_settled"] < best["formation_rms_settled"]:
+            best.update(score, timesteps=timesteps)
+            save("best_model", {"selected_at": timesteps, "validation": score})
+
+    class Progress(BaseCallback):
+        def _on_training_start(self):
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=args.timesteps, desc=f"{args.algo} {args.mode}", disable=args.quiet,
+                                file=sys.stderr)
+            except ImportError:
+                self.bar = None
+            self.next_eval = args.eval_every
+
+        def _on_step(self):
+            if self.bar is not None:
+                self.bar.n = self.num_timesteps
+                self.bar.refresh()
+            if self.num_timesteps >= self.next_eval:
+                evaluate_now(self.num_timesteps)
+                self.next_eval += args.eval_every
+            return True
+
+        def _on_training_end(self):
+            if self.bar is not None:
+                self.bar.close()
+
+    evaluate_now(0)
+    if args.timesteps > 0:
+        model.learn(args.timesteps, callback=Progress())
+    wall = time.perf_counter() - start
+    config["wall_s"] = wall
+    save("model", {"validation": rows[-1]})
+    if rows[-1]["timesteps"] != model.num_timesteps:
+        evaluate_now(model.num_timesteps)
+    with open(out / "validation.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    curve(out / "curve.png", rows, base)
+    summary = {"base": base, "best": best, "last": rows[-1], "wall_s": wall}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    if not args.quiet:
+        print(json.dumps(summary, indent=1))
+    return summary
+
+
+def parse(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--algo", choices=ALGOS, default="ppo")
+    p.add_argument("--mode", choices=("residual", "force"), default="residual")
+    p.add_argument("--base", choices=BASES, default="eso_dsc_robust", help="residual mode's base controller "
+                   "(force mode: the level drawn on the curve)")
+    p.add_argument("--scenario", default="nominal")
+    p.add_argument("--timesteps", type=int, default=200_000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--fleets", type=int, default=None, help="fleets of the training VecEnv (default 8 for PPO, 2 "
+                   "otherwise)")
+    p.add_argument("--kappa", type=float, default=0.2, help="residual gain")
+    p.add_argument("--decision-dt", type=float, default=0.5)
+    p.add_argument("--episode-seconds", type=float, default=600.0)
+    p.add_argument("--log-std-init", type=float, default=-2.0, help="PPO's initial log standard deviation")
+    p.add_argument("--observe-estimates", action="store_true", help="observe the base ESO's estimates")
+    p.add_argument("--eval-every", type=int, default=20_000, help="timesteps between validations")
+    p.add_argument("--eval-seeds", type=int, default=5)
+    p.add_argument("--out", default="runs/train")
+    p.add_argument("--quiet", action="store_true")
+    args = p.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
+    return args
+
+
+if __name__ == "__main__":
+    train(parse())
