@@ -1,5 +1,9 @@
 """Score the reference controllers and the residual env's zero action on the same episodes, with physical metrics.
 
+(The scenario suite, more controllers, plugins, files and figures: ``marine-formation benchmark``. This
+script keeps the SB3 ``predict`` path of the analytical controllers on the force-mode env, and checks it
+against the residual env with ``a = 0``.)
+
     python baselines/evaluate_controllers.py --episodes 10
 
 Every policy acts through SB3's ``predict`` protocol on ``MarineFormation-v2`` with the
@@ -57,13 +61,11 @@ def episodes_of(policy, env: gym.Env, seeds) -> list[dict[str, float]]:
 
 
 def confidence_interval(values, level: float = 0.95) -> tuple[float, float]:
-    """Mean and half-width of the Student-t interval of ``values``."""
-    from scipy import stats
+    """Mean and half-width of the Student-t interval of ``values`` (the benchmark's :func:`interval`)."""
+    from marine_formation.benchmark.report import interval
 
-    x = np.asarray(values, dtype=np.float64)
-    if x.size < 2:
-        return float(x.mean()), float("nan")
-    return float(x.mean()), float(stats.t.ppf(0.5 + level / 2, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size))
+    mean, half, _ = interval(values, level)
+    return mean, half
 
 
 def run(episodes: int = 3, seed: int = SEED_START, env_kwargs: dict | None = None, verbose: bool = True) -> dict:

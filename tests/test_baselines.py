@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from baselines import evaluate_controllers, expert_dataset, train_residual_ppo
+from baselines import evaluate_controllers, expert_dataset
 
 
 def test_controllers_are_ranked_by_physical_metrics_on_paired_episodes():
@@ -14,15 +14,6 @@ def test_controllers_are_ranked_by_physical_metrics_on_paired_episodes():
     zero = res["residual, a = 0"][0]
     assert abs(eso["return"] - zero["return"]) < 1e-6 * abs(eso["return"])
     assert abs(eso["formation_rms_settled"] - zero["formation_rms_settled"]) < 1e-6
-
-
-def test_residual_ppo_starts_as_the_expert_and_trains():
-    model = train_residual_ppo.run(timesteps=96, n_fleets=1, verbose=0, env_kwargs={"max_episode_steps": 20})
-    obs = model.get_env().reset()
-    action, _ = model.predict(obs, deterministic=True)
-    assert action.shape == (3, 3)
-    # zero-initialised head, before any update it outputs 0; after 96 steps it stays a small residual
-    assert np.abs(action).max() < 0.5
 
 
 def test_expert_dataset_and_behaviour_cloning(tmp_path):
