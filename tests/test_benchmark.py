@@ -11,7 +11,7 @@ import pytest
 from marine_formation.benchmark import BenchmarkConfig, run, summarize
 from marine_formation.benchmark.policies import resolve
 from marine_formation.benchmark.report import interval
-from marine_formation.benchmark.run import make_env, play
+from marine_formation.benchmark.run import make_env
 from marine_formation.cli import main as cli
 
 TINY = dict(seeds=2, seconds=40.0)

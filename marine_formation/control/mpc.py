@@ -154,7 +154,7 @@ class FormationMPC(Controller):
         self._last_t[rows] = np.nan
         self._d_hat[rows] = 0.0
 
-    def _references(self, t: float, v: int, psi_now: float) -> np.ndarray:
+    def _references(self, t: float, v: int) -> np.ndarray:
         times = t + self.step * np.arange(self.horizon + 1)
         ref: Reference = self.mission.reference(times)
         eta_d, eta_d_dot = ref.eta[:, v], ref.eta_dot[:, v]
@@ -179,7 +179,7 @@ class FormationMPC(Controller):
         N = self.horizon
         for i in range(n):
             e, v = divmod(i, self.n_vessels)
-            ref = self._references(float(t[e]), v, eta[i, 2])
+            ref = self._references(float(t[e]), v)
             x = np.concatenate([eta[i], nu[i]])
             x[2] = ref[0, 2] + wrap_angle(x[2] - ref[0, 2])  # the measured heading next to the continuous reference
             self._update_disturbance(i, float(t[e]), x, tau_applied[i])
