@@ -196,6 +196,9 @@ def train(args) -> dict:
         w.writeheader()
         w.writerows(rows)
     curve(out / "curve.png", rows, base)
+    if (out / "best_model.json").exists():  # the selected checkpoint carries the whole run's wall time too
+        meta = json.loads((out / "best_model.json").read_text())
+        (out / "best_model.json").write_text(json.dumps({**meta, "wall_s": wall}, indent=1))
     summary = {"base": base, "best": best, "last": rows[-1], "wall_s": wall}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     if not args.quiet:

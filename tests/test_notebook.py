@@ -28,3 +28,16 @@ def test_benchmark_notebook_executes():
     text = "".join(o.get("text", "") for o in outputs)
     assert "against the reference" in text and "formation_rms_settled" in text
     assert any("image/png" in o.get("data", {}) for o in outputs)
+
+
+def test_residual_rl_notebook_executes_in_a_tiny_mode(monkeypatch):
+    monkeypatch.setenv("MF_NOTEBOOK_TIMESTEPS", "256")
+    monkeypatch.setenv("MF_NOTEBOOK_SECONDS", "30")
+    path = NOTEBOOK.parent / "03_residual_rl.ipynb"
+    nb = nbformat.read(path, as_version=4)
+    nbclient.NotebookClient(nb, timeout=600, kernel_name="python3",
+                            resources={"metadata": {"path": str(path.parent)}}).execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+    assert not any(o.get("output_type") == "error" for o in outputs)
+    text = "".join(o.get("text", "") for o in outputs)
+    assert "paired difference to the base" in text and "validation late formation RMS" in text

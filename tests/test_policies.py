@@ -1,0 +1,25 @@
+"""Every shipped policy carries the command that made it, loads, and runs through the benchmark."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from marine_formation.benchmark import BenchmarkConfig, run
+
+POLICIES = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("*/best_model.zip"))
+
+
+def test_policies_are_shipped():
+    assert len(POLICIES) >= 1
+
+
+@pytest.mark.parametrize("path", POLICIES, ids=[p.parent.name for p in POLICIES])
+def test_a_shipped_policy_states_its_making_and_runs_through_the_benchmark(path):
+    meta = json.loads(path.with_suffix(".json").read_text())
+    assert meta["command"].startswith("python baselines/train.py") and meta["timesteps"] > 0
+    assert meta["wall_s"] > 0 and isinstance(meta["seed"], int) and "scenario" in meta["env"]
+    config = BenchmarkConfig((meta["env"]["scenario"],), (f"sb3:{path}",), seeds=1, seconds=30.0,
+                             decision_dt=meta["env"]["decision_dt"])
+    record = run(config, quiet=True)["records"][0]
+    assert record["controller"] == "best_model" and record["formation_rms_settled"] >= 0.0
