@@ -22,4 +22,4 @@ def test_a_shipped_policy_states_its_making_and_runs_through_the_benchmark(path)
     config = BenchmarkConfig((meta["env"]["scenario"],), (f"sb3:{path}",), seeds=1, seconds=30.0,
                              decision_dt=meta["env"]["decision_dt"])
     record = run(config, quiet=True)["records"][0]
-    assert record["controller"] == "best_model" and record["formation_rms_settled"] >= 0.0
+    assert record["controller"] == path.parent.name and record["formation_rms_settled"] >= 0.0

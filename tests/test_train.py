@@ -32,8 +32,9 @@ def test_a_tiny_run_writes_logs_curve_config_and_checkpoints(tmp_path):
     assert [int(r["timesteps"]) for r in rows][0] == 0 and len(rows) >= 3
     with open(out / "progress.csv") as f:
         assert "validation/formation_rms_settled" in f.readline()
+    assert list(out.glob("events.out.tfevents.*"))  # TensorBoard (the rl extra brings it)
     scored = run(BenchmarkConfig(("rtk",), (f"sb3:{out / 'best_model.zip'}",), seeds=1, seconds=20.0), quiet=True)
-    assert scored["records"][0]["controller"] == "best_model"
+    assert scored["records"][0]["controller"] == "run"  # named after the run folder
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
@@ -44,6 +45,6 @@ def test_a_zero_initialised_residual_is_exactly_its_base(tmp_path, algo):
     config = BenchmarkConfig(("dgps",), ("eso_dsc_robust", f"sb3:{out / 'model.zip'}"), seeds=2, seconds=30.0)
     records = run(config, quiet=True)["records"]
     base = [r for r in records if r["controller"] == "eso_dsc_robust"]
-    learned = [r for r in records if r["controller"] == "model"]
+    learned = [r for r in records if r["controller"] == algo]
     for a, b in zip(base, learned):
         assert {k: v for k, v in a.items() if k != "controller"} == {k: v for k, v in b.items() if k != "controller"}

@@ -42,6 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="run the cells as Ray tasks (a local cluster, or the one at ADDRESS)")
     p.add_argument("--out", default="results/benchmark", help="output folder")
     p.add_argument("--doc", default=None, help="also write the summary table to this Markdown file")
+    p.add_argument("--doc-append", action="store_true", help="append to --doc as a section instead of replacing it")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -67,7 +68,8 @@ def main(args: argparse.Namespace, argv: list[str] | None = None) -> dict:
               "seeds": config.seeds, "seed_start": config.seed_start, "seconds": config.seconds,
               "decision_dt": config.decision_dt, "controller_wall_s": result["controller_wall_s"],
               "solve_times": solve}
-    files = write(Path(args.out), result, rows, reference, header, Path(args.doc) if args.doc else None)
+    files = write(Path(args.out), result, rows, reference, header, Path(args.doc) if args.doc else None,
+                  append=args.doc_append)
     print(files[2].read_text())
     print("wrote " + ", ".join(str(f) for f in files))
     return {"result": result, "rows": rows, "files": files}

@@ -99,7 +99,9 @@ def _sb3_spec(spec: str) -> ControllerSpec:
                              f"{env} gives {gym_env.observation_space.shape}; put its env options in {sidecar}")
         return PerVessel(model, n_vessels) if per_vessel and n_vessels > 1 else model
 
-    return ControllerSpec(path.stem, env, build)
+    # a run folder's checkpoint is named after the folder (runs/ppo_hard/best_model.zip -> ppo_hard)
+    name = path.parent.name if path.stem in ("model", "best_model") and path.parent.name else path.stem
+    return ControllerSpec(name, env, build)
 
 
 def _module_spec(spec: str) -> ControllerSpec:

@@ -107,7 +107,7 @@ def markdown(rows: list[dict], reference: str | None, header: dict) -> str:
 
 
 def write(out: Path, result: dict, rows: list[dict], reference: str | None, header: dict,
-          doc: Path | None = None) -> list[Path]:
+          doc: Path | None = None, append: bool = False) -> list[Path]:
     """``results.csv``, ``results.json``, ``summary.md``, ``summary.json`` and the figures, in ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     records = result["records"]
@@ -124,7 +124,10 @@ def write(out: Path, result: dict, rows: list[dict], reference: str | None, head
     written[3].write_text(json.dumps({"header": header, "reference": reference, "rows": as_json}, indent=1))
     if doc is not None:
         doc.parent.mkdir(parents=True, exist_ok=True)
-        doc.write_text(text)
+        if append and doc.exists():  # one more section: its own heading one level down, its own command
+            doc.write_text(doc.read_text().rstrip() + "\n\n" + text.replace("# Benchmark", "## Benchmark", 1))
+        else:
+            doc.write_text(text)
         written.append(doc)
     written += figures(out, rows, result["paths"])
     return written
