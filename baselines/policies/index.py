@@ -1,0 +1,23 @@
+"""Print the index of the shipped policies (baselines/policies/README.md) from their metadata files.
+
+    python baselines/policies/index.py > baselines/policies/README.md
+"""
+
+import json
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+print("# Shipped policies\n")
+print("Each folder holds `best_model.zip` (the checkpoint with the lowest validation late formation RMS),")
+print("`best_model.json` (env options, which `marine-formation benchmark` reads as `sb3:PATH`, and the run's config),")
+print("`curve.png`, `validation.csv` and `summary.json` of the run. Scores on held-out seeds: docs/learning.md.\n")
+print("| policy | algorithm | mode / base | scenario | timesteps (selected at) | seed | wall time | command |")
+print("|---|---|---|---|---|---|---|---|")
+for meta_path in sorted(HERE.glob("*/best_model.json")):
+    m = json.loads(meta_path.read_text())
+    env = m["env"]
+    base = env.get("base_controller", "-") if m["mode"] == "residual" else "from scratch"
+    print(f"| `{meta_path.parent.name}` | {m['algo'].upper()} | {m['mode']} / {base} | `{env['scenario']}` | "
+          f"{m['timesteps']:,} ({m.get('selected_at', m['timesteps']):,}) | {m['seed']} | {m['wall_s'] / 60:.1f} min | "
+          f"`{m['command']}` |")
