@@ -69,7 +69,8 @@ FAST_JIT = dict(JIT, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
 def announce_cold_cache(dispatcher, seconds: str = "30-50 s") -> None:
     """One line on standard error when ``dispatcher``'s cache index does not exist yet: the first use compiles."""
     cache = getattr(dispatcher, "_cache", None)
-    index = getattr(cache, "_index_path", None) if cache is not None else None
+    cache_file = getattr(cache, "_cache_file", cache)  # numba >= 0.57 keeps the index path on the cache file
+    index = getattr(cache_file, "_index_path", None)
     if CACHE and index is not None and os.path.exists(index):
         return
     where = "cached for later processes" if CACHE else "not cached (see the warning above)"

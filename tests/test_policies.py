@@ -23,3 +23,9 @@ def test_a_shipped_policy_states_its_making_and_runs_through_the_benchmark(path)
                              decision_dt=meta["env"]["decision_dt"])
     record = run(config, quiet=True)["records"][0]
     assert record["controller"] == path.parent.name and record["formation_rms_settled"] >= 0.0
+
+
+def test_shipped_policies_on_two_worker_processes_give_the_serial_records():
+    # the parent loads the models (torch) before the workers start: forked workers used to deadlock here
+    config = BenchmarkConfig(("nominal",), tuple(f"sb3:{p}" for p in POLICIES[:2]), seeds=2, seconds=20.0)
+    assert run(config, workers=2, quiet=True)["records"] == run(config, quiet=True)["records"]

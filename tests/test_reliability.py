@@ -207,12 +207,15 @@ def test_import_and_stepping_work_when_the_package_folder_and_home_are_read_only
     assert cached, "the kernels were cached in the fallback folder"
 
 
-def test_a_cold_kernel_cache_is_announced_in_one_line(tmp_path):
+def test_a_cold_kernel_cache_is_announced_in_one_line_and_a_warm_one_is_silent(tmp_path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     res = _run_python("import marine_formation", env)
     assert res.returncode == 0, res.stderr[-2000:]
     lines = [line for line in res.stderr.splitlines() if "compiling" in line]
     assert len(lines) == 1 and "once" in lines[0]
+    marine_formation.parallel_env().reset(seed=0)  # compiles (or loads) the loop into this process's cache
+    warm = _run_python("import marine_formation", dict(os.environ))
+    assert warm.returncode == 0 and "compiling" not in warm.stderr, warm.stderr[-2000:]
 
 
 configurations = st.fixed_dictionaries({

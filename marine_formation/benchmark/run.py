@@ -10,6 +10,7 @@ plays one episode. A record holds the scenario, its version, the controller, the
 from __future__ import annotations
 
 import math
+import multiprocessing
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -160,7 +161,10 @@ def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = Non
     if use_ray:
         results = _run_ray(cells, config, ray_address, bar)
     elif workers > 1:
-        with ProcessPoolExecutor(max_workers=int(workers)) as pool:
+        # spawned, not forked: a forked child of a process that has used torch (an sb3: spec is loaded to
+        # check it) deadlocks in torch's thread pool on its first inference
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=int(workers), mp_context=context) as pool:
             for r in pool.map(run_cell, cells, [config] * len(cells)):
                 results.append(r)
                 bar.update(1)
