@@ -44,6 +44,7 @@ def env_options(args) -> dict:
         options.update(base_controller=args.base, residual_gain=args.kappa)
         if args.observe_estimates and args.base.startswith("eso_dsc"):
             options["observe_base_estimates"] = True
+    options.update(args.env_options)
     return options
 
 
@@ -59,17 +60,19 @@ def zero_init_residual(model, algo: str) -> None:
             layer.bias.zero_()
 
 
-def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float):
+def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamma: float = 0.99):
     from stable_baselines3 import PPO, SAC, TD3
 
     if algo == "ppo":
         n_steps = max(16, min(512, steps // venv.num_envs))
         batch = max(16, min(256, n_steps * venv.num_envs // 4))
-        return PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=batch, learning_rate=3e-4, gamma=0.99,
+        return PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=batch, learning_rate=3e-4, gamma=gamma,
                    seed=seed, device="cpu", policy_kwargs=dict(log_std_init=log_std_init), verbose=0)
     if algo == "sac":
-        return SAC("MlpPolicy", venv, learning_starts=min(1000, steps // 2), seed=seed, device="cpu", verbose=0)
-    return TD3("MlpPolicy", venv, learning_starts=min(1000, steps // 2), seed=seed, device="cpu", verbose=0)
+        return SAC("MlpPolicy", venv, learning_starts=min(1000, steps // 2), gamma=gamma, seed=seed, device="cpu",
+                   verbose=0)
+    return TD3("MlpPolicy", venv, learning_starts=min(1000, steps // 2), gamma=gamma, seed=seed, device="cpu",
+               verbose=0)
 
 
 def validate(model, options: dict, seeds: int, seconds: float) -> dict[str, float]:
@@ -124,7 +127,7 @@ def train(args) -> dict:
     venv = VecMonitor(SharedPolicyVecEnv(n_fleets=fleets, max_episode_steps=steps, **options),
                       info_keywords=("formation_rms_settled",))
     venv.seed(args.seed)
-    model = make_model(args.algo, venv, args.seed, max(args.timesteps, 1), args.log_std_init)
+    model = make_model(args.algo, venv, args.seed, max(args.timesteps, 1), args.log_std_init, args.gamma)
     if args.mode == "residual":
         zero_init_residual(model, args.algo)
     formats = ["csv"]
@@ -221,12 +224,22 @@ def parse(argv=None):
     p.add_argument("--decision-dt", type=float, default=0.5)
     p.add_argument("--episode-seconds", type=float, default=600.0)
     p.add_argument("--log-std-init", type=float, default=-2.0, help="PPO's initial log standard deviation")
+    p.add_argument("--gamma", type=float, default=0.99, help="discount per decision step (0.99: a 50 s horizon "
+                   "at the default decision step; the vessel's slowest time constants are minutes)")
     p.add_argument("--observe-estimates", action="store_true", help="observe the base ESO's estimates")
+    p.add_argument("--env-options", type=json.loads, default={}, help="more env options as a JSON object, e.g. "
+                   "'{\"reward_weights\": {\"effort\": 20}}' (saved with the model, so the benchmark rebuilds them)")
     p.add_argument("--eval-every", type=int, default=20_000, help="timesteps between validations")
     p.add_argument("--eval-seeds", type=int, default=5)
     p.add_argument("--out", default="runs/train")
     p.add_argument("--quiet", action="store_true")
     args = p.parse_args(argv)
+    owned = {"scenario", "action_mode", "decision_dt", "base_controller", "residual_gain", "observe_base_estimates"}
+    if not isinstance(args.env_options, dict) or owned & set(args.env_options):
+        p.error(f"--env-options must be a JSON object without the options set by other flags ({sorted(owned)}), "
+                f"got {args.env_options!r}")
+    if not 0.0 < args.gamma <= 1.0:
+        p.error(f"--gamma must be in (0, 1], got {args.gamma}")
     args.argv = list(sys.argv[1:] if argv is None else argv)
     return args
 

@@ -110,6 +110,12 @@ def test_the_command_writes_every_output_and_scores_plugins_and_sb3_models(tmp_p
     paired = nominal["eso_dsc"] - nominal["eso_dsc_robust"]
     assert row["formation_rms_settled_diff"]["mean"] == pytest.approx(paired.mean())
     assert (tmp_path / "doc.md").read_text() == (out / "summary.md").read_text()
+    first = (tmp_path / "doc.md").read_text()
+    cli(["benchmark", "--scenarios", "nominal", "--controllers", "pd", "--seeds", "1", "--seconds", "10", "--out",
+         str(tmp_path / "more"), "--doc", str(tmp_path / "doc.md"), "--doc-append", "--title", "More", "--quiet"])
+    doc = (tmp_path / "doc.md").read_text()
+    section = (tmp_path / "more" / "summary.md").read_text()
+    assert doc == first.rstrip() + "\n\n#" + section and section.startswith("# More\n")
 
 
 def test_bad_specs_fail_before_any_cell_runs():

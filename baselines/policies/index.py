@@ -11,7 +11,8 @@ HERE = Path(__file__).resolve().parent
 print("# Shipped policies\n")
 print("Each folder holds `best_model.zip` (the checkpoint with the lowest validation late formation RMS),")
 print("`best_model.json` (env options, which `marine-formation benchmark` reads as `sb3:PATH`, and the run's config),")
-print("`curve.png`, `validation.csv` and `summary.json` of the run. Scores on held-out seeds: docs/learning.md.\n")
+print("`curve.png`, `validation.csv` and `summary.json` of the run, copied from the command's `--out` folder")
+print("(`runs/NAME`). Scores on held-out seeds, target by target: [docs/learning.md](../../docs/learning.md).\n")
 print("| policy | algorithm | mode / base | scenario | timesteps (selected at) | seed | wall time | command |")
 print("|---|---|---|---|---|---|---|---|")
 for meta_path in sorted(HERE.glob("*/best_model.json")):

@@ -43,6 +43,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="results/benchmark", help="output folder")
     p.add_argument("--doc", default=None, help="also write the summary table to this Markdown file")
     p.add_argument("--doc-append", action="store_true", help="append to --doc as a section instead of replacing it")
+    p.add_argument("--title", default="Benchmark", help="the table's heading (a section's, with --doc-append)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -64,7 +65,7 @@ def main(args: argparse.Namespace, argv: list[str] | None = None) -> dict:
                                                                                     sys.argv[2:]))
     workers = f"Ray{' at ' + args.ray if args.ray else ''}" if args.ray is not None else (
         f"{args.workers} worker processes" if args.workers > 1 else "1 process")
-    header = {"command": command.strip(), "machine": machine(), "wall_s": result["wall_s"], "workers": workers,
+    header = {"title": args.title, "command": command.strip(), "machine": machine(), "wall_s": result["wall_s"], "workers": workers,
               "seeds": config.seeds, "seed_start": config.seed_start, "seconds": config.seconds,
               "decision_dt": config.decision_dt, "controller_wall_s": result["controller_wall_s"],
               "solve_times": solve}

@@ -76,7 +76,7 @@ def machine() -> str:
 
 
 def markdown(rows: list[dict], reference: str | None, header: dict) -> str:
-    lines = ["# Benchmark", "", f"Command: `{header['command']}`", "",
+    lines = [f"# {header.get('title', 'Benchmark')}", "", f"Command: `{header['command']}`", "",
              f"Machine: {header['machine']}. Wall time: {header['wall_s']:.0f} s "
              f"({header['workers']}).", "",
              f"{header['seeds']} seeds from {header['seed_start']} (held out from training), {header['seconds']:g} s "
@@ -125,7 +125,7 @@ def write(out: Path, result: dict, rows: list[dict], reference: str | None, head
     if doc is not None:
         doc.parent.mkdir(parents=True, exist_ok=True)
         if append and doc.exists():  # one more section: its own heading one level down, its own command
-            doc.write_text(doc.read_text().rstrip() + "\n\n" + text.replace("# Benchmark", "## Benchmark", 1))
+            doc.write_text(doc.read_text().rstrip() + "\n\n" + "#" + text)
         else:
             doc.write_text(text)
         written.append(doc)
