@@ -1,9 +1,9 @@
 """The learned baselines against the targets of issue 12, from a benchmark's records (docs/learning.md).
 
-    marine-formation benchmark --scenarios nominal,hard --controllers eso_dsc,eso_dsc_robust,dsc_no_eso,\\
-sb3:baselines/policies/ppo_residual_hard/best_model.zip,sb3:baselines/policies/ppo_residual_nominal/best_model.zip,\\
-sb3:baselines/policies/ppo_residual_dsc_no_eso_nominal/best_model.zip,sb3:baselines/policies/ppo_force_nominal/best_model.zip \\
-        --seeds 10 --out results/learned
+    P=baselines/policies
+    marine-formation benchmark --controllers eso_dsc,eso_dsc_robust,dsc_no_eso,sb3:$P/ppo_residual_hard/best_model.zip,\\
+sb3:$P/ppo_residual_nominal/best_model.zip,sb3:$P/ppo_residual_dsc_no_eso_nominal/best_model.zip,\\
+sb3:$P/ppo_force_nominal/best_model.zip --workers 2 --out results/learned
     python baselines/learning_targets.py results/learned/results.json
 
 Ratios are of means over the same held-out seeds (paired); intervals are Student-t intervals of the paired
@@ -43,11 +43,11 @@ def main(path: str) -> None:
           f"{h:.3f} m; target <= -30 %), effort {e[0] / e[1] - 1:+.1%} (target <= +10 %), collisions {hits[0]:.0f} "
           f"vs {hits[1]:.0f}")
     for policy in ("ppo_residual_hard", "ppo_residual_nominal"):
-        worst = []
+        cells = []
         for m in METRICS:
             a, b, _, _ = compare(records, "nominal", policy, "eso_dsc_robust", m)
-            worst.append((a / b - 1 if b > 0 else 0.0, m))
-        cells = ", ".join(f"{m} {r:+.1%}" for r, m in worst)
+            cells.append(f"{m} {a:.3g} vs {b:.3g} ({a / b - 1 if b > 0 else 0.0:+.1%})")
+        cells = ", ".join(cells)
         print(f"nominal, {policy} against eso_dsc_robust (target: no metric worse by more than 5 %): {cells}")
     dsc = values(records, "nominal", "dsc_no_eso", "formation_rms_settled").mean()
     eso = values(records, "nominal", "eso_dsc", "formation_rms_settled").mean()
