@@ -2,7 +2,7 @@
 
 For each env and each control period of ``control_dt`` seconds (``n_phys`` RK4 steps of ``dt``):
 
-    policy     tau_cmd = sat(tau_base) + scale * a     a: the agent's action, clipped to [-1, 1]; sat: the limit
+    policy     tau_cmd = g sat(tau_base) + scale * a   a: the agent's action, clipped to [-1, 1]; sat: the limit
     actuate    tau     = actuator(tau_cmd, tau)        saturation, thruster lag, rate limit (actuators.py)
     integrate  RK4 of the plant under tau + tau_d      plant + loads stages (dynamics.py)
     sense      eta_m, nu_m = sensor(eta, nu)           sensors.py
@@ -12,7 +12,9 @@ For each env and each control period of ``control_dt`` seconds (``n_phys`` RK4 s
 and after the call's periods the loads' Gauss-Markov channels advance over its duration
 (disturbances.py). Force mode is the loop with the empty controller (``tau_base = 0``) and
 ``scale = tau_max``; residual mode is the same loop with a base controller and
-``scale = kappa tau_max``: a wrapper around *any* controller, with no flag in the kernels.
+``scale = kappa tau_max``: a wrapper around *any* controller, with no flag in the kernels. The base gain ``g``
+is 1, or 0 for a *shadow* controller: it runs on the measurements and the thrust the agent applies, and its
+command is only reported (force mode's expert labels, for imitation learning and DAgger).
 
 Every stage is a record of arrays (plain tuples, built once and reused: their arrays are
 updated in place) and the kernel is compiled once per controller type (its params' type
@@ -41,7 +43,7 @@ from .sim import Simulator, state_ok
 from .trajectories import Mission, ReferenceTable, slot_at
 
 # The loop's input/output arrays, one (N, 3) plane each of ``io (6, N, 3)``: thrust applied over the last period,
-# the base command for the next period, the base command combined into the last applied thrust, the measured
+# the base command for the next period, the base command of the last period, the measured
 # eta and nu, and the commanded thrust before the actuator.
 TAU, BASE, BASE_USED, ETA_M, NU_M, CMD = range(6)
 # Columns of the guard's snapshot of one row.
@@ -116,7 +118,8 @@ def run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads,
     """
     eta, nu, t, clock = state
     field, gm = loads
-    scale, actions, clipped = policy
+    scale, actions, clipped, base_gain = policy
+    g = base_gain[0]
     tau, base, base_used, eta_m, nu_m, cmd = io[TAU], io[BASE], io[BASE_USED], io[ETA_M], io[NU_M], io[CMD]
     max_speed2, snap, snap_ctrl, snap_t, snap_clock = guard[0], guard[2], guard[3], guard[4], guard[5]
     sensor_state, snap_sensor = guard[6], guard[7]
@@ -146,7 +149,7 @@ def run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads,
             for i in range(r0, r0 + n_vessels):
                 for j in range(3):  # the residual acts on what the actuator can deliver of the base command
                     limit = actuator[0, j]
-                    cmd[i, j] = min(max(base[i, j], -limit), limit) + scale[j] * actions[i, j]
+                    cmd[i, j] = g * min(max(base[i, j], -limit), limit) + scale[j] * actions[i, j]
                     tau[i, j] = actuate(cmd[i, j], tau[i, j], j, actuator)
                     base_used[i, j] = base[i, j]
             q = clock[e]
@@ -231,13 +234,15 @@ class ClosedLoop:
         controller: the base controller (its own model and gains), or None for no base (force mode).
         actuator, sensor: the thruster and measurement models.
         control_dt: the controller's period [s], a whole multiple of ``sim.dt``.
-        action_scale: ``scale`` of the policy stage, ``tau_cmd = tau_base + scale a``.
+        action_scale: ``scale`` of the policy stage, ``tau_cmd = g sat(tau_base) + scale a``.
+        shadow: the controller runs in shadow (``g = 0``): its command is computed and reported, not applied.
         horizon: control instants of one episode (sizes the shared slot table).
         threads: None (threads for batches of at least ``THREADED_MIN_ENVS`` envs), True or False.
     """
 
     def __init__(self, sim: Simulator, mission: Mission, controller: Controller | None, actuator: Actuator,
-                 sensor: Sensor, control_dt: float, action_scale, horizon: int, threads: bool | None = None):
+                 sensor: Sensor, control_dt: float, action_scale, horizon: int, threads: bool | None = None,
+                 shadow: bool = False):
         from . import _checks
 
         E, V = sim.n_envs, sim.n_vessels
@@ -255,6 +260,9 @@ class ClosedLoop:
         self.clock = np.zeros(E, dtype=np.int64)
         self._clock_bound = 0  # >= every env's clock
         self.scale = _checks.vector("action_scale", action_scale, 3, 0.0, strict=True)
+        if shadow and controller is None:
+            raise ValueError("shadow=True needs a controller to run in shadow")
+        self.base_gain = np.array([0.0 if shadow else 1.0])
         self.actions = np.zeros((N, 3))
         self.clipped = np.zeros(N, dtype=bool)
         self.io = np.zeros((6, N, 3))  # planes TAU, BASE, BASE_USED, ETA_M, NU_M, CMD
@@ -284,7 +292,7 @@ class ClosedLoop:
         self.loads_record = (tuple(sim.disturbance.field), tuple(sim.disturbance.gm))
         self.actuator_record = self.actuator.record(self.control_dt)
         self.sensor_record = (self.sensor.record(self.control_dt), self.sensor_state)
-        self.policy_record = (self.scale, self.actions, self.clipped)
+        self.policy_record = (self.scale, self.actions, self.clipped, self.base_gain)
 
     # ------------------------------------------------------------------- views
     @property
@@ -299,7 +307,7 @@ class ClosedLoop:
 
     @property
     def tau_base_used(self) -> np.ndarray:
-        """The base command combined into the last applied thrust."""
+        """The base command of the last period (combined into the applied thrust unless in shadow)."""
         return self.io[BASE_USED]
 
     @property

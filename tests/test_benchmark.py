@@ -65,19 +65,31 @@ def test_every_controller_meets_the_same_starts_and_loads():
     assert modes == {"residual", "force"}  # the same conditions across env modes
 
 
-def test_two_workers_give_the_serial_records_bit_for_bit():
+def _same_records(a, b):
+    # a kernel numba has just compiled and the same kernel loaded from its cache can differ in the last bit
+    # (measured on the effort metric: 0.12473915270961705 against ...704), so floats agree to 1e-12
+    assert [{k: v for k, v in r.items() if not isinstance(v, float)} for r in a] == \
+        [{k: v for k, v in r.items() if not isinstance(v, float)} for r in b]
+    for x, y in zip(a, b):
+        assert {k: v for k, v in x.items() if isinstance(v, float)} == pytest.approx(
+            {k: v for k, v in y.items() if isinstance(v, float)}, rel=1e-12, abs=1e-12)
+
+
+def test_two_workers_give_the_serial_records():
     config = BenchmarkConfig(("nominal", "dgps"), ("eso_dsc_robust", "dsc_no_eso"), **TINY)
     serial, parallel = run(config, quiet=True), run(config, workers=2, quiet=True)
-    assert serial["records"] == parallel["records"] and len(serial["records"]) == 8
-    assert all(np.array_equal(serial["paths"][s][c], parallel["paths"][s][c]) for s in serial["paths"]
-               for c in serial["paths"][s])
+    assert len(serial["records"]) == 8
+    _same_records(serial["records"], parallel["records"])
+    for s in serial["paths"]:
+        for c in serial["paths"][s]:
+            np.testing.assert_allclose(serial["paths"][s][c], parallel["paths"][s][c], rtol=1e-12, atol=1e-9)
 
 
 def test_a_ray_run_gives_the_serial_records():
     ray = pytest.importorskip("ray")
     config = BenchmarkConfig(("nominal",), ("eso_dsc_robust",), **TINY)
     try:
-        assert run(config, use_ray=True, quiet=True)["records"] == run(config, quiet=True)["records"]
+        _same_records(run(config, use_ray=True, quiet=True)["records"], run(config, quiet=True)["records"])
     finally:
         ray.shutdown()
 

@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 
 from marine_formation.benchmark import BenchmarkConfig, run
+from test_benchmark import _same_records
 
 POLICIES = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("*/best_model.zip"))
 
@@ -28,4 +29,4 @@ def test_a_shipped_policy_states_its_making_and_runs_through_the_benchmark(path)
 def test_shipped_policies_on_two_worker_processes_give_the_serial_records():
     # the parent loads the models (torch) before the workers start: forked workers used to deadlock here
     config = BenchmarkConfig(("nominal",), tuple(f"sb3:{p}" for p in POLICIES[:2]), seeds=2, seconds=20.0)
-    assert run(config, workers=2, quiet=True)["records"] == run(config, quiet=True)["records"]
+    _same_records(run(config, workers=2, quiet=True)["records"], run(config, quiet=True)["records"])

@@ -153,7 +153,9 @@ def _progress(total: int, quiet: bool):
 def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = None, use_ray: bool = False,
         quiet: bool = False) -> dict:
     """All cells of ``config``; results are sorted by (scenario, controller, seed), so they are the same
-    whether the cells ran serially, on ``workers`` processes or as Ray tasks."""
+    whether the cells ran serially, on ``workers`` processes or as Ray tasks (to the last bit, except that a
+    process which has just compiled the kernels can differ from one that loads them from numba's cache in
+    the last bit of a float; tested to 1e-12)."""
     cells = config.cells()
     bar = _progress(len(cells), quiet)
     results = []

@@ -77,6 +77,7 @@ class FormationConfig:
     base_controller: str = "eso_dsc"  # residual mode: the controller the action corrects
     observe_base_estimates: bool = False  # residual mode over eso_dsc: add the observer's v_hat and K_hat
     observe_time: bool = False  # add the elapsed fraction of the episode
+    expert_labels: bool = False  # force mode: run base_controller in shadow, its action in info["expert_action"]
     expert_model: object = None  # the base controller's vessel model (None: the plant's)
     thrust_time_constant: object = None  # s, first-order thruster lag per channel, or None
     thrusters: str | None = None  # a response preset ("ideal", "dp", "slow") filling rate limit and lag
@@ -153,6 +154,7 @@ class FormationConfig:
             set_("reward_weights", RewardWeights(**self.reward_weights))
         set_("team_reward", _checks.boolean("team_reward", self.team_reward))
         _checks.boolean("observe_time", self.observe_time)
+        _checks.boolean("expert_labels", self.expert_labels)
         if _checks.boolean("observe_base_estimates", self.observe_base_estimates) and (
                 self.action_mode != "residual" or self.base_controller not in ("eso_dsc", "eso_dsc_robust")):
             raise ValueError("observe_base_estimates=True needs action_mode='residual' and base_controller='eso_dsc' "

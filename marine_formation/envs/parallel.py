@@ -137,6 +137,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``expert_model`` | None (the plant's) | the base controller's vessel model: a preset, a ``VesselModel`` or ``{"mass": f, "damping": f}`` factors on the plant's (model mismatch) |
     | ``thrust_time_constant`` | None | first-order thruster lag ``[s, s, s]`` |
     | ``observe_base_estimates`` / ``observe_time`` | False / False | observation options (see the table) |
+    | ``expert_labels`` | False | force mode: ``base_controller`` runs in shadow and labels every step (see Info) |
     | ``settle_after`` / ``near_miss_distance`` | 100 s / half a hull length of clearance | episode metrics (see Info) |
     | ``render_mode`` | None | ``"human"`` or ``"rgb_array"`` |
 
@@ -145,9 +146,12 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     Per agent: ``tau_applied`` [N, N, N m], ``action_clipped``, ``measurement``
     (``[t, eta, nu, tau_applied]``, what a real vessel measures: the expert's
     ``predict`` input), ``position_error`` [m], ``heading_error`` [rad],
-    ``collision``, ``diverged``, ``formation_lost``; in residual mode ``tau_expert``,
-    the base controller's command over the last control interval (the observation
-    carries its next one). At every episode end, in every view, the episode's physical
+    ``collision``, ``diverged``, ``formation_lost``; in residual mode, and in force mode with
+    ``expert_labels=True``, ``tau_expert``, the base controller's command over the last control
+    interval, and ``expert_action``, its next command as a force-mode action
+    ``clip(tau_base / tau_max, -1, 1)``: the label for imitation learning and DAgger. In force mode
+    with ``expert_labels`` the base controller runs in *shadow*: on the measurements and the thrust the
+    agent applied, its command reported and not applied (its observer follows the agent's trajectory). At every episode end, in every view, the episode's physical
     metrics (``marine_formation.metrics.EPISODE_METRICS``; sampled at each decision step,
     "settled" from ``settle_after``, default 100 s): ``formation_rms``, ``formation_max``,
     ``formation_rms_settled``, ``formation_max_settled`` [m], ``heading_rms`` [rad],
@@ -249,13 +253,14 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
         clipped = task.action_clipped[0].tolist()
         shared = {"collision": bool(task.collided[0].any()), "diverged": bool(task.diverged[0]),
                   "formation_lost": bool(task.lost[0])}
-        expert = task.tau_base_used[0].copy() if task.residual else None
+        expert = task.tau_base_used[0].copy() if task.labelled else None
+        label = task.expert_actions()[0] if task.labelled else None
         out = {}
         for i, ag in enumerate(self.possible_agents):
             d = {"tau_applied": meas[i, 7:10], "action_clipped": clipped[i], "measurement": meas[i],
                  "position_error": pos[i], "heading_error": head[i], **shared}
             if expert is not None:
-                d["tau_expert"] = expert[i]
+                d["tau_expert"], d["expert_action"] = expert[i], label[i]
             out[ag] = d
         return out
 

@@ -51,12 +51,14 @@ class FormationTask:
         self.model, self.mission = c.model, c.mission
         self.residual = c.action_mode == "residual"
         self.sim = Simulator(c.model, E, V, c.physics_dt, c.disturbance, plant_variation=c.plant_variation)
-        self.base = base_controller(c, E) if self.residual else None
+        # the expert's action labels every step: the residual's base, or force mode's controller in shadow
+        self.labelled = self.residual or c.expert_labels
+        self.base = base_controller(c, E) if self.labelled else None
         scale = c.residual_gain * c.action_scale if self.residual else c.action_scale
         horizon = (c.max_episode_steps + 1) * c.n_control_per_decision + 1
         self.loop = ClosedLoop(self.sim, c.mission, self.base, Actuator(c.thrust_limit, c.thrust_rate_limit,
                                c.thrust_time_constant), c.sensor, c.control_dt, scale, horizon,
-                               threads)
+                               threads, shadow=self.labelled and not self.residual)
         self.neighbours = neighbour_indices(V, c.n_neighbours)
         estimates = c.observe_base_estimates
         self.obs_dim = 12 + 3 * c.n_neighbours + (3 if self.residual else 0) + (6 if estimates else 0) + (
@@ -210,6 +212,12 @@ class FormationTask:
         """The residual base controller's command combined into ``tau_applied`` (a view)."""
         return self.loop.tau_base_used.reshape(self.n_envs, self.n_vessels, 3)
 
+    def expert_actions(self) -> np.ndarray:
+        """``(n_envs, n_vessels, 3)``: the base controller's command for the next period as a force-mode action,
+        ``clip(tau_base / tau_max, -1, 1)`` (residual mode, or force mode with ``expert_labels``); a new array."""
+        tau_base = self.loop.tau_base.reshape(self.n_envs, self.n_vessels, 3)
+        return np.clip(tau_base / self.config.action_scale, -1.0, 1.0).astype(np.float32)
+
     @property
     def action_clipped(self) -> np.ndarray:
         return self.loop.clipped.reshape(self.n_envs, self.n_vessels)
@@ -243,8 +251,9 @@ class FormationTask:
             "heading_error": self._head_err.copy(), "collision": self.collided.any(axis=1),
             "diverged": self.sim.diverged.copy(), "formation_lost": self.lost.copy(),
         }
-        if self.residual:
+        if self.labelled:
             info["tau_expert"] = self.tau_base_used.copy()
+            info["expert_action"] = self.expert_actions()
         return info
 
     def state(self) -> np.ndarray:
