@@ -48,6 +48,8 @@ def collect(env, learner: Callable[[np.ndarray], np.ndarray] | None = None, epis
     finals = []
     for k in range(int(episodes)):
         obs, info = env.reset(seed=seed + k)
+        if hasattr(learner, "reset"):
+            learner.reset()
         done = False
         while not done:
             o = np.stack([obs[a] for a in agents])
@@ -64,3 +66,72 @@ def collect(env, learner: Callable[[np.ndarray], np.ndarray] | None = None, epis
     out = {key: np.asarray(value) for key, value in data.items()}
     out["final_observations"] = np.asarray(finals)
     return out
+
+
+def stack_history(obs: np.ndarray, history: int) -> np.ndarray:
+    """Per-vessel observations of one episode ``(T, n_vessels, obs_dim)`` as ``(T, n_vessels, history * obs_dim)``:
+    each step with the ``history - 1`` before it, oldest first (the first observation repeated before the
+    episode's start), the input :class:`HistoryPolicy` builds online."""
+    T = obs.shape[0]
+    index = np.maximum(np.arange(T)[:, None] - np.arange(history)[::-1][None, :], 0)  # (T, history)
+    return obs[index].transpose(0, 2, 1, 3).reshape(T, obs.shape[1], history * obs.shape[2])
+
+
+class HistoryPolicy:
+    """A per-vessel policy on the last ``history`` observations (:func:`stack_history`), shared by every vessel
+    of the centralised env, with SB3's ``predict``; ``network`` maps ``(n, history * obs_dim)`` float32 to
+    ``(n, 3)`` (a torch module, or any callable on numpy arrays with ``numpy=True``). Stateful: ``reset()``
+    at each episode's start (the benchmark does)."""
+
+    def __init__(self, network, n_vessels: int, obs_dim: int, history: int, numpy: bool = False):
+        self.network, self.n_vessels, self.obs_dim, self.history = network, n_vessels, obs_dim, int(history)
+        self.numpy = numpy
+        self._frames: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self._frames = None
+
+    def __call__(self, observations: np.ndarray) -> np.ndarray:
+        """``(n_vessels, obs_dim) -> (n_vessels, 3)``: the learner of :func:`collect`."""
+        o = np.asarray(observations, dtype=np.float32).reshape(self.n_vessels, 1, self.obs_dim)
+        if self._frames is None:
+            self._frames = np.repeat(o, self.history, axis=1)
+        else:
+            self._frames = np.concatenate([self._frames[:, 1:], o], axis=1)
+        x = self._frames.reshape(self.n_vessels, -1)
+        if self.numpy:
+            return np.asarray(self.network(x), dtype=np.float32)
+        import torch
+
+        with torch.no_grad():
+            return self.network(torch.from_numpy(x)).numpy().astype(np.float32)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self(np.asarray(observation)).reshape(-1), None
+
+
+def mlp(inputs: int, hidden: int, outputs: int = 3):
+    """The cloned policies' network: ``inputs -> hidden -> hidden -> outputs``, ReLU, a tanh output in [-1, 1]."""
+    from ._optional import require
+
+    nn = require("torch", "rl", "cloned policies").nn
+    return nn.Sequential(nn.Linear(inputs, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(),
+                         nn.Linear(hidden, outputs), nn.Tanh())
+
+
+def load_policy(path, n_vessels: int) -> HistoryPolicy:
+    """A :class:`HistoryPolicy` from a state dict of :func:`mlp` and its ``.json`` sidecar (``history``,
+    ``obs_dim``, ``hidden``)."""
+    import json
+    from pathlib import Path
+
+    from ._optional import require
+
+    torch = require("torch", "rl", "loading a cloned policy")
+    path = Path(path)
+    meta = json.loads(path.with_suffix(".json").read_text())
+    history, obs_dim = int(meta["history"]), int(meta["obs_dim"])
+    network = mlp(history * obs_dim, int(meta["hidden"]))
+    network.load_state_dict(torch.load(str(path), map_location="cpu", weights_only=True))
+    network.eval()
+    return HistoryPolicy(network, n_vessels, obs_dim, history)

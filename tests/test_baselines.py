@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from baselines import evaluate_controllers, expert_dataset
+from baselines import evaluate_controllers
 
 
 def test_controllers_are_ranked_by_physical_metrics_on_paired_episodes():
@@ -14,16 +14,6 @@ def test_controllers_are_ranked_by_physical_metrics_on_paired_episodes():
     zero = res["residual, a = 0"][0]
     assert abs(eso["return"] - zero["return"]) < 1e-6 * abs(eso["return"])
     assert abs(eso["formation_rms_settled"] - zero["formation_rms_settled"]) < 1e-6
-
-
-def test_expert_dataset_and_behaviour_cloning(tmp_path):
-    out = tmp_path / "expert.npz"
-    res = expert_dataset.run(episodes=2, out=str(out), epochs=30, env_kwargs={"max_episode_steps": 150})
-    data = np.load(out)
-    assert data["observations"].shape[0] == data["actions"].shape[0] == 300
-    assert data["truncations"].sum() == 2 and not data["terminations"].any()
-    assert np.all(np.abs(data["actions"]) <= 1)
-    assert res["loss"] < res["baseline_mse"]  # the clone learned more than the mean action
 
 
 def test_confidence_interval_of_a_known_sample():

@@ -30,3 +30,16 @@ def test_shipped_policies_on_two_worker_processes_give_the_serial_records():
     # the parent loads the models (torch) before the workers start: forked workers used to deadlock here
     config = BenchmarkConfig(("nominal",), tuple(f"sb3:{p}" for p in POLICIES[:2]), seeds=2, seconds=20.0)
     _same_records(run(config, workers=2, quiet=True)["records"], run(config, quiet=True)["records"])
+
+
+CLONES = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("*/policy.pt"))
+
+
+@pytest.mark.parametrize("path", CLONES, ids=[p.parent.name for p in CLONES])
+def test_a_shipped_clone_states_its_making_and_runs_through_the_benchmark(path):
+    meta = json.loads(path.with_suffix(".json").read_text())
+    assert meta["config"]["command"].startswith("python baselines/") and meta["history"] >= 1
+    config = BenchmarkConfig((meta["env"]["scenario"],), (f"torch:{path}",), seeds=1, seconds=30.0,
+                             decision_dt=meta["env"]["decision_dt"])
+    record = run(config, quiet=True)["records"][0]
+    assert record["controller"] == path.parent.name and record["formation_rms_settled"] >= 0.0

@@ -22,3 +22,13 @@ for meta_path in sorted(HERE.glob("*/best_model.json")):
     print(f"| `{meta_path.parent.name}` | {m['algo'].upper()} | {m['mode']} / {base} | `{env['scenario']}` | "
           f"{m['timesteps']:,} ({m.get('selected_at', m['timesteps']):,}) | {m['seed']} | {m['wall_s'] / 60:.1f} min | "
           f"`{m['command']}` |")
+
+print("\nClones of the in-loop expert (`policy.pt` + `policy.json`, scored as `torch:PATH`; `score.json`: 10 held-out")
+print("seeds; [docs/datasets.md](../../docs/datasets.md)):\n")
+print("| policy | history | normalised score | late RMS [m] (expert) | command |")
+print("|---|---|---|---|---|")
+for meta_path in sorted(HERE.glob("*/policy.json")):
+    m = json.loads(meta_path.read_text())
+    s = json.loads((meta_path.parent / "score.json").read_text())
+    print(f"| `{meta_path.parent.name}` | {m['history']} | {s['normalised_score']:.3f} | "
+          f"{s['formation_rms_settled']:.3f} ({s['expert_formation_rms_settled']:.3f}) | `{m['config']['command']}` |")

@@ -13,6 +13,10 @@ spec                   what runs
                        options it was trained with are read from ``PATH.json`` (``{"env": {...}}``, as
                        ``baselines/train.py`` writes) or default to residual over ``eso_dsc``; a per-vessel
                        policy (``SharedPolicyVecEnv``) is applied to every vessel
+``torch:PATH.pt``      a per-vessel torch MLP policy on a history of observations
+                       (:class:`~marine_formation.imitation.HistoryPolicy`, as ``baselines/behaviour_cloning.py``
+                       and ``baselines/dagger.py`` save it); ``PATH.json`` holds ``env``, ``history``,
+                       ``obs_dim``, ``hidden``
 ``module:callable``    ``callable(env)`` returns a policy with SB3's ``predict``; the callable's attribute
                        ``env_options`` (a dict, optional) configures the env before it is built
 =====================  =====================================================================================
@@ -104,6 +108,27 @@ def _sb3_spec(spec: str) -> ControllerSpec:
     return ControllerSpec(name, env, build)
 
 
+def _torch_spec(spec: str) -> ControllerSpec:
+    path = Path(spec[6:])
+    sidecar = path.with_suffix(".json")
+    if not path.exists() or not sidecar.exists():
+        raise ValueError(f"controller {spec!r}: needs {path} and its sidecar {sidecar}")
+    meta = json.loads(sidecar.read_text())
+    env = dict(meta.get("env", {"action_mode": "force"}))
+
+    def build(gym_env):
+        from ..imitation import load_policy
+
+        cfg = gym_env.unwrapped.config
+        if gym_env.observation_space.shape[0] != cfg.n_vessels * int(meta["obs_dim"]):
+            raise ValueError(f"{path}: the policy observes {meta['obs_dim']} per vessel, the env with options {env} "
+                             f"gives {gym_env.observation_space.shape[0] // cfg.n_vessels}")
+        return load_policy(path, cfg.n_vessels)
+
+    name = path.parent.name if path.stem == "policy" and path.parent.name else path.stem
+    return ControllerSpec(name, env, build)
+
+
 def _module_spec(spec: str) -> ControllerSpec:
     module, _, name = spec.partition(":")
     try:
@@ -132,10 +157,12 @@ def resolve(spec: str) -> ControllerSpec:
         return ControllerSpec(MPC, {"action_mode": "force", "observation": "measurement"}, _mpc_build)
     if spec.startswith("sb3:"):
         return _sb3_spec(spec)
+    if spec.startswith("torch:"):
+        return _torch_spec(spec)
     if ":" in spec:
         return _module_spec(spec)
-    raise ValueError(f"unknown controller {spec!r}; use one of {list(BUILTIN) + [MPC]}, 'sb3:PATH.zip' or "
-                     "'module:callable'")
+    raise ValueError(f"unknown controller {spec!r}; use one of {list(BUILTIN) + [MPC]}, 'sb3:PATH.zip', "
+                     "'torch:PATH.pt' or 'module:callable'")
 
 
 def mpc_available() -> bool:
