@@ -83,8 +83,9 @@ def rollouts(options: dict, episodes: int, seed: int = 0, policy: Callable = exp
         n = min(int(n_envs), int(episodes) - start)
         env = MarineFormationVectorEnv(n, **options)
         obs, info = env.reset(seed=[seed + start + i for i in range(n)])
-        steps = {"observations": [obs], "measurement": [info["measurement"]], "expert_action": [info["expert_action"]],
-                 "actions": [], "rewards": [], "terminations": [], "truncations": []}
+        steps = {"observations": [obs], "measurement": [info["measurement"]],
+                 "expert_action": [info["expert_action"]], "actions": [], "rewards": [], "terminations": [],
+                 "truncations": []}
         metrics = {k: np.full(n, np.nan) for k in EPISODE_METRICS}
         length = np.zeros(n, dtype=np.int64)
         running = np.ones(n, dtype=bool)

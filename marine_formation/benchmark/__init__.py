@@ -65,8 +65,8 @@ def main(args: argparse.Namespace, argv: list[str] | None = None) -> dict:
                                                                                     sys.argv[2:]))
     workers = f"Ray{' at ' + args.ray if args.ray else ''}" if args.ray is not None else (
         f"{args.workers} worker processes" if args.workers > 1 else "1 process")
-    header = {"title": args.title, "command": command.strip(), "machine": machine(), "wall_s": result["wall_s"], "workers": workers,
-              "seeds": config.seeds, "seed_start": config.seed_start, "seconds": config.seconds,
+    header = {"title": args.title, "command": command.strip(), "machine": machine(), "wall_s": result["wall_s"],
+              "workers": workers, "seeds": config.seeds, "seed_start": config.seed_start, "seconds": config.seconds,
               "decision_dt": config.decision_dt, "controller_wall_s": result["controller_wall_s"],
               "solve_times": solve}
     files = write(Path(args.out), result, rows, reference, header, Path(args.doc) if args.doc else None,

@@ -151,7 +151,8 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     interval, and ``expert_action``, its next command as a force-mode action
     ``clip(tau_base / tau_max, -1, 1)``: the label for imitation learning and DAgger. In force mode
     with ``expert_labels`` the base controller runs in *shadow*: on the measurements and the thrust the
-    agent applied, its command reported and not applied (its observer follows the agent's trajectory). At every episode end, in every view, the episode's physical
+    agent applied, its command reported and not applied (its observer follows the agent's trajectory).
+    At every episode end, in every view, the episode's physical
     metrics (``marine_formation.metrics.EPISODE_METRICS``; sampled at each decision step,
     "settled" from ``settle_after``, default 100 s): ``formation_rms``, ``formation_max``,
     ``formation_rms_settled``, ``formation_max_settled`` [m], ``heading_rms`` [rad],
