@@ -1,33 +1,76 @@
-# Two entry points (README): `make reproduce` and `make test`. Each builds .venv from scratch if needed.
+# Two entry points (README): `make reproduce` and `make test`. Each builds its venvs from scratch if needed.
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
-# The CPU build of torch, installed before the [test] extra so that pip never resolves
+# The CPU build of torch, installed before anything that asks for torch so that pip never resolves
 # a multi-GB CUDA build; a requirement it satisfies installs nothing more.
 TORCH  ?= torch==2.13.0
+# The library versions CI tests: the README's compatibility table (tests check the installed versions
+# against it). RLlib and TorchRL each get their own venv: ray[rllib] pins gymnasium==1.2.2.
+PINS         ?= gymnasium==1.4.0 pettingzoo==1.28.0 stable-baselines3==2.9.2 supersuit==3.11.0 ray==2.61.0 minari==0.5.4
+RLLIB_PINS   ?= ray[rllib]==2.61.0 pettingzoo==1.28.0 stable-baselines3==2.9.2
+TORCHRL_PINS ?= torchrl==0.14.1 tensordict==0.14.3 pettingzoo==1.28.0 gymnasium==1.4.0
+RLLIB_VENV   ?= .venv-rllib
+TORCHRL_VENV ?= .venv-torchrl
+DOCS_VENV    ?= .venv-docs
+RESULTS      := build/test-results
+# the env tests that also run under the gymnasium version ray pins (the gymnasium>=1.0 floor promises it)
+ENV_TESTS    := tests/test_envs.py tests/test_conditions.py tests/test_task.py tests/test_one_code_path.py tests/test_stages.py
 
-.PHONY: setup setup-test reproduce test bench clean
+quoted = $(foreach p,$(1),'$(p)')
 
-$(BIN)/python:
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip
+.PHONY: setup setup-test reproduce test test-main test-rllib test-torchrl docs docs-serve notebooks bench clean
+
+%/bin/python:
+	$(PYTHON) -m venv $*
+	$*/bin/python -m pip install -q --upgrade pip
 
 setup: $(BIN)/python
 	$(BIN)/python -m pip install -q -e '.[plot]'
 
 setup-test: $(BIN)/python
 	$(BIN)/python -m pip install -q '$(TORCH)'
-	$(BIN)/python -m pip install -q -e '.[test,plot]'
+	$(BIN)/python -m pip install -q -e '.[test,plot]' $(call quoted,$(PINS))
 
 reproduce: setup
 	$(BIN)/marine-formation reproduce --out results
 
-test: setup-test
-	$(BIN)/python -m pytest -q
+# CI's command: the main suite, the RLlib and TorchRL suites in their venvs, the strict docs build; then
+# one closing line over all three suites
+test: test-main test-rllib test-torchrl docs
+	@$(PYTHON) .ci/summary.py $(RESULTS)/*.xml
+
+test-main: setup-test
+	@mkdir -p $(RESULTS)
+	$(BIN)/python -m pytest -q --junitxml=$(RESULTS)/main.xml
+
+test-rllib: $(RLLIB_VENV)/bin/python
+	$(RLLIB_VENV)/bin/python -m pip install -q '$(TORCH)'
+	$(RLLIB_VENV)/bin/python -m pip install -q -e '.[plot]' $(call quoted,$(RLLIB_PINS)) pytest hypothesis
+	@mkdir -p $(RESULTS)
+	$(RLLIB_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/rllib.xml tests/compat/test_rllib.py $(ENV_TESTS)
+
+test-torchrl: $(TORCHRL_VENV)/bin/python
+	$(TORCHRL_VENV)/bin/python -m pip install -q '$(TORCH)'
+	$(TORCHRL_VENV)/bin/python -m pip install -q -e . $(call quoted,$(TORCHRL_PINS)) pytest
+	@mkdir -p $(RESULTS)
+	$(TORCHRL_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/torchrl.xml tests/compat/test_torchrl.py
+
+# the documentation site, built strictly (a warning, a broken link or an unresolved reference fails it)
+docs: $(DOCS_VENV)/bin/python
+	$(DOCS_VENV)/bin/python -m pip install -q -e '.[docs]'
+	$(DOCS_VENV)/bin/mkdocs build --strict
+
+docs-serve: docs
+	$(DOCS_VENV)/bin/mkdocs serve
+
+# execute the notebooks in place (full budgets), so that the site renders their outputs
+notebooks: setup-test
+	$(BIN)/python notebooks/execute.py
 
 bench: setup-test
 	$(BIN)/python -m pip install -q -e '.[bench]'
 	$(BIN)/marine-formation bench
 
 clean:
-	rm -rf $(VENV) results .pytest_cache
+	rm -rf $(VENV) $(RLLIB_VENV) $(TORCHRL_VENV) $(DOCS_VENV) results build site .pytest_cache

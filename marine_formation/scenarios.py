@@ -109,6 +109,13 @@ def get_scenario(name: str) -> SuiteScenario:
     return SUITE[name]
 
 
+def scenario_table() -> str:
+    """The suite as a Markdown table (docs/scenarios.md holds it; a test keeps the two equal)."""
+    rows = ["| scenario | version | what it is | options |", "|---|---|---|---|"]
+    rows += [f"| `{s.name}` | {s.version} | {s.summary} | `{s.options}` |" for s in SUITE.values()]
+    return "\n".join(rows)
+
+
 def scenario_options(name: str) -> dict:
     """The env options of scenario ``name`` (a fresh copy), with ``scenario`` set to its name."""
     s = get_scenario(name)

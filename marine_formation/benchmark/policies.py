@@ -17,6 +17,11 @@ spec                   what runs
                        (:class:`~marine_formation.imitation.HistoryPolicy`, as ``baselines/behaviour_cloning.py``
                        and ``baselines/dagger.py`` save it); ``PATH.json`` holds ``env``, ``history``,
                        ``obs_dim``, ``hidden``
+``export:DIR``         a policy exported by :func:`export_policies` (``baselines/rllib_ppo.py``,
+                       ``baselines/torchrl_ppo.py``): ``torch.export`` programs (one shared or one per
+                       vessel) mapping vessel observations ``(batch, obs_dim)`` to actions ``(batch, 3)``,
+                       run with torch alone (no Ray, no TorchRL); ``DIR/policy.json`` holds ``env``,
+                       ``obs_dim`` and ``agents`` (agent -> program file)
 ``module:callable``    ``callable(env)`` returns a policy with SB3's ``predict``; the callable's attribute
                        ``env_options`` (a dict, optional) configures the env before it is built
 =====================  =====================================================================================
@@ -129,6 +134,70 @@ def _torch_spec(spec: str) -> ControllerSpec:
     return ControllerSpec(name, env, build)
 
 
+def export_policies(out: Path, policies: dict, agents: dict[str, str], env_options: dict, obs_dim: int,
+                    **meta) -> Path:
+    """Write ``export:DIR``: each ``torch.nn.Module`` of ``policies`` (policy id -> module mapping
+    ``(batch, obs_dim)`` observations to ``(batch, 3)`` actions) through ``torch.export`` with a dynamic
+    batch, and ``policy.json`` (``env_options``, ``obs_dim``, ``agents``: agent -> policy id's file, ``meta``)."""
+    import torch
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    example = (torch.zeros((2, obs_dim), dtype=torch.float32),)
+    files = {}
+    for pid, module in policies.items():
+        program = torch.export.export(module.eval(), example, dynamic_shapes=({0: torch.export.Dim("batch")},))
+        torch.export.save(program, str(out / f"{pid}.pt2"))
+        files[pid] = f"{pid}.pt2"
+    body = {"env": dict(env_options), "obs_dim": int(obs_dim), "act_dim": 3,
+            "agents": {agent: files[pid] for agent, pid in agents.items()}, **meta}
+    (out / "policy.json").write_text(json.dumps(body, indent=2) + "\n")
+    return out
+
+
+class ExportedPolicies:
+    """Per-vessel exported policies (``export:DIR``) applied to the centralised env's observation."""
+
+    def __init__(self, modules: list, obs_dim: int):
+        self.modules, self.obs_dim = modules, obs_dim
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        import torch
+
+        obs = torch.as_tensor(np.asarray(observation, dtype=np.float32).reshape(len(self.modules), self.obs_dim))
+        with torch.no_grad():
+            actions = [module(obs[i : i + 1])[0] for i, module in enumerate(self.modules)]
+        return torch.stack(actions).numpy().astype(np.float32).reshape(-1), None
+
+
+def _export_spec(spec: str) -> ControllerSpec:
+    folder = Path(spec[7:])
+    meta_path = folder / "policy.json"
+    if not meta_path.exists():
+        raise ValueError(f"controller {spec!r}: no {meta_path} (baselines/rllib_ppo.py and torchrl_ppo.py write it "
+                         "under OUT/export)")
+    meta = json.loads(meta_path.read_text())
+    env = dict(meta.get("env", {}))
+    env.pop("max_episode_steps", None)  # the benchmark sets the episode length
+
+    def build(gym_env):
+        from .._optional import require
+
+        torch = require("torch", "rl", "scoring an exported policy")
+        n_vessels = gym_env.unwrapped.config.n_vessels
+        agents = [f"vessel_{i}" for i in range(n_vessels)]  # the parallel env's agent names
+        missing = [a for a in agents if a not in meta["agents"]]
+        if missing or gym_env.observation_space.shape[0] != n_vessels * int(meta["obs_dim"]):
+            raise ValueError(f"{folder}: the policies cover {sorted(meta['agents'])} observing {meta['obs_dim']} "
+                             f"each; the env with options {env} has {agents} observing "
+                             f"{gym_env.observation_space.shape[0] // n_vessels} each")
+        loaded = {f: torch.export.load(str(folder / f)).module() for f in set(meta["agents"].values())}
+        return ExportedPolicies([loaded[meta["agents"][a]] for a in agents], int(meta["obs_dim"]))
+
+    name = folder.parent.name if folder.name == "export" and folder.parent.name else folder.name
+    return ControllerSpec(name, env, build)
+
+
 def _module_spec(spec: str) -> ControllerSpec:
     module, _, name = spec.partition(":")
     try:
@@ -159,10 +228,12 @@ def resolve(spec: str) -> ControllerSpec:
         return _sb3_spec(spec)
     if spec.startswith("torch:"):
         return _torch_spec(spec)
+    if spec.startswith("export:"):
+        return _export_spec(spec)
     if ":" in spec:
         return _module_spec(spec)
     raise ValueError(f"unknown controller {spec!r}; use one of {list(BUILTIN) + [MPC]}, 'sb3:PATH.zip', "
-                     "'torch:PATH.pt' or 'module:callable'")
+                     "'torch:PATH.pt', 'export:DIR' or 'module:callable'")
 
 
 def mpc_available() -> bool:

@@ -1,0 +1,163 @@
+"""Multi-agent PPO on RLlib (the ``rllib`` extra): one shared policy or one per vessel, local or on a cluster.
+
+    python baselines/rllib_ppo.py --iterations 20 --num-env-runners 2 --out runs/rllib_ppo
+    python baselines/rllib_ppo.py --address auto --num-env-runners 16 ...     # on a running Ray cluster
+    marine-formation benchmark --controllers eso_dsc_robust,export:runs/rllib_ppo/export
+
+The env is the PettingZoo parallel env through RLlib's ``ParallelPettingZooEnv``
+(:func:`marine_formation.integrations.rllib_env`), on RLlib's new API stack (``RLModule``, ``Learner``,
+``EnvRunner``). ``--policy shared`` maps every vessel to one policy (parameter sharing, the usual choice
+for identical vessels); ``--policy per-vessel`` trains one policy per vessel. Each iteration samples
+``--batch`` env steps across ``--num-env-runners`` env runners (Ray actors: local cores, or the cluster's
+nodes with ``--address``), then runs PPO's epochs on the learner in this process.
+
+Written to ``--out``: ``checkpoint/`` (``Algorithm.save_to_path``, every ``--checkpoint-every`` iterations
+and at the end; ``--restore`` continues from one), ``progress.csv`` (per iteration: env steps, mean
+episode return, wall time) and ``export/``: each policy's deterministic action (the mean of RLlib's
+Gaussian, clipped to [-1, 1]) through ``torch.export``, with ``policy.json`` (env options, agent -> file,
+observation size). ``marine-formation benchmark`` scores ``export:DIR`` with torch alone, no Ray.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+
+DEFAULT_ENV = {"scenario": "nominal", "action_mode": "residual", "base_controller": "eso_dsc_robust"}
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--iterations", type=int, default=20, help="training iterations (each samples --batch env steps)")
+    p.add_argument("--batch", type=int, default=4000, help="env steps per iteration (train_batch_size_per_learner)")
+    p.add_argument("--minibatch", type=int, default=256)
+    p.add_argument("--epochs", type=int, default=10, help="PPO epochs per iteration")
+    p.add_argument("--lr", type=float, default=3e-4)
+    p.add_argument("--gamma", type=float, default=0.995)
+    p.add_argument("--hidden", type=int, nargs="+", default=[64, 64], help="hidden layer sizes of policy and value")
+    p.add_argument("--policy", choices=("shared", "per-vessel"), default="shared")
+    p.add_argument("--num-env-runners", type=int, default=2, help="Ray actors sampling the env (0: in this process)")
+    p.add_argument("--envs-per-runner", type=int, default=1)
+    p.add_argument("--address", default=None,
+                   help="a running Ray cluster ('auto' or HOST:PORT; README); default: a local Ray started here")
+    p.add_argument("--env-options", type=json.loads, default=DEFAULT_ENV,
+                   help=f"FormationConfig options as JSON (default {json.dumps(DEFAULT_ENV)})")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--checkpoint-every", type=int, default=10)
+    p.add_argument("--restore", type=Path, default=None, help="a checkpoint folder to continue from")
+    p.add_argument("--out", type=Path, default=Path("runs/rllib_ppo"))
+    args = p.parse_args(argv)
+    for name in ("iterations", "batch", "minibatch", "epochs", "envs_per_runner", "checkpoint_every"):
+        if getattr(args, name) < 1:
+            p.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if args.num_env_runners < 0:
+        p.error(f"--num-env-runners must be >= 0, got {args.num_env_runners}")
+    if not isinstance(args.env_options, dict):
+        p.error(f"--env-options must be a JSON object, got {args.env_options!r}")
+    return args
+
+
+def policy_ids(agents: list[str], mode: str) -> dict[str, str]:
+    """agent -> policy id."""
+    return {a: ("shared" if mode == "shared" else a) for a in agents}
+
+
+def build_config(args, agents: list[str]):
+    from ray.rllib.algorithms.ppo import PPOConfig
+    from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec
+    from ray.rllib.core.rl_module.rl_module import RLModuleSpec
+
+    from marine_formation.integrations import register_rllib
+
+    mapping = policy_ids(agents, args.policy)
+    model = {"fcnet_hiddens": list(args.hidden), "fcnet_activation": "tanh", "vf_share_layers": False}
+    return (
+        PPOConfig()
+        .environment(register_rllib(), env_config=dict(args.env_options))
+        .env_runners(num_env_runners=args.num_env_runners, num_envs_per_env_runner=args.envs_per_runner,
+                     rollout_fragment_length="auto")
+        .multi_agent(policies=set(mapping.values()),
+                     policy_mapping_fn=lambda agent_id, episode, **kwargs: mapping[agent_id])
+        .rl_module(rl_module_spec=MultiRLModuleSpec(
+            rl_module_specs={pid: RLModuleSpec(model_config=model) for pid in set(mapping.values())}))
+        .training(train_batch_size_per_learner=args.batch, minibatch_size=min(args.minibatch, args.batch),
+                  num_epochs=args.epochs, lr=args.lr, gamma=args.gamma)
+        .debugging(seed=args.seed)
+    )
+
+
+def deterministic(module, act_dim: int):
+    """The mean of an RLlib PPO module's Gaussian, clipped to the action box: what is exported."""
+    import torch
+
+    class Mean(torch.nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.module = module
+
+        def forward(self, obs):
+            return self.module.forward_inference({"obs": obs})["action_dist_inputs"][..., :act_dim].clamp(-1, 1)
+
+    return Mean().eval()
+
+
+def export(algo, agents: list[str], mode: str, env_options: dict, obs_dim: int, out: Path) -> Path:
+    """Each policy's deterministic action through ``torch.export`` under ``out`` (``export:DIR``)."""
+    import ray
+
+    from marine_formation.benchmark.policies import export_policies
+
+    mapping = policy_ids(agents, mode)
+    return export_policies(out, {pid: deterministic(algo.get_module(pid), 3) for pid in set(mapping.values())},
+                           mapping, env_options, obs_dim, algorithm="PPO (RLlib)", ray=ray.__version__)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    from marine_formation._optional import require
+
+    ray = require("ray", "rllib", "baselines/rllib_ppo.py")
+    require("ray.rllib", "rllib", "baselines/rllib_ppo.py")
+    import marine_formation
+
+    probe = marine_formation.parallel_env(**args.env_options)  # a bad option fails here, before Ray starts
+    agents, obs_dim = list(probe.possible_agents), probe.observation_space(probe.possible_agents[0]).shape[0]
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    ray.init(address=args.address, include_dashboard=False, log_to_driver=False,
+             **({} if args.address else {"num_cpus": max(1, args.num_env_runners) + 1}))
+    try:
+        algo = build_config(args, agents).build_algo()
+        if args.restore is not None:
+            algo.restore_from_path(str(args.restore.resolve()))
+        start, rows = time.perf_counter(), []
+        for it in range(1, args.iterations + 1):
+            result = algo.train()
+            runners = result.get("env_runners", {})
+            rows.append({"iteration": it, "env_steps": result.get("num_env_steps_sampled_lifetime",
+                                                                  runners.get("num_env_steps_sampled_lifetime")),
+                         "episode_return_mean": runners.get("episode_return_mean", float("nan")),
+                         "wall_s": round(time.perf_counter() - start, 2)})
+            print(f"iteration {it}: env steps {rows[-1]['env_steps']}, "
+                  f"episode return {rows[-1]['episode_return_mean']:.4g}, {rows[-1]['wall_s']} s", flush=True)
+            if it % args.checkpoint_every == 0 or it == args.iterations:
+                algo.save_to_path(str((args.out / "checkpoint").resolve()))
+        with open(args.out / "progress.csv", "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        path = export(algo, agents, args.policy, dict(args.env_options), obs_dim, args.out / "export")
+        print(f"checkpoint {args.out / 'checkpoint'}; exported policy {path} "
+              f"(marine-formation benchmark --controllers export:{path})")
+        algo.stop()
+    finally:
+        ray.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

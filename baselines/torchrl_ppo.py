@@ -1,0 +1,178 @@
+"""IPPO or MAPPO with TorchRL's own modules, collector and objective (the ``torchrl`` extra).
+
+    python baselines/torchrl_ppo.py --iterations 50 --out runs/torchrl_mappo            # MAPPO
+    python baselines/torchrl_ppo.py --critic local --out runs/torchrl_ippo             # IPPO
+    marine-formation benchmark --controllers eso_dsc_robust,export:runs/torchrl_mappo/export
+
+The structure of TorchRL's multi-agent PPO tutorial: the env is the PettingZoo parallel env through
+TorchRL's ``PettingZooWrapper`` with the vessels in one group (:func:`marine_formation.integrations.torchrl_env`);
+the policy is one ``MultiAgentMLP`` shared by the vessels (``share_params=True``) feeding a ``TanhNormal``
+``ProbabilisticActor``; the critic is a ``MultiAgentMLP`` on every vessel's observation (``--critic
+central``: MAPPO) or on its own (``--critic local``: IPPO); a ``Collector`` gathers ``--frames`` env steps per
+iteration; ``ClipPPOLoss`` with GAE trains on minibatches from a ``ReplayBuffer``.
+
+Written to ``--out``: ``progress.csv`` (per iteration: frames, mean reward per vessel-step, losses, wall
+time), ``checkpoint.pt`` (policy, critic and optimiser state dicts) and ``export/``: the shared policy's
+deterministic action ``tanh(loc)`` through ``torch.export`` with ``policy.json``, which
+``marine-formation benchmark`` scores as ``export:DIR`` with torch alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+
+DEFAULT_ENV = {"scenario": "nominal", "action_mode": "residual", "base_controller": "eso_dsc_robust"}
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--iterations", type=int, default=20, help="collector batches")
+    p.add_argument("--frames", type=int, default=4000, help="env steps per iteration")
+    p.add_argument("--minibatch", type=int, default=400, help="env steps per minibatch")
+    p.add_argument("--epochs", type=int, default=10)
+    p.add_argument("--lr", type=float, default=3e-4)
+    p.add_argument("--gamma", type=float, default=0.995)
+    p.add_argument("--lmbda", type=float, default=0.95)
+    p.add_argument("--hidden", type=int, default=64)
+    p.add_argument("--depth", type=int, default=2)
+    p.add_argument("--critic", choices=("central", "local"), default="central", help="MAPPO or IPPO")
+    p.add_argument("--env-options", type=json.loads, default=DEFAULT_ENV,
+                   help=f"FormationConfig options as JSON (default {json.dumps(DEFAULT_ENV)})")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, default=Path("runs/torchrl_ppo"))
+    args = p.parse_args(argv)
+    for name in ("iterations", "frames", "minibatch", "epochs", "hidden", "depth"):
+        if getattr(args, name) < 1:
+            p.error(f"--{name} must be >= 1, got {getattr(args, name)}")
+    if not isinstance(args.env_options, dict):
+        p.error(f"--env-options must be a JSON object, got {args.env_options!r}")
+    return args
+
+
+def build(env, args):
+    """The policy (a ``ProbabilisticActor``), the critic and the PPO loss."""
+    import torch
+    from tensordict.nn import NormalParamExtractor, TensorDictModule
+    from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal
+    from torchrl.objectives import ClipPPOLoss, ValueEstimators
+
+    n_vessels = env.full_action_spec["vessels", "action"].shape[0]
+    obs_dim = env.observation_spec["vessels", "observation"].shape[-1]
+    policy_net = torch.nn.Sequential(
+        MultiAgentMLP(n_agent_inputs=obs_dim, n_agent_outputs=2 * 3, n_agents=n_vessels, centralised=False,
+                      share_params=True, depth=args.depth, num_cells=args.hidden, activation_class=torch.nn.Tanh),
+        NormalParamExtractor(),
+    )
+    policy = ProbabilisticActor(
+        TensorDictModule(policy_net, in_keys=[("vessels", "observation")],
+                         out_keys=[("vessels", "loc"), ("vessels", "scale")]),
+        spec=env.full_action_spec["vessels", "action"], in_keys=[("vessels", "loc"), ("vessels", "scale")],
+        out_keys=[("vessels", "action")], distribution_class=TanhNormal,
+        distribution_kwargs={"low": -1.0, "high": 1.0}, return_log_prob=True,
+        log_prob_key=("vessels", "sample_log_prob"))
+    critic = TensorDictModule(
+        MultiAgentMLP(n_agent_inputs=obs_dim, n_agent_outputs=1, n_agents=n_vessels,
+                      centralised=args.critic == "central", share_params=True, depth=args.depth,
+                      num_cells=args.hidden, activation_class=torch.nn.Tanh),
+        in_keys=[("vessels", "observation")], out_keys=[("vessels", "state_value")])
+    loss = ClipPPOLoss(actor_network=policy, critic_network=critic, clip_epsilon=0.2, entropy_coeff=1e-4,
+                       normalize_advantage=False)
+    loss.set_keys(reward=("vessels", "reward"), action=("vessels", "action"), value=("vessels", "state_value"),
+                  sample_log_prob=("vessels", "sample_log_prob"), done=("vessels", "done"),
+                  terminated=("vessels", "terminated"))
+    loss.make_value_estimator(ValueEstimators.GAE, gamma=args.gamma, lmbda=args.lmbda)
+    return policy, critic, loss
+
+
+def deterministic(policy):
+    """The shared policy network's deterministic action ``tanh(loc)`` on ``(batch, obs_dim)``: what is exported
+    (TanhNormal's mode on [-1, 1])."""
+    import torch
+
+    net = policy.module[0].module[0].get_stateful_net(copy=True)
+
+    class Mode(torch.nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.net = net
+
+        def forward(self, obs):
+            return torch.tanh(self.net(obs)[..., :3])
+
+    return Mode().eval()
+
+
+def export(policy, env_options: dict, agents: list[str], obs_dim: int, out: Path) -> Path:
+    import torchrl
+
+    from marine_formation.benchmark.policies import export_policies
+
+    return export_policies(out, {"shared": deterministic(policy)}, dict.fromkeys(agents, "shared"), env_options,
+                           obs_dim, algorithm="PPO (TorchRL)", torchrl=torchrl.__version__)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    from marine_formation._optional import require
+
+    torch = require("torch", "torchrl", "baselines/torchrl_ppo.py")
+    require("torchrl", "torchrl", "baselines/torchrl_ppo.py")
+    from torchrl.collectors import Collector
+    from torchrl.data.replay_buffers import ReplayBuffer
+    from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
+    from torchrl.data.replay_buffers.storages import LazyTensorStorage
+
+    from marine_formation.integrations import torchrl_env
+
+    torch.manual_seed(args.seed)
+    env = torchrl_env(seed=args.seed, **args.env_options)
+    policy, critic, loss = build(env, args)
+    collector = Collector(env, policy, frames_per_batch=args.frames, total_frames=args.frames * args.iterations,
+                          auto_register_policy_transforms=True)
+    buffer = ReplayBuffer(storage=LazyTensorStorage(args.frames), sampler=SamplerWithoutReplacement(),
+                          batch_size=min(args.minibatch, args.frames))
+    optimiser = torch.optim.Adam(loss.parameters(), args.lr)
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows, start = [], time.perf_counter()
+    for it, batch in enumerate(collector, start=1):
+        with torch.no_grad():
+            loss.value_estimator(batch, params=loss.critic_network_params, target_params=loss.target_critic_network_params)
+        buffer.extend(batch.reshape(-1))
+        for _ in range(args.epochs):
+            for _ in range(max(1, args.frames // buffer.batch_size)):
+                parts = loss(buffer.sample())
+                total = parts["loss_objective"] + parts["loss_critic"] + parts["loss_entropy"]
+                optimiser.zero_grad()
+                total.backward()
+                torch.nn.utils.clip_grad_norm_(loss.parameters(), 1.0)
+                optimiser.step()
+        collector.update_policy_weights_()
+        rows.append({"iteration": it, "frames": it * args.frames,
+                     "reward_mean": batch["next", "vessels", "reward"].mean().item(),
+                     "loss_objective": parts["loss_objective"].item(), "loss_critic": parts["loss_critic"].item(),
+                     "wall_s": round(time.perf_counter() - start, 2)})
+        print(f"iteration {it}: frames {rows[-1]['frames']}, reward per vessel-step {rows[-1]['reward_mean']:.4g}, "
+              f"{rows[-1]['wall_s']} s", flush=True)
+    collector.shutdown()
+    with open(args.out / "progress.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    torch.save({"policy": policy.state_dict(), "critic": critic.state_dict(), "optimiser": optimiser.state_dict(),
+                "args": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}},
+               args.out / "checkpoint.pt")
+    agents = [f"vessel_{i}" for i in range(env.full_action_spec["vessels", "action"].shape[0])]
+    obs_dim = env.observation_spec["vessels", "observation"].shape[-1]
+    path = export(policy, dict(args.env_options), agents, obs_dim, args.out / "export")
+    print(f"checkpoint {args.out / 'checkpoint.pt'}; exported policy {path} "
+          f"(marine-formation benchmark --controllers export:{path})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,118 @@
+"""The formation env in other multi-agent libraries: RLlib, TorchRL and SuperSuit.
+
+Each function imports its library only when called (an ImportError names the extra). They are
+thin: the libraries' own wrappers do the work, so what a user of that library already knows
+applies unchanged; these functions only fix the choices that matter for this env.
+
+=============  =============================================  =========================================
+library        function                                       what it returns
+=============  =============================================  =========================================
+RLlib          :func:`rllib_env` (``env_creator``)            ``ParallelPettingZooEnv`` of the parallel env
+TorchRL        :func:`torchrl_env`                            ``PettingZooWrapper``, vessels in one group
+SuperSuit      :func:`supersuit_vec_env`                      SB3 ``VecEnv``: every vessel one env
+=============  =============================================  =========================================
+
+When to use which for one shared policy with SB3: :class:`~marine_formation.envs.sb3.SharedPolicyVecEnv`
+steps all fleets in one compiled call and runs the residual base batched over them (several times
+faster, ``marine-formation bench``); the SuperSuit path steps one PettingZoo env per fleet through
+``pettingzoo_env_to_vec_env_v1`` and ``concat_vec_envs_v1`` and is the one to use for wrappers
+written against PettingZoo (frame stacks, observation padding for heterogeneous agents) or to
+compare with other PettingZoo envs trained the same way.
+"""
+
+from __future__ import annotations
+
+from . import parallel_env
+from ._optional import require
+
+RLLIB_ENV_NAME = "marine_formation"
+
+
+def rllib_env(env_config: dict | None = None):
+    """RLlib's env creator: ``ParallelPettingZooEnv(parallel_env(**env_config))``.
+
+    ``env_config`` holds :class:`~marine_formation.envs.FormationConfig` options (RLlib passes them
+    as an ``EnvContext``, a dict whose ``worker_index`` and ``vector_index`` are attributes).
+    """
+    wrappers = require("ray.rllib.env.wrappers.pettingzoo_env", "rllib", "the RLlib env")
+    return wrappers.ParallelPettingZooEnv(parallel_env(**dict(env_config or {})))
+
+
+def register_rllib(name: str = RLLIB_ENV_NAME) -> str:
+    """Register :func:`rllib_env` with Ray Tune under ``name`` (for ``PPOConfig().environment(name)``)."""
+    registry = require("ray.tune.registry", "rllib", "the RLlib env")
+    registry.register_env(name, rllib_env)
+    return name
+
+
+def per_step_infos(env):
+    """The parallel env with the same info keys at every step: the episode metrics that the last step adds
+    are left out (TorchRL builds its info spec from the reset's infos and rejects a key that appears
+    later). The per-step diagnostics (errors, applied thrust, the measurement) stay."""
+    from pettingzoo.utils.wrappers import BaseParallelWrapper
+
+    class PerStepInfos(BaseParallelWrapper):
+        def reset(self, seed=None, options=None):
+            obs, infos = self.env.reset(seed=seed, options=options)
+            self.info_keys = {agent: tuple(info) for agent, info in infos.items()}
+            return obs, infos
+
+        def step(self, actions):
+            obs, rewards, terminations, truncations, infos = self.env.step(actions)
+            infos = {agent: {k: info[k] for k in self.info_keys[agent]} for agent, info in infos.items()}
+            return obs, rewards, terminations, truncations, infos
+
+    return PerStepInfos(env)
+
+
+def torchrl_env(device: str = "cpu", seed: int | None = None, return_state: bool = False, **config):
+    """TorchRL's ``PettingZooWrapper`` of the parallel env, the vessels grouped as ``"vessels"``.
+
+    The group's tensordict holds ``("vessels", "observation")`` of shape ``(n_vessels, obs_dim)``,
+    ``("vessels", "action")``, ``("vessels", "reward")``, the per-vessel ``done`` flags and the per-step
+    infos (:func:`per_step_infos`), so one network applied along the vessel dimension is a shared policy
+    (IPPO); ``return_state=True`` adds ``"state"``, the env's global state, for a centralised critic
+    (MAPPO). ``seed`` seeds the env's generator, as TorchRL's ``set_seed``: the wrapper resets once when it is
+    built, so the first ``reset()`` is the parallel env's second episode after ``reset(seed=seed)``. ``config``
+    as in :class:`~marine_formation.envs.FormationConfig`.
+    """
+    pettingzoo = require("torchrl.envs.libs.pettingzoo", "torchrl", "the TorchRL env")
+    env = parallel_env(**config)
+    wrapped = pettingzoo.PettingZooWrapper(per_step_infos(env), group_map={"vessels": list(env.possible_agents)},
+                                           return_state=return_state, use_mask=False, categorical_actions=False,
+                                           seed=seed, device=device)
+    return wrapped
+
+
+def supersuit_vec_env(n_fleets: int = 1, **config):
+    """SB3 ``VecEnv`` of ``n_fleets`` parallel envs through SuperSuit, every vessel one SB3 env.
+
+    ``pettingzoo_env_to_vec_env_v1`` then ``concat_vec_envs_v1(..., base_class="stable_baselines3")``
+    (SuperSuit's documented path). Env ``k`` is vessel ``k % n_vessels`` of fleet ``k // n_vessels``, as in
+    :class:`~marine_formation.envs.sb3.SharedPolicyVecEnv`. One repair: SuperSuit 3.11's SB3 wrapper forwards
+    ``seed()`` to a vec env that has none (an ``AttributeError`` on SB3 >= 2, which seeds through
+    ``VecEnv.seed`` before ``reset``); here ``seed(s)`` is kept for the next ``reset()``, which seeds fleet
+    ``f`` with ``s + f`` (SuperSuit's own ``reset(seed=s)``).
+    """
+    ss = require("supersuit", "supersuit", "the SuperSuit vec env")
+    wrapper = require("supersuit.vector.sb3_vector_wrapper", "supersuit", "the SuperSuit vec env")
+    if int(n_fleets) != n_fleets or n_fleets < 1:
+        raise ValueError(f"n_fleets must be a positive integer, got {n_fleets!r}")
+
+    class SeededSB3VecEnv(wrapper.SB3VecEnvWrapper):
+        _next_seed = None
+
+        def seed(self, seed=None):
+            self._next_seed = seed
+            return [None if seed is None else seed + k // config_n for k in range(self.num_envs)]
+
+        def reset(self, seed=None, options=None):
+            seed, self._next_seed = (self._next_seed if seed is None else seed), None
+            observations, self.reset_infos = self.venv.reset(seed=seed, options=options)
+            return observations
+
+    env = parallel_env(**config)
+    config_n = env.config.n_vessels
+    vec = ss.pettingzoo_env_to_vec_env_v1(env)
+    concat = ss.concat_vec_envs_v1(vec, int(n_fleets), num_cpus=0, base_class="stable_baselines3")
+    return SeededSB3VecEnv(concat.venv)

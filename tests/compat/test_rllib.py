@@ -1,0 +1,137 @@
+"""RLlib on Ray (the ``rllib`` extra, in its own venv: ray pins gymnasium==1.2.2; ``make test-rllib``).
+
+RLlib's own env checker on the wrapped env, one PPO iteration with two env runners through
+``baselines/rllib_ppo.py``, the exported policy (torch.export) against the RLModule restored from the
+checkpoint by RLlib, and the export scored by ``marine-formation benchmark``.
+"""
+
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from ray.rllib.core.rl_module.rl_module import RLModule
+from ray.rllib.utils.pre_checks.env import check_multiagent_environments
+
+import marine_formation
+from marine_formation.benchmark.run import BenchmarkConfig, run
+from marine_formation.integrations import rllib_env
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "baselines"))
+import rllib_ppo  # noqa: E402
+
+SHORT = {"scenario": "nominal", "action_mode": "residual", "base_controller": "eso_dsc_robust",
+         "max_episode_steps": 50}
+
+
+def test_rllib_checker_accepts_the_wrapped_env():
+    env = rllib_env({"n_vessels": 3, "max_episode_steps": 20})
+    check_multiagent_environments(env)
+    obs, _ = env.reset(seed=3)
+    assert set(obs) == {"vessel_0", "vessel_1", "vessel_2"}
+    direct, _ = marine_formation.parallel_env(n_vessels=3, max_episode_steps=20).reset(seed=3)
+    for agent in obs:
+        np.testing.assert_array_equal(obs[agent], direct[agent])
+    for _ in range(20):
+        obs, rew, term, trunc, info = env.step({a: np.zeros(3, np.float32) for a in env.agents})
+    assert trunc["__all__"] and not term["__all__"]
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rllib") / "ppo_smoke"
+    rc = rllib_ppo.main(["--iterations", "1", "--num-env-runners", "2", "--batch", "200", "--minibatch", "100",
+                         "--epochs", "2", "--env-options", json.dumps(SHORT), "--out", str(out)])
+    assert rc == 0
+    return out
+
+
+def test_one_iteration_with_two_env_runners_writes_checkpoint_progress_and_export(trained):
+    progress = (trained / "progress.csv").read_text().splitlines()
+    assert progress[0].startswith("iteration,env_steps") and len(progress) == 2
+    assert float(progress[1].split(",")[1]) >= 200  # env steps sampled by the two runners
+    assert (trained / "checkpoint" / "rllib_checkpoint.json").exists()
+    meta = json.loads((trained / "export" / "policy.json").read_text())
+    assert meta["env"] == SHORT and meta["agents"] == dict.fromkeys(["vessel_0", "vessel_1", "vessel_2"], "shared.pt2")
+
+
+def test_export_is_the_checkpointed_modules_mean_action(trained):
+    """The exported program against RLlib's own module restored from the checkpoint."""
+    module = RLModule.from_checkpoint(trained / "checkpoint" / "learner_group" / "learner" / "rl_module" / "shared")
+    exported = torch.export.load(str(trained / "export" / "shared.pt2")).module()
+    obs = torch.as_tensor(np.random.default_rng(0).uniform(-2, 2, (16, 21)), dtype=torch.float32)
+    with torch.no_grad():
+        mean = module.forward_inference({"obs": obs})["action_dist_inputs"][:, :3].clamp(-1, 1)
+        np.testing.assert_allclose(exported(obs).numpy(), mean.numpy(), rtol=0, atol=1e-6)
+
+
+def test_benchmark_scores_the_export(trained):
+    config = BenchmarkConfig(scenarios=("nominal",), controllers=("eso_dsc_robust", f"export:{trained / 'export'}"),
+                             seeds=1, seconds=20.0)
+    records = run(config, quiet=True)["records"]
+    assert [r["controller"] for r in records] == ["eso_dsc_robust", "ppo_smoke"]
+    assert all(np.isfinite(r["formation_rms"]) for r in records)
+    assert records[0]["formation_rms"] != records[1]["formation_rms"]  # the residual acts
+
+
+def test_per_vessel_policies_in_process(tmp_path):
+    out = tmp_path / "per_vessel"
+    rllib_ppo.main(["--iterations", "1", "--num-env-runners", "0", "--policy", "per-vessel", "--batch", "100",
+                    "--minibatch", "50", "--epochs", "1", "--env-options", json.dumps(SHORT), "--out", str(out)])
+    meta = json.loads((out / "export" / "policy.json").read_text())
+    assert meta["agents"] == {f"vessel_{i}": f"vessel_{i}.pt2" for i in range(3)}
+    obs = torch.zeros((1, 21))
+    actions = [torch.export.load(str(out / "export" / f"vessel_{i}.pt2")).module()(obs) for i in range(3)]
+    assert not torch.equal(actions[0], actions[1])  # three independently initialised policies
+
+
+def test_bad_options_fail_before_ray_starts(tmp_path):
+    with pytest.raises(ValueError, match="n_vessels"):
+        rllib_ppo.main(["--env-options", '{"n_vessels": 0}', "--out", str(tmp_path)])
+    with pytest.raises(SystemExit):
+        rllib_ppo.main(["--num-env-runners", "-1"])
+
+
+def test_training_and_benchmark_on_a_started_ray_cluster(tmp_path):
+    """The README's cluster recipe on this machine: ``ray start --head``, then training with ``--address`` and
+    the benchmark's ``--ray ADDRESS`` as separate clients of that cluster."""
+    import socket
+    import subprocess
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    ray_cli = str(Path(sys.executable).with_name("ray"))
+    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
+    subprocess.run([ray_cli, "start", "--head", "--node-ip-address", "127.0.0.1", "--port", str(port),
+                    "--num-cpus", "3", "--include-dashboard", "false", "--disable-usage-stats"],
+                   check=True, capture_output=True, env=env, timeout=120)
+    try:
+        address = f"127.0.0.1:{port}"
+        out = tmp_path / "cluster"
+        code = ("import sys; sys.path.insert(0, 'baselines'); import rllib_ppo; "
+                f"sys.exit(rllib_ppo.main(['--address', '{address}', '--iterations', '1', '--num-env-runners', '2', "
+                f"'--batch', '100', '--minibatch', '50', '--epochs', '1', '--env-options', '{json.dumps(SHORT)}', "
+                f"'--out', '{out}']))")
+        subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT, env=env, timeout=300)
+        bench = tmp_path / "bench"
+        subprocess.run([str(Path(sys.executable).with_name("marine-formation")), "benchmark", "--ray", address,
+                        "--scenarios", "nominal", "--controllers", f"eso_dsc_robust,export:{out / 'export'}",
+                        "--seeds", "2", "--seconds", "20", "--out", str(bench)],
+                       check=True, cwd=ROOT, env=env, timeout=300, capture_output=True)
+        rows = json.loads((bench / "results.json").read_text())["records"]
+        assert sorted({r["controller"] for r in rows}) == ["cluster", "eso_dsc_robust"] and len(rows) == 4
+    finally:
+        subprocess.run([ray_cli, "stop", "--force"], capture_output=True, env=env, timeout=120)
+
+
+def test_compatibility_table_rows_are_this_venv():
+    from compatibility import check
+
+    check("RLlib (`ray[rllib]`)", "ray")
+    check("Gymnasium (ray's pin)", "gymnasium")
+    check("PettingZoo", "pettingzoo")

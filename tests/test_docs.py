@@ -1,0 +1,36 @@
+"""What the documentation site is built from (the strict build itself runs in `make docs`)."""
+
+import re
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from marine_formation.scenarios import scenario_table
+
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+
+
+def test_the_scenario_table_in_the_docs_is_the_suite():
+    assert scenario_table() in (ROOT / "docs" / "scenarios.md").read_text()
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_committed_notebooks_carry_their_executed_outputs(path):
+    """The site renders the notebooks as committed (``make notebooks`` executes them): every code cell ran,
+    in order, and none raised."""
+    cells = [c for c in nbformat.read(path, as_version=4).cells if c.cell_type == "code"]
+    counts = [c.get("execution_count") for c in cells]
+    assert None not in counts and counts == sorted(counts), f"{path.name}: run `make notebooks`"
+    assert not any(o.get("output_type") == "error" for c in cells for o in c.get("outputs", []))
+    assert any(c.get("outputs") for c in cells)
+
+
+def test_every_page_in_the_nav_exists():
+    """mkdocs.yml's nav names only pages that exist or that docs/gen_pages.py generates."""
+    nav = re.findall(r"^\s+- [^:]+: (\S+)$", (ROOT / "mkdocs.yml").read_text(), re.M)
+    generated = {"envs/", "notebooks/", "reference/", "reproduction-figures.md"}
+    assert len(nav) >= 14
+    for page in nav:
+        assert page in generated or (ROOT / "docs" / page).exists(), page
