@@ -10,7 +10,6 @@
 
 from __future__ import annotations
 
-import inspect
 import io
 import re
 import tempfile
@@ -21,8 +20,6 @@ import mkdocs_gen_files
 import numpy as np
 
 import marine_formation
-from marine_formation.envs.gym_env import MarineFormationEnv
-from marine_formation.envs.parallel import MarineFormationParallelEnv
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -55,6 +52,16 @@ def _png(image: np.ndarray) -> bytes:
     return buffer.getvalue()
 
 
+def _docstrings(*paths: str) -> list[str]:
+    """The docstrings of ``paths`` as the API reference renders them: through griffe with the roles extension,
+    so their cross-references resolve (or fail the strict build) the same way."""
+    import griffe
+
+    pkg = griffe.load("marine_formation", search_paths=[str(ROOT)],
+                      extensions=griffe.load_extensions(str(ROOT / "docs" / "griffe_roles.py") + ":SphinxRoles"))
+    return [pkg[path.removeprefix("marine_formation.")].docstring.value for path in paths]
+
+
 def _demoted(doc: str, levels: int = 1) -> str:
     """Markdown headings one level down (the page's own title is the only h1)."""
     return re.sub(r"^(#+) ", lambda m: "#" * (len(m.group(1)) + levels) + " ", doc, flags=re.M)
@@ -62,6 +69,8 @@ def _demoted(doc: str, levels: int = 1) -> str:
 
 def env_pages() -> None:
     summary = []
+    gym_doc, parallel_doc = _docstrings("marine_formation.envs.gym_env.MarineFormationEnv",
+                                        "marine_formation.envs.parallel.MarineFormationParallelEnv")
     for env_id, kwargs in marine_formation.ENV_IDS.items():
         # the picture: the same env with the expert as the residual base and the zero action
         env = gym.make(env_id, render_mode="rgb_array", action_mode="residual")
@@ -78,8 +87,8 @@ def env_pages() -> None:
             f"# {env_id}", "",
             f"![{env_id} after 60 s of the expert, seed 0]({slug}.png)", "",
             "*After 60 s of the expert (ESO + DSC as the residual base, zero action), seed 0: hulls to scale, "
-            "slots and paths.*", "",
-            "| | |", "|---|---|",
+            "and the leader's path.*", "",
+            "| property | value |", "|---|---|",
             f"| make | `gymnasium.make(\"{env_id}\")` |",
             f"| options | `{kwargs}` over the defaults (any argument below can be passed to `make`) |",
             f"| PettingZoo | `marine_formation.parallel_env(**{kwargs})` |",
@@ -87,9 +96,9 @@ def env_pages() -> None:
             f"| observation space | `{spaces.observation_space}` |",
             f"| episode | {spaces.spec.max_episode_steps} decision steps of {cfg.decision_dt} s |", "",
             "## The centralised view", "",
-            _demoted(inspect.getdoc(MarineFormationEnv), 1), "",
+            _demoted(gym_doc, 1), "",
             "## The per-vessel task (the parallel env's documentation)", "",
-            _demoted(inspect.getdoc(MarineFormationParallelEnv), 1), "",
+            _demoted(parallel_doc, 1), "",
             "API: [`MarineFormationEnv`][marine_formation.envs.gym_env.MarineFormationEnv], "
             "[`MarineFormationParallelEnv`][marine_formation.envs.parallel.MarineFormationParallelEnv], "
             "[`FormationConfig`][marine_formation.envs.config.FormationConfig].", "",
