@@ -19,7 +19,8 @@ ENV_TESTS    := tests/test_envs.py tests/test_conditions.py tests/test_task.py t
 
 quoted = $(foreach p,$(1),'$(p)')
 
-.PHONY: setup setup-test reproduce test test-main test-rllib test-torchrl docs docs-serve notebooks bench clean
+.PHONY: setup setup-test setup-rllib setup-torchrl setup-docs reproduce test test-main test-rllib test-torchrl docs \
+        docs-serve notebooks bench clean main-suite other-venvs
 
 %/bin/python:
 	$(PYTHON) -m venv $*
@@ -35,34 +36,60 @@ setup-test: $(BIN)/python
 reproduce: setup
 	$(BIN)/marine-formation reproduce --out results
 
-# CI's command: the main suite, the RLlib and TorchRL suites in their venvs, the strict docs build; then
-# one closing line over all three suites
-test: test-main test-rllib test-torchrl docs
-	@$(PYTHON) .ci/summary.py $(RESULTS)/*.xml
+RUN_MAIN    = $(BIN)/python -m pytest -q --junitxml=$(RESULTS)/main.xml
+RUN_RLLIB   = $(RLLIB_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/rllib.xml tests/compat/test_rllib.py $(ENV_TESTS)
+RUN_TORCHRL = $(TORCHRL_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/torchrl.xml tests/compat/test_torchrl.py
+BUILD_DOCS  = NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(DOCS_VENV)/bin/mkdocs build --strict
+
+# CI's command: the main suite while the other venvs install (the suite keeps about one core busy), then
+# the RLlib and TorchRL suites in their venvs (on the kernels the main suite compiled), the strict docs
+# build, and one closing line over the three suites
+test: setup-test
+	@mkdir -p $(RESULTS)
+	$(MAKE) --no-print-directory -j2 --output-sync=target main-suite other-venvs
+	$(RUN_RLLIB)
+	$(RUN_TORCHRL)
+	$(BUILD_DOCS)
+	@$(PYTHON) .ci/summary.py $(RESULTS)/main.xml $(RESULTS)/rllib.xml $(RESULTS)/torchrl.xml
+
+main-suite:
+	$(RUN_MAIN)
+
+# one after another: concurrent editable installs of the same tree would race on its egg-info
+other-venvs:
+	$(MAKE) --no-print-directory setup-rllib
+	$(MAKE) --no-print-directory setup-torchrl
+	$(MAKE) --no-print-directory setup-docs
 
 test-main: setup-test
 	@mkdir -p $(RESULTS)
-	$(BIN)/python -m pytest -q --junitxml=$(RESULTS)/main.xml
+	$(RUN_MAIN)
 
-test-rllib: $(RLLIB_VENV)/bin/python
+setup-rllib: $(RLLIB_VENV)/bin/python
 	$(RLLIB_VENV)/bin/python -m pip install -q '$(TORCH)'
-	$(RLLIB_VENV)/bin/python -m pip install -q -e '.[plot]' $(call quoted,$(RLLIB_PINS)) pytest hypothesis
-	@mkdir -p $(RESULTS)
-	$(RLLIB_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/rllib.xml tests/compat/test_rllib.py $(ENV_TESTS)
+	$(RLLIB_VENV)/bin/python -m pip install -q -e '.[rllib,plot]' $(call quoted,$(RLLIB_PINS)) pytest hypothesis
 
-test-torchrl: $(TORCHRL_VENV)/bin/python
-	$(TORCHRL_VENV)/bin/python -m pip install -q '$(TORCH)'
-	$(TORCHRL_VENV)/bin/python -m pip install -q -e . $(call quoted,$(TORCHRL_PINS)) pytest
+test-rllib: setup-rllib
 	@mkdir -p $(RESULTS)
-	$(TORCHRL_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/torchrl.xml tests/compat/test_torchrl.py
+	$(RUN_RLLIB)
+
+setup-torchrl: $(TORCHRL_VENV)/bin/python
+	$(TORCHRL_VENV)/bin/python -m pip install -q '$(TORCH)'
+	$(TORCHRL_VENV)/bin/python -m pip install -q -e '.[torchrl]' $(call quoted,$(TORCHRL_PINS)) pytest
+
+test-torchrl: setup-torchrl
+	@mkdir -p $(RESULTS)
+	$(RUN_TORCHRL)
 
 # the documentation site, built strictly (a warning, a broken link or an unresolved reference fails it)
-docs: $(DOCS_VENV)/bin/python
+setup-docs: $(DOCS_VENV)/bin/python
 	$(DOCS_VENV)/bin/python -m pip install -q -e '.[docs]'
-	$(DOCS_VENV)/bin/mkdocs build --strict
+
+docs: setup-docs
+	$(BUILD_DOCS)
 
 docs-serve: docs
-	$(DOCS_VENV)/bin/mkdocs serve
+	NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(DOCS_VENV)/bin/mkdocs serve
 
 # execute the notebooks in place (full budgets), so that the site renders their outputs
 notebooks: setup-test

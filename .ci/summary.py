@@ -1,4 +1,4 @@
-"""One closing line over the test suites' JUnit reports: ``all suites: N passed, N failed, N skipped``.
+"""One closing line over the test suites' JUnit reports: ``total: N passed, N failed, N skipped``.
 
 Exits 1 when a report records a failure or an error (make stops at a failing suite before this runs)."""
 
@@ -24,7 +24,7 @@ def main(paths: list[str]) -> int:
         print(f"{path}: {c['tests']} tests, {c['failures'] + c['errors']} failed, {c['skipped']} skipped")
         total = {k: total[k] + c[k] for k in KEYS}
     failed = total["failures"] + total["errors"]
-    print(f"all suites: {total['tests'] - failed - total['skipped']} passed, {failed} failed, {total['skipped']} skipped")
+    print(f"total: {total['tests'] - failed - total['skipped']} passed, {failed} failed, {total['skipped']} skipped")
     return 1 if failed else 0
 
 

@@ -23,11 +23,12 @@ import marine_formation
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# the public modules, in reading order (private helpers, numba kernels' internals and the CLI are left out)
+# every module but the private ones (_*.py), in reading order; tests/test_docs.py checks none is missing
 PUBLIC_MODULES = [
     "marine_formation", "marine_formation.envs", "marine_formation.envs.config", "marine_formation.envs.parallel",
     "marine_formation.envs.gym_env", "marine_formation.envs.vector", "marine_formation.envs.sb3",
-    "marine_formation.envs.wrappers", "marine_formation.scenarios", "marine_formation.params",
+    "marine_formation.envs.wrappers", "marine_formation.envs.task", "marine_formation.envs.outputs",
+    "marine_formation.envs.rendering", "marine_formation.scenarios", "marine_formation.params",
     "marine_formation.trajectories", "marine_formation.dynamics", "marine_formation.disturbances",
     "marine_formation.actuators", "marine_formation.sensors", "marine_formation.safety",
     "marine_formation.closed_loop", "marine_formation.sim", "marine_formation.frames", "marine_formation.noise",
@@ -37,7 +38,7 @@ PUBLIC_MODULES = [
     "marine_formation.runner", "marine_formation.reproduce", "marine_formation.benchmark",
     "marine_formation.benchmark.run", "marine_formation.benchmark.policies", "marine_formation.benchmark.report",
     "marine_formation.datasets", "marine_formation.imitation", "marine_formation.integrations",
-    "marine_formation.bench",
+    "marine_formation.plotting", "marine_formation.bench", "marine_formation.cli",
 ]
 
 

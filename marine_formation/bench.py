@@ -8,6 +8,7 @@ expert in the loop, as a real-time factor.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
@@ -187,15 +188,21 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
 
     from .envs.sb3 import SharedPolicyVecEnv
 
-    print("\nSB3 SharedPolicyVecEnv (one SB3 env per vessel), residual mode")
-    for fleets in (8, 256):
-        venv = SharedPolicyVecEnv(n_fleets=fleets, action_mode="residual")
-        venv.seed(0)
-        venv.reset()
-        a = np.zeros((venv.num_envs, 3), dtype=np.float32)
-        rate = _rate(lambda: venv.step(a), t)
-        results[f"sb3_{fleets}"] = rate
-        print(f"{fleets:5d} fleets x 3 vessels: {rate:8,.0f} steps/s = {rate * venv.num_envs:12,.0f} vessel-steps/s")
+    makers = {"sb3": ("SB3 SharedPolicyVecEnv (one SB3 env per vessel)", SharedPolicyVecEnv)}
+    if importlib.util.find_spec("supersuit") is not None:
+        from .integrations import supersuit_vec_env
+
+        makers["supersuit"] = ("SuperSuit + SB3 (integrations.supersuit_vec_env, the same layout)", supersuit_vec_env)
+    for key, (title, make) in makers.items():
+        print(f"\n{title}, residual mode")
+        for fleets in (8, 256):
+            venv = make(fleets, action_mode="residual")
+            venv.seed(0)
+            venv.reset()
+            a = np.zeros((venv.num_envs, 3), dtype=np.float32)
+            rate = _rate(lambda: venv.step(a), t)
+            results[f"{key}_{fleets}"] = rate
+            print(f"{fleets:5d} fleets x 3 vessels: {rate:8,.0f} steps/s = {rate * venv.num_envs:12,.0f} vessel-steps/s")
 
     rtf, wall = paper_real_time_factor()
     results["paper_rtf"] = rtf

@@ -34,3 +34,17 @@ def test_every_page_in_the_nav_exists():
     assert len(nav) >= 14
     for page in nav:
         assert page in generated or (ROOT / "docs" / page).exists(), page
+
+
+def test_the_api_reference_covers_every_public_module():
+    """docs/gen_pages.py lists the reference's modules by hand (in reading order): none may be forgotten."""
+    import ast
+
+    tree = ast.parse((ROOT / "docs" / "gen_pages.py").read_text())
+    listed = next(ast.literal_eval(node.value) for node in tree.body
+                  if isinstance(node, ast.Assign) and node.targets[0].id == "PUBLIC_MODULES")
+    package = ROOT / "marine_formation"
+    modules = {".".join(("marine_formation",) + p.relative_to(package).with_suffix("").parts).removesuffix(".__init__")
+               for p in package.rglob("*.py") if not any(part.startswith("_") and part != "__init__.py"
+                                                         for part in p.relative_to(package).parts)}
+    assert sorted(modules - set(listed)) == [] and sorted(set(listed) - modules) == []
