@@ -6,7 +6,8 @@
 
 The env is the PettingZoo parallel env through RLlib's ``ParallelPettingZooEnv``
 (:func:`marine_formation.integrations.rllib_env`), on RLlib's new API stack (``RLModule``, ``Learner``,
-``EnvRunner``). ``--policy shared`` maps every vessel to one policy (parameter sharing, the usual choice
+``EnvRunner``); in residual mode the policy's mean starts at exactly zero (``--start-at-base``, the
+default), so training starts from the base controller. ``--policy shared`` maps every vessel to one policy (parameter sharing, the usual choice
 for identical vessels); ``--policy per-vessel`` trains one policy per vessel. Each iteration samples
 ``--batch`` env steps across ``--num-env-runners`` env runners (Ray actors: local cores, or the cluster's
 nodes with ``--address``), then runs PPO's epochs on the learner in this process.
@@ -39,6 +40,9 @@ def parse_args(argv=None):
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--gamma", type=float, default=0.995)
     p.add_argument("--hidden", type=int, nargs="+", default=[64, 64], help="hidden layer sizes of policy and value")
+    p.add_argument("--start-at-base", action=argparse.BooleanOptionalAction, default=True,
+                   help="residual mode: the policy's mean starts at exactly zero, so training starts as the base")
+    p.add_argument("--log-std-init", type=float, default=-2.0, help="with --start-at-base: the initial log std")
     p.add_argument("--policy", choices=("shared", "per-vessel"), default="shared")
     p.add_argument("--num-env-runners", type=int, default=2, help="Ray actors sampling the env (0: in this process)")
     p.add_argument("--envs-per-runner", type=int, default=1)
@@ -51,6 +55,8 @@ def parse_args(argv=None):
     p.add_argument("--restore", type=Path, default=None, help="a checkpoint folder to continue from")
     p.add_argument("--out", type=Path, default=Path("runs/rllib_ppo"))
     args = p.parse_args(argv)
+    if args.lr < 0:
+        p.error(f"--lr must be >= 0, got {args.lr}")
     for name in ("iterations", "batch", "minibatch", "epochs", "envs_per_runner", "checkpoint_every"):
         if getattr(args, name) < 1:
             p.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
@@ -88,6 +94,19 @@ def build_config(args, agents: list[str]):
                   num_epochs=args.epochs, lr=args.lr, gamma=args.gamma)
         .debugging(seed=args.seed)
     )
+
+
+def start_at_base(algo, pids, log_std: float) -> None:
+    """The policy head's mean output exactly zero and its log std ``log_std``, in the learner and every env
+    runner: a residual policy starts as its base controller (as ``baselines/train.py`` does for SB3)."""
+    weights = algo.learner_group.get_weights()
+    for pid in pids:
+        head = [k for k in weights[pid] if k.startswith("pi.") and k.endswith(".weight")][-1]
+        weights[pid][head][...] = 0.0
+        bias = weights[pid][head.removesuffix("weight") + "bias"]
+        bias[:3], bias[3:] = 0.0, log_std
+    algo.learner_group.set_weights(weights)
+    algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group, inference_only=True)
 
 
 def deterministic(module, act_dim: int):
@@ -134,6 +153,8 @@ def main(argv=None) -> int:
         algo = build_config(args, agents).build_algo()
         if args.restore is not None:
             algo.restore_from_path(str(args.restore.resolve()))
+        elif args.start_at_base and args.env_options.get("action_mode") == "residual":
+            start_at_base(algo, set(policy_ids(agents, args.policy).values()), args.log_std_init)
         start, rows = time.perf_counter(), []
         for it in range(1, args.iterations + 1):
             result = algo.train()

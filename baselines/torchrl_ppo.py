@@ -41,11 +41,16 @@ def parse_args(argv=None):
     p.add_argument("--hidden", type=int, default=64)
     p.add_argument("--depth", type=int, default=2)
     p.add_argument("--critic", choices=("central", "local"), default="central", help="MAPPO or IPPO")
+    p.add_argument("--start-at-base", action=argparse.BooleanOptionalAction, default=True,
+                   help="residual mode: the policy's mean starts at exactly zero, so training starts as the base")
+    p.add_argument("--log-std-init", type=float, default=-2.0, help="the initial log std (with --start-at-base)")
     p.add_argument("--env-options", type=json.loads, default=DEFAULT_ENV,
                    help=f"FormationConfig options as JSON (default {json.dumps(DEFAULT_ENV)})")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("runs/torchrl_ppo"))
     args = p.parse_args(argv)
+    if args.lr < 0:
+        p.error(f"--lr must be >= 0, got {args.lr}")
     for name in ("iterations", "frames", "minibatch", "epochs", "hidden", "depth"):
         if getattr(args, name) < 1:
             p.error(f"--{name} must be >= 1, got {getattr(args, name)}")
@@ -66,7 +71,7 @@ def build(env, args):
     policy_net = torch.nn.Sequential(
         MultiAgentMLP(n_agent_inputs=obs_dim, n_agent_outputs=2 * 3, n_agents=n_vessels, centralised=False,
                       share_params=True, depth=args.depth, num_cells=args.hidden, activation_class=torch.nn.Tanh),
-        NormalParamExtractor(),
+        NormalParamExtractor(scale_mapping="exp"),  # the head's second half is the log std
     )
     policy = ProbabilisticActor(
         TensorDictModule(policy_net, in_keys=[("vessels", "observation")],
@@ -87,6 +92,19 @@ def build(env, args):
                   terminated=("vessels", "terminated"))
     loss.make_value_estimator(ValueEstimators.GAE, gamma=args.gamma, lmbda=args.lmbda)
     return policy, critic, loss
+
+
+def start_at_base(policy, log_std: float) -> None:
+    """The shared policy's last layer: mean output exactly zero (``tanh(0) = 0``, the residual's base controller)
+    and log std ``log_std``, as ``baselines/train.py`` starts its SB3 policies."""
+    import torch
+
+    params = policy.module[0].module[0].params
+    last = max(params.keys(), key=int)
+    with torch.no_grad():
+        params[last, "weight"].zero_()
+        params[last, "bias"][:3] = 0.0
+        params[last, "bias"][3:] = log_std
 
 
 def deterministic(policy):
@@ -132,6 +150,8 @@ def main(argv=None) -> int:
     torch.manual_seed(args.seed)
     env = torchrl_env(seed=args.seed, **args.env_options)
     policy, critic, loss = build(env, args)
+    if args.start_at_base and args.env_options.get("action_mode") == "residual":
+        start_at_base(policy, args.log_std_init)
     collector = Collector(env, policy, frames_per_batch=args.frames, total_frames=args.frames * args.iterations,
                           auto_register_policy_transforms=True)
     buffer = ReplayBuffer(storage=LazyTensorStorage(args.frames), sampler=SamplerWithoutReplacement(),

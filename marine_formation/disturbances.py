@@ -16,17 +16,12 @@ description fits a ship and a model ship.
 
 Components (ranges are sampled uniformly, per env and vessel, at reset):
 
-=====================  ==================================================================
-``PaperLoad``          eq. 35 of the paper: ``s * [0.05 sin(pi t/100) + 0.02, 0.03 sin(pi t/100),
-                       0.01 sin(pi t/100) + 0.01]`` (body frame), amplitude factor and phase
-                       optionally randomised.
-``BiasLoad``           earth-fixed slowly varying load (wind, wave drift): first-order
-                       Gauss-Markov ``b_dot = -(b - b0)/T + w`` (Fossen's bias model),
-                       rotated into the body frame; mean magnitude and direction random.
-``WaveLoad``           sum of sinusoids with random frequencies and phases (body frame).
-``OceanCurrent``       NED current, constant or Gauss-Markov in speed and direction; acts
-                       through the relative velocity in the dynamics.
-=====================  ==================================================================
+| component | load |
+|---|---|
+| ``PaperLoad`` | eq. 35 of the paper: ``s * [0.05 sin(pi t/100) + 0.02, 0.03 sin(pi t/100), 0.01 sin(pi t/100) + 0.01]`` (body frame), amplitude factor and phase optionally randomised |
+| ``BiasLoad`` | earth-fixed slowly varying load (wind, wave drift): first-order Gauss-Markov ``b_dot = -(b - b0)/T + w`` (Fossen's bias model), rotated into the body frame; mean magnitude and direction random |
+| ``WaveLoad`` | sum of sinusoids with random frequencies and phases (body frame) |
+| ``OceanCurrent`` | NED current, constant or Gauss-Markov in speed and direction; acts through the relative velocity in the dynamics |
 """
 
 from __future__ import annotations

@@ -4,13 +4,11 @@ Each function imports its library only when called (an ImportError names the ext
 thin: the libraries' own wrappers do the work, so what a user of that library already knows
 applies unchanged; these functions only fix the choices that matter for this env.
 
-=============  =============================================  =========================================
-library        function                                       what it returns
-=============  =============================================  =========================================
-RLlib          :func:`rllib_env` (``env_creator``)            ``ParallelPettingZooEnv`` of the parallel env
-TorchRL        :func:`torchrl_env`                            ``PettingZooWrapper``, vessels in one group
-SuperSuit      :func:`supersuit_vec_env`                      SB3 ``VecEnv``: every vessel one env
-=============  =============================================  =========================================
+| library | function | what it returns |
+|---|---|---|
+| RLlib | :func:`rllib_env` (the env creator), :func:`register_rllib` | ``ParallelPettingZooEnv`` of the parallel env |
+| TorchRL | :func:`torchrl_env` | ``PettingZooWrapper``, the vessels in one group |
+| SuperSuit | :func:`supersuit_vec_env` | an SB3 ``VecEnv``: every vessel one env |
 
 When to use which for one shared policy with SB3: :class:`~marine_formation.envs.sb3.SharedPolicyVecEnv`
 steps all fleets in one compiled call and runs the residual base batched over them (several times

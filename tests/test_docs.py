@@ -48,3 +48,13 @@ def test_the_api_reference_covers_every_public_module():
                for p in package.rglob("*.py") if not any(part.startswith("_") and part != "__init__.py"
                                                          for part in p.relative_to(package).parts)}
     assert sorted(modules - set(listed)) == [] and sorted(set(listed) - modules) == []
+
+
+def test_docstrings_use_markdown_tables():
+    """The site renders docstrings as Markdown: a reStructuredText table would come out as a row of '='."""
+    import ast
+
+    for path in (ROOT / "marine_formation").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef)) and ast.get_docstring(node):
+                assert not re.search(r"^\s*={3,}\s+={3,}", ast.get_docstring(node), re.M), f"{path}: {node}"

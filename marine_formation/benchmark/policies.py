@@ -1,30 +1,13 @@
 """The benchmark's controllers: how a spec string becomes an env configuration and a policy.
 
-=====================  =====================================================================================
-spec                   what runs
-=====================  =====================================================================================
-``eso_dsc``,           a built-in controller, inside the loop at the controller's rate, through the residual
-``eso_dsc_robust``,    env with the zero action (``a = 0`` is exactly the base controller, tested)
-``dsc_no_eso``, ``pd``
-``mpc``                :class:`~marine_formation.control.mpc.FormationMPC` (the ``mpc`` extra) through
-                       ``predict`` on the measurement, in force mode; it knows the thrusters' limits, rate
-                       and lag, and is built from the controller's model (``expert_model``)
-``sb3:PATH.zip``       a Stable-Baselines3 model (PPO, SAC, TD3, A2C or DDPG, found by loading); the env
-                       options it was trained with are read from ``PATH.json`` (``{"env": {...}}``, as
-                       ``baselines/train.py`` writes) or default to residual over ``eso_dsc``; a per-vessel
-                       policy (``SharedPolicyVecEnv``) is applied to every vessel
-``torch:PATH.pt``      a per-vessel torch MLP policy on a history of observations
-                       (:class:`~marine_formation.imitation.HistoryPolicy`, as ``baselines/behaviour_cloning.py``
-                       and ``baselines/dagger.py`` save it); ``PATH.json`` holds ``env``, ``history``,
-                       ``obs_dim``, ``hidden``
-``export:DIR``         a policy exported by :func:`export_policies` (``baselines/rllib_ppo.py``,
-                       ``baselines/torchrl_ppo.py``): ``torch.export`` programs (one shared or one per
-                       vessel) mapping vessel observations ``(batch, obs_dim)`` to actions ``(batch, 3)``,
-                       run with torch alone (no Ray, no TorchRL); ``DIR/policy.json`` holds ``env``,
-                       ``obs_dim`` and ``agents`` (agent -> program file)
-``module:callable``    ``callable(env)`` returns a policy with SB3's ``predict``; the callable's attribute
-                       ``env_options`` (a dict, optional) configures the env before it is built
-=====================  =====================================================================================
+| spec | what runs |
+|---|---|
+| ``eso_dsc``, ``eso_dsc_robust``, ``dsc_no_eso``, ``pd`` | a built-in controller, inside the loop at the controller's rate, through the residual env with the zero action (``a = 0`` is exactly the base controller, tested) |
+| ``mpc`` | :class:`~marine_formation.control.mpc.FormationMPC` (the ``mpc`` extra) through ``predict`` on the measurement, in force mode; it knows the thrusters' limits, rate and lag, and is built from the controller's model (``expert_model``) |
+| ``sb3:PATH.zip`` | a Stable-Baselines3 model (PPO, SAC, TD3, A2C or DDPG, found by loading); the env options it was trained with are read from ``PATH.json`` (``{"env": {...}}``, as ``baselines/train.py`` writes) or default to residual over ``eso_dsc``; a per-vessel policy (``SharedPolicyVecEnv``) is applied to every vessel |
+| ``torch:PATH.pt`` | a per-vessel torch MLP policy on a history of observations (:class:`~marine_formation.imitation.HistoryPolicy`, as ``baselines/behaviour_cloning.py`` and ``baselines/dagger.py`` save it); ``PATH.json`` holds ``env``, ``history``, ``obs_dim``, ``hidden`` |
+| ``export:DIR`` | a policy exported by :func:`export_policies` (``baselines/rllib_ppo.py``, ``baselines/torchrl_ppo.py``): ``torch.export`` programs (one shared or one per vessel) mapping vessel observations ``(batch, obs_dim)`` to actions ``(batch, 3)``, run with torch alone (no Ray, no TorchRL); ``DIR/policy.json`` holds ``env``, ``obs_dim`` and ``agents`` (agent -> program file) |
+| ``module:callable`` | ``callable(env)`` returns a policy with SB3's ``predict``; the callable's attribute ``env_options`` (a dict, optional) configures the env before it is built |
 
 Env options may include ``"observation": "measurement"`` (the harness wraps the env in
 ``MeasurementObservation``). Every controller meets the same scenario, seed, decision rate and

@@ -8,14 +8,12 @@ per env with ``reset(mask)``. It reads what a vessel measures.
 runner and the environments; ``predict`` follows Stable-Baselines3's protocol
 on a *measurement* observation, one row per vessel:
 
-==========  =====  =============================================  ========
-index       name   meaning                                        unit
-==========  =====  =============================================  ========
-0           t      time since the episode started                 s
-1-3         eta    north, east, heading (NED)                     m, m, rad
-4-6         nu     surge, sway, yaw rate (body)                   m/s, rad/s
-7-9         tau    thrust applied over the last control interval  N, N, N m
-==========  =====  =============================================  ========
+| index | name | meaning | unit |
+|---|---|---|---|
+| 0 | t | time since the episode started | s |
+| 1-3 | eta | north, east, heading (NED) | m, m, rad |
+| 4-6 | nu | surge, sway, yaw rate (body) | m/s, rad/s |
+| 7-9 | tau | thrust applied over the last control interval | N, N, N m |
 
 Environments expose this array as ``info["measurement"]`` (and as the
 observation under ``MeasurementObservation``), so ``evaluate_policy`` can score a

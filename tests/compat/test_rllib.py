@@ -45,7 +45,8 @@ def test_rllib_checker_accepts_the_wrapped_env():
 def trained(tmp_path_factory):
     out = tmp_path_factory.mktemp("rllib") / "ppo_smoke"
     rc = rllib_ppo.main(["--iterations", "1", "--num-env-runners", "2", "--batch", "200", "--minibatch", "100",
-                         "--epochs", "2", "--env-options", json.dumps(SHORT), "--out", str(out)])
+                         "--epochs", "2", "--no-start-at-base",  # a random start: actions far from zero
+                         "--env-options", json.dumps(SHORT), "--out", str(out)])
     assert rc == 0
     return out
 
@@ -78,15 +79,23 @@ def test_benchmark_scores_the_export(trained):
     assert records[0]["formation_rms"] != records[1]["formation_rms"]  # the residual acts
 
 
-def test_per_vessel_policies_in_process(tmp_path):
+def test_per_vessel_policies_start_at_their_base(tmp_path):
+    """One policy per vessel, each starting with a zero mean: with a zero learning rate the export is exactly
+    the zero action, and the benchmark scores it as the base controller to the bit."""
     out = tmp_path / "per_vessel"
     rllib_ppo.main(["--iterations", "1", "--num-env-runners", "0", "--policy", "per-vessel", "--batch", "100",
-                    "--minibatch", "50", "--epochs", "1", "--env-options", json.dumps(SHORT), "--out", str(out)])
+                    "--minibatch", "50", "--epochs", "1", "--lr", "0", "--env-options", json.dumps(SHORT),
+                    "--out", str(out)])
     meta = json.loads((out / "export" / "policy.json").read_text())
     assert meta["agents"] == {f"vessel_{i}": f"vessel_{i}.pt2" for i in range(3)}
-    obs = torch.zeros((1, 21))
-    actions = [torch.export.load(str(out / "export" / f"vessel_{i}.pt2")).module()(obs) for i in range(3)]
-    assert not torch.equal(actions[0], actions[1])  # three independently initialised policies
+    obs = torch.as_tensor(np.random.default_rng(2).uniform(-3, 3, (8, 21)), dtype=torch.float32)
+    for i in range(3):
+        assert torch.equal(torch.export.load(str(out / "export" / f"vessel_{i}.pt2")).module()(obs), torch.zeros(8, 3))
+    config = BenchmarkConfig(scenarios=("nominal",), controllers=("eso_dsc_robust", f"export:{out / 'export'}"),
+                             seeds=1, seconds=20.0)
+    base, exported = run(config, quiet=True)["records"]
+    assert {k: v for k, v in base.items() if k != "controller"} == {k: v for k, v in exported.items()
+                                                                     if k != "controller"}
 
 
 def test_bad_options_fail_before_ray_starts(tmp_path):

@@ -60,7 +60,8 @@ def test_rollout_is_the_pettingzoo_env_stepped_directly():
 def trained(request, tmp_path_factory):
     out = tmp_path_factory.mktemp("torchrl") / f"torchrl_{request.param}"
     rc = torchrl_ppo.main(["--iterations", "2", "--frames", "100", "--minibatch", "50", "--epochs", "2",
-                           "--critic", request.param, "--env-options", json.dumps(SHORT), "--out", str(out)])
+                           "--critic", request.param, "--no-start-at-base",  # a random start: actions far from zero
+                           "--env-options", json.dumps(SHORT), "--out", str(out)])
     assert rc == 0
     return out
 
@@ -102,3 +103,18 @@ def test_compatibility_table_row_is_this_venv():
     check("TorchRL", "torchrl", "tensordict")
     check("Gymnasium", "gymnasium")
     check("PettingZoo", "pettingzoo")
+
+
+def test_a_residual_policy_starts_at_its_base(tmp_path):
+    """Zero mean at the start: with a zero learning rate the export is exactly the zero action, and the
+    benchmark scores it as the base controller to the bit."""
+    out = tmp_path / "start"
+    torchrl_ppo.main(["--iterations", "1", "--frames", "50", "--minibatch", "50", "--epochs", "1", "--lr", "0",
+                      "--env-options", json.dumps(SHORT), "--out", str(out)])
+    obs = torch.as_tensor(np.random.default_rng(2).uniform(-3, 3, (8, 21)), dtype=torch.float32)
+    assert torch.equal(torch.export.load(str(out / "export" / "shared.pt2")).module()(obs), torch.zeros(8, 3))
+    config = BenchmarkConfig(scenarios=("nominal",), controllers=("eso_dsc_robust", f"export:{out / 'export'}"),
+                             seeds=1, seconds=20.0)
+    base, exported = run(config, quiet=True)["records"]
+    assert {k: v for k, v in base.items() if k != "controller"} == {k: v for k, v in exported.items()
+                                                                     if k != "controller"}
