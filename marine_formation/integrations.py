@@ -11,8 +11,9 @@ applies unchanged; these functions only fix the choices that matter for this env
 | SuperSuit | :func:`supersuit_vec_env` | an SB3 ``VecEnv``: every vessel one env |
 
 When to use which for one shared policy with SB3: :class:`~marine_formation.envs.sb3.SharedPolicyVecEnv`
-steps all fleets in one compiled call and runs the residual base batched over them (several times
-faster, ``marine-formation bench``); the SuperSuit path steps one PettingZoo env per fleet through
+steps all fleets in one compiled call and runs the residual base batched over them (5x faster with 8
+fleets, 13x with 256 in residual mode on the project's 2-core machine: ``marine-formation bench`` prints
+both); the SuperSuit path steps one PettingZoo env per fleet through
 ``pettingzoo_env_to_vec_env_v1`` and ``concat_vec_envs_v1`` and is the one to use for wrappers
 written against PettingZoo (frame stacks, observation padding for heterogeneous agents) or to
 compare with other PettingZoo envs trained the same way.
