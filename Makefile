@@ -9,7 +9,7 @@ TORCH  ?= torch==2.13.0
 # against it). RLlib and TorchRL each get their own venv: ray[rllib] pins gymnasium==1.2.2.
 PINS         ?= gymnasium==1.4.0 pettingzoo==1.28.0 stable-baselines3==2.9.2 supersuit==3.11.0 ray==2.61.0 minari==0.5.4
 RLLIB_PINS   ?= ray[rllib]==2.61.0 pettingzoo==1.28.0 stable-baselines3==2.9.2
-TORCHRL_PINS ?= torchrl==0.14.1 tensordict==0.14.3 pettingzoo==1.28.0 gymnasium==1.4.0
+TORCHRL_PINS ?= torchrl==0.14.1 tensordict==0.14.3 pettingzoo==1.28.0 gymnasium==1.4.0 minari[hdf5]==0.5.4
 RLLIB_VENV   ?= .venv-rllib
 TORCHRL_VENV ?= .venv-torchrl
 DOCS_VENV    ?= .venv-docs
@@ -75,7 +75,7 @@ test-rllib: setup-rllib
 
 setup-torchrl: $(TORCHRL_VENV)/bin/python
 	$(TORCHRL_VENV)/bin/python -m pip install -q '$(TORCH)'
-	$(TORCHRL_VENV)/bin/python -m pip install -q -e '.[torchrl]' $(call quoted,$(TORCHRL_PINS)) pytest
+	$(TORCHRL_VENV)/bin/python -m pip install -q -e '.[torchrl,datasets]' $(call quoted,$(TORCHRL_PINS)) pytest
 
 test-torchrl: setup-torchrl
 	@mkdir -p $(RESULTS)

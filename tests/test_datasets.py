@@ -129,21 +129,6 @@ def test_a_history_policy_sees_its_frames_oldest_first():
     np.testing.assert_array_equal(seen[-1][0], np.concatenate([obs[2, 0]] * 3))
 
 
-def test_torchrl_reads_the_minari_dataset(tiny, tmp_path, monkeypatch):
-    pytest.importorskip("minari")
-    pytest.importorskip("torchrl")
-    from torchrl.data.datasets import MinariExperienceReplay
-
-    from marine_formation.datasets import write_minari
-
-    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
-    write_minari("marine_formation/rtk-torchrl-v0", tiny["episodes"], tiny["metadata"])
-    replay = MinariExperienceReplay("marine_formation/rtk-torchrl-v0", batch_size=16, load_from_local_minari=True,
-                                    root=str(tmp_path / "torchrl"))
-    batch = replay.sample()
-    assert batch["observation"].shape == (16, 54) and batch["action"].shape == (16, 9)
-
-
 def test_action_noise_perturbs_the_played_actions_and_keeps_the_labels_clean():
     noisy = collect("nominal", "eso_dsc_robust", 2, seconds=30.0, reference_episodes=1, n_envs=2, action_noise=0.1)
     ep = noisy["episodes"][0]

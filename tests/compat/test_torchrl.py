@@ -1,8 +1,8 @@
 """TorchRL (the ``torchrl`` extra, in its own venv; ``make test-torchrl``).
 
 TorchRL's own spec checker on the grouped env, a rollout against the PettingZoo env stepped directly,
-the MAPPO and IPPO example for one tiny iteration, its export against TorchRL's deterministic action,
-and the export scored by ``marine-formation benchmark``.
+the MAPPO and IPPO example for two tiny iterations, its export against TorchRL's deterministic action,
+the export scored by ``marine-formation benchmark``, and an expert dataset read by TorchRL's Minari replay.
 """
 
 import json
@@ -118,3 +118,19 @@ def test_a_residual_policy_starts_at_its_base(tmp_path):
     base, exported = run(config, quiet=True)["records"]
     assert {k: v for k, v in base.items() if k != "controller"} == {k: v for k, v in exported.items()
                                                                      if k != "controller"}
+
+
+def test_torchrl_reads_a_minari_dataset_of_the_expert(tmp_path, monkeypatch):
+    """``marine-formation dataset``'s Minari format through TorchRL's ``MinariExperienceReplay``."""
+    from torchrl.data.datasets import MinariExperienceReplay
+
+    from marine_formation.datasets import collect, write_minari
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
+    data = collect("rtk", "eso_dsc_robust", 2, seed=5, seconds=30.0, reference_episodes=1, n_envs=2)
+    write_minari("marine_formation/rtk-torchrl-v0", data["episodes"], data["metadata"])
+    replay = MinariExperienceReplay("marine_formation/rtk-torchrl-v0", batch_size=16, load_from_local_minari=True,
+                                    root=str(tmp_path / "torchrl"))
+    batch = replay.sample()
+    assert batch["observation"].shape == (16, 54) and batch["action"].shape == (16, 9)
+    assert torch.isfinite(batch["next", "reward"]).all()
