@@ -122,7 +122,7 @@ def reproduction_page() -> None:
                  "Made by `marine-formation reproduce` (the paper's section 4 with the default gains) during this "
                  f"build, in {result['seconds']:.0f} s. What each figure shows, and the departures from the "
                  "paper, are in [Reproduction](reproduction.md).", "", "## Metrics", "",
-                 Path(tmp, "metrics.md").read_text().replace("\n# ", "\n### "), "", "## Figures", ""]
+                 _demoted(Path(tmp, "metrics.md").read_text(), 2), "", "## Figures", ""]
         for figure in sorted(Path(p) for p in result["figures"]):
             if figure.suffix != ".png":
                 continue
