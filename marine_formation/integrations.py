@@ -21,6 +21,8 @@ compare with other PettingZoo envs trained the same way.
 
 from __future__ import annotations
 
+from pettingzoo.utils.wrappers import BaseParallelWrapper
+
 from . import parallel_env
 from ._optional import require
 
@@ -44,24 +46,20 @@ def register_rllib(name: str = RLLIB_ENV_NAME) -> str:
     return name
 
 
-def per_step_infos(env):
+class PerStepInfos(BaseParallelWrapper):
     """The parallel env with the same info keys at every step: the episode metrics that the last step adds
     are left out (TorchRL builds its info spec from the reset's infos and rejects a key that appears
     later). The per-step diagnostics (errors, applied thrust, the measurement) stay."""
-    from pettingzoo.utils.wrappers import BaseParallelWrapper
 
-    class PerStepInfos(BaseParallelWrapper):
-        def reset(self, seed=None, options=None):
-            obs, infos = self.env.reset(seed=seed, options=options)
-            self.info_keys = {agent: tuple(info) for agent, info in infos.items()}
-            return obs, infos
+    def reset(self, seed=None, options=None):
+        obs, infos = self.env.reset(seed=seed, options=options)
+        self.info_keys = {agent: tuple(info) for agent, info in infos.items()}
+        return obs, infos
 
-        def step(self, actions):
-            obs, rewards, terminations, truncations, infos = self.env.step(actions)
-            infos = {agent: {k: info[k] for k in self.info_keys[agent]} for agent, info in infos.items()}
-            return obs, rewards, terminations, truncations, infos
-
-    return PerStepInfos(env)
+    def step(self, actions):
+        obs, rewards, terminations, truncations, infos = self.env.step(actions)
+        infos = {agent: {k: info[k] for k in self.info_keys[agent]} for agent, info in infos.items()}
+        return obs, rewards, terminations, truncations, infos
 
 
 def torchrl_env(device: str = "cpu", seed: int | None = None, return_state: bool = False, **config):
@@ -69,7 +67,7 @@ def torchrl_env(device: str = "cpu", seed: int | None = None, return_state: bool
 
     The group's tensordict holds ``("vessels", "observation")`` of shape ``(n_vessels, obs_dim)``,
     ``("vessels", "action")``, ``("vessels", "reward")``, the per-vessel ``done`` flags and the per-step
-    infos (:func:`per_step_infos`), so one network applied along the vessel dimension is a shared policy
+    infos (:class:`PerStepInfos`), so one network applied along the vessel dimension is a shared policy
     (IPPO); ``return_state=True`` adds ``"state"``, the env's global state, for a centralised critic
     (MAPPO). ``seed`` seeds the env's generator, as TorchRL's ``set_seed``: the wrapper resets once when it is
     built, so the first ``reset()`` is the parallel env's second episode after ``reset(seed=seed)``. ``config``
@@ -77,10 +75,9 @@ def torchrl_env(device: str = "cpu", seed: int | None = None, return_state: bool
     """
     pettingzoo = require("torchrl.envs.libs.pettingzoo", "torchrl", "the TorchRL env")
     env = parallel_env(**config)
-    wrapped = pettingzoo.PettingZooWrapper(per_step_infos(env), group_map={"vessels": list(env.possible_agents)},
-                                           return_state=return_state, use_mask=False, categorical_actions=False,
-                                           seed=seed, device=device)
-    return wrapped
+    return pettingzoo.PettingZooWrapper(PerStepInfos(env), group_map={"vessels": list(env.possible_agents)},
+                                        return_state=return_state, use_mask=False, categorical_actions=False,
+                                        seed=seed, device=device)
 
 
 def supersuit_vec_env(n_fleets: int = 1, **config):

@@ -38,7 +38,7 @@ def test_torchrl_spec_checker(options):
 
 def test_rollout_is_the_pettingzoo_env_stepped_directly():
     """Same seed and actions: TorchRL's tensordicts carry the parallel env's observations and rewards, and the
-    episode restarts after truncation (the episode-end infos are left out, per_step_infos)."""
+    episode restarts after truncation (the episode-end infos are left out: PerStepInfos)."""
     actions = np.random.default_rng(0).uniform(-1, 1, (25, 3, 3)).astype(np.float32)
     env = torchrl_env(seed=7, max_episode_steps=20, action_mode="residual")
     td = env.reset()
