@@ -23,12 +23,11 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import sys
 import time
 from pathlib import Path
 
-DEFAULT_ENV = {"scenario": "nominal", "action_mode": "residual", "base_controller": "eso_dsc_robust"}
+from multiagent_cli import add_common, check
 
 
 def parse_args(argv=None):
@@ -37,33 +36,19 @@ def parse_args(argv=None):
     p.add_argument("--batch", type=int, default=4000, help="env steps per iteration (train_batch_size_per_learner)")
     p.add_argument("--minibatch", type=int, default=256)
     p.add_argument("--epochs", type=int, default=10, help="PPO epochs per iteration")
-    p.add_argument("--lr", type=float, default=3e-4)
-    p.add_argument("--gamma", type=float, default=0.995)
     p.add_argument("--hidden", type=int, nargs="+", default=[64, 64], help="hidden layer sizes of policy and value")
-    p.add_argument("--start-at-base", action=argparse.BooleanOptionalAction, default=True,
-                   help="residual mode: the policy's mean starts at exactly zero, so training starts as the base")
-    p.add_argument("--log-std-init", type=float, default=-2.0, help="with --start-at-base: the initial log std")
     p.add_argument("--policy", choices=("shared", "per-vessel"), default="shared")
     p.add_argument("--num-env-runners", type=int, default=2, help="Ray actors sampling the env (0: in this process)")
     p.add_argument("--envs-per-runner", type=int, default=1)
     p.add_argument("--address", default=None,
                    help="a running Ray cluster ('auto' or HOST:PORT; README); default: a local Ray started here")
-    p.add_argument("--env-options", type=json.loads, default=DEFAULT_ENV,
-                   help=f"FormationConfig options as JSON (default {json.dumps(DEFAULT_ENV)})")
-    p.add_argument("--seed", type=int, default=0)
     p.add_argument("--checkpoint-every", type=int, default=10)
     p.add_argument("--restore", type=Path, default=None, help="a checkpoint folder to continue from")
-    p.add_argument("--out", type=Path, default=Path("runs/rllib_ppo"))
-    args = p.parse_args(argv)
-    if args.lr < 0:
-        p.error(f"--lr must be >= 0, got {args.lr}")
-    for name in ("iterations", "batch", "minibatch", "epochs", "envs_per_runner", "checkpoint_every"):
-        if getattr(args, name) < 1:
-            p.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    add_common(p, "runs/rllib_ppo")
+    args = check(p, p.parse_args(argv),
+                 ("iterations", "batch", "minibatch", "epochs", "envs_per_runner", "checkpoint_every"))
     if args.num_env_runners < 0:
         p.error(f"--num-env-runners must be >= 0, got {args.num_env_runners}")
-    if not isinstance(args.env_options, dict):
-        p.error(f"--env-options must be a JSON object, got {args.env_options!r}")
     return args
 
 

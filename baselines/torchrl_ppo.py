@@ -21,12 +21,11 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import sys
 import time
 from pathlib import Path
 
-DEFAULT_ENV = {"scenario": "nominal", "action_mode": "residual", "base_controller": "eso_dsc_robust"}
+from multiagent_cli import add_common, check
 
 
 def parse_args(argv=None):
@@ -35,28 +34,12 @@ def parse_args(argv=None):
     p.add_argument("--frames", type=int, default=4000, help="env steps per iteration")
     p.add_argument("--minibatch", type=int, default=400, help="env steps per minibatch")
     p.add_argument("--epochs", type=int, default=10)
-    p.add_argument("--lr", type=float, default=3e-4)
-    p.add_argument("--gamma", type=float, default=0.995)
     p.add_argument("--lmbda", type=float, default=0.95)
     p.add_argument("--hidden", type=int, default=64)
     p.add_argument("--depth", type=int, default=2)
     p.add_argument("--critic", choices=("central", "local"), default="central", help="MAPPO or IPPO")
-    p.add_argument("--start-at-base", action=argparse.BooleanOptionalAction, default=True,
-                   help="residual mode: the policy's mean starts at exactly zero, so training starts as the base")
-    p.add_argument("--log-std-init", type=float, default=-2.0, help="the initial log std (with --start-at-base)")
-    p.add_argument("--env-options", type=json.loads, default=DEFAULT_ENV,
-                   help=f"FormationConfig options as JSON (default {json.dumps(DEFAULT_ENV)})")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", type=Path, default=Path("runs/torchrl_ppo"))
-    args = p.parse_args(argv)
-    if args.lr < 0:
-        p.error(f"--lr must be >= 0, got {args.lr}")
-    for name in ("iterations", "frames", "minibatch", "epochs", "hidden", "depth"):
-        if getattr(args, name) < 1:
-            p.error(f"--{name} must be >= 1, got {getattr(args, name)}")
-    if not isinstance(args.env_options, dict):
-        p.error(f"--env-options must be a JSON object, got {args.env_options!r}")
-    return args
+    add_common(p, "runs/torchrl_ppo")
+    return check(p, p.parse_args(argv), ("iterations", "frames", "minibatch", "epochs", "hidden", "depth"))
 
 
 def build(env, args):

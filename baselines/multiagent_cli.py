@@ -1,0 +1,35 @@
+"""The command-line options that rllib_ppo.py and torchrl_ppo.py share, and their checks."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+DEFAULT_ENV = {"scenario": "nominal", "action_mode": "residual", "base_controller": "eso_dsc_robust"}
+
+
+def add_common(p: argparse.ArgumentParser, out: str) -> None:
+    """PPO's learning rate and discount, the residual start, the env options, the seed and the run folder."""
+    p.add_argument("--lr", type=float, default=3e-4)
+    p.add_argument("--gamma", type=float, default=0.995)
+    p.add_argument("--start-at-base", action=argparse.BooleanOptionalAction, default=True,
+                   help="residual mode: the policy's mean starts at exactly zero, so training starts as the base")
+    p.add_argument("--log-std-init", type=float, default=-2.0, help="the initial log std (with --start-at-base)")
+    p.add_argument("--env-options", type=json.loads, default=DEFAULT_ENV,
+                   help=f"FormationConfig options as JSON (default {json.dumps(DEFAULT_ENV)})")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, default=Path(out))
+
+
+def check(p: argparse.ArgumentParser, args: argparse.Namespace, at_least_one: tuple[str, ...]) -> argparse.Namespace:
+    """``p.error`` (exit 2, naming the option) for a negative learning rate, a count below one or env options
+    that are not a JSON object."""
+    if args.lr < 0:
+        p.error(f"--lr must be >= 0, got {args.lr}")
+    for name in at_least_one:
+        if getattr(args, name) < 1:
+            p.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if not isinstance(args.env_options, dict):
+        p.error(f"--env-options must be a JSON object, got {args.env_options!r}")
+    return args
