@@ -41,7 +41,9 @@ reproduce: setup
 RUN_MAIN    = $(BIN)/python -m pytest -q -n auto --dist loadfile --junitxml=$(RESULTS)/main.xml
 RUN_RLLIB   = $(RLLIB_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/rllib.xml tests/compat/test_rllib.py $(ENV_TESTS)
 RUN_TORCHRL = $(TORCHRL_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/torchrl.xml tests/compat/test_torchrl.py
-BUILD_DOCS  = NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(DOCS_VENV)/bin/mkdocs build --strict
+# MkDocs and Material print notices of their successors on every run; these variables turn them off
+MKDOCS      = NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(DOCS_VENV)/bin/mkdocs
+BUILD_DOCS  = $(MKDOCS) build --strict
 
 # CI's command: the main suite while the other venvs install (measured: 9 min 19 s in all, 2 cores), then
 # the RLlib and TorchRL suites in their venvs (on the kernels the main suite compiled), the strict docs
@@ -91,7 +93,7 @@ docs: setup-docs
 	$(BUILD_DOCS)
 
 docs-serve: docs
-	NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(DOCS_VENV)/bin/mkdocs serve
+	$(MKDOCS) serve
 
 # execute the notebooks in place (full budgets), so that the site renders their outputs
 notebooks: setup-test

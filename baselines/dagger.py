@@ -10,7 +10,8 @@ with probability ``beta = --beta0 ** i``, the clone's action otherwise: ``marine
 where the expert runs in shadow and its observer follows the measurements and thrust of the clone's own
 trajectory; the labelled steps join the data and the clone trains ``--epochs`` more epochs on all of it.
 The policy is saved like ``behaviour_cloning.py``'s (``torch:PATH`` for the benchmark), with ``dagger.csv``
-(data size, loss and, with ``--score-every``, held-out scores per iteration).
+(beta, data size, loss and wall time per iteration) and, with ``--score-seeds`` > 0, ``score.json`` (the final
+policy on held-out seeds).
 """
 
 from __future__ import annotations

@@ -209,7 +209,8 @@ class FormationTask:
 
     @property
     def tau_base_used(self) -> np.ndarray:
-        """The residual base controller's command combined into ``tau_applied`` (a view)."""
+        """The base controller's command of the last period, combined into ``tau_applied`` unless it runs in
+        shadow (a view)."""
         return self.loop.tau_base_used.reshape(self.n_envs, self.n_vessels, 3)
 
     def expert_actions(self) -> np.ndarray:

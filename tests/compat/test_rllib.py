@@ -17,7 +17,7 @@ from ray.rllib.core.rl_module.rl_module import RLModule
 from ray.rllib.utils.pre_checks.env import check_multiagent_environments
 
 import marine_formation
-from marine_formation.benchmark.run import BenchmarkConfig, run
+from compat.exports import base_and_export, without_name
 from marine_formation.integrations import rllib_env
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -71,9 +71,7 @@ def test_export_is_the_checkpointed_modules_mean_action(trained):
 
 
 def test_benchmark_scores_the_export(trained):
-    config = BenchmarkConfig(scenarios=("nominal",), controllers=("eso_dsc_robust", f"export:{trained / 'export'}"),
-                             seeds=1, seconds=20.0)
-    records = run(config, quiet=True)["records"]
+    records = base_and_export(trained / "export")
     assert [r["controller"] for r in records] == ["eso_dsc_robust", "ppo_smoke"]
     assert all(np.isfinite(r["formation_rms"]) for r in records)
     assert records[0]["formation_rms"] != records[1]["formation_rms"]  # the residual acts
@@ -91,11 +89,8 @@ def test_per_vessel_policies_start_at_their_base(tmp_path):
     obs = torch.as_tensor(np.random.default_rng(2).uniform(-3, 3, (8, 21)), dtype=torch.float32)
     for i in range(3):
         assert torch.equal(torch.export.load(str(out / "export" / f"vessel_{i}.pt2")).module()(obs), torch.zeros(8, 3))
-    config = BenchmarkConfig(scenarios=("nominal",), controllers=("eso_dsc_robust", f"export:{out / 'export'}"),
-                             seeds=1, seconds=20.0)
-    base, exported = run(config, quiet=True)["records"]
-    assert {k: v for k, v in base.items() if k != "controller"} == {k: v for k, v in exported.items()
-                                                                     if k != "controller"}
+    base, exported = base_and_export(out / "export")
+    assert without_name(base) == without_name(exported)
 
 
 def test_bad_options_fail_before_ray_starts(tmp_path):

@@ -15,7 +15,7 @@ import torch
 from torchrl.envs.utils import ExplorationType, check_env_specs, set_exploration_type
 
 import marine_formation
-from marine_formation.benchmark.run import BenchmarkConfig, run
+from compat.exports import base_and_export, without_name
 from marine_formation.integrations import torchrl_env
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "baselines"))
@@ -90,9 +90,7 @@ def test_export_is_torchrls_deterministic_action(trained):
 
 
 def test_benchmark_scores_the_export(trained):
-    config = BenchmarkConfig(scenarios=("nominal",), controllers=("eso_dsc_robust", f"export:{trained / 'export'}"),
-                             seeds=1, seconds=20.0)
-    records = run(config, quiet=True)["records"]
+    records = base_and_export(trained / "export")
     assert [r["controller"] for r in records] == ["eso_dsc_robust", trained.name]
     assert all(np.isfinite(r["formation_rms"]) for r in records)
 
@@ -113,11 +111,8 @@ def test_a_residual_policy_starts_at_its_base(tmp_path):
                       "--env-options", json.dumps(SHORT), "--out", str(out)])
     obs = torch.as_tensor(np.random.default_rng(2).uniform(-3, 3, (8, 21)), dtype=torch.float32)
     assert torch.equal(torch.export.load(str(out / "export" / "shared.pt2")).module()(obs), torch.zeros(8, 3))
-    config = BenchmarkConfig(scenarios=("nominal",), controllers=("eso_dsc_robust", f"export:{out / 'export'}"),
-                             seeds=1, seconds=20.0)
-    base, exported = run(config, quiet=True)["records"]
-    assert {k: v for k, v in base.items() if k != "controller"} == {k: v for k, v in exported.items()
-                                                                     if k != "controller"}
+    base, exported = base_and_export(out / "export")
+    assert without_name(base) == without_name(exported)
 
 
 def test_torchrl_reads_a_minari_dataset_of_the_expert(tmp_path, monkeypatch):
