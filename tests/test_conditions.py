@@ -200,8 +200,8 @@ def test_scenarios_are_listed_versioned_and_overridable():
     assert env.config.scenario == "hard"
     with pytest.raises(ValueError, match="unknown scenario 'stormy'.*nominal"):
         marine_formation.parallel_env(scenario="stormy")
-    assert gym.make("MarineFormation-v2", scenario="fleet10").unwrapped.config.n_vessels == 10
-    venv = gym.make_vec("MarineFormation-v2", num_envs=2, vectorization_mode="vector_entry_point", scenario="rtk")
+    assert gym.make("MarineFormation-v3", scenario="fleet10").unwrapped.config.n_vessels == 10
+    venv = gym.make_vec("MarineFormation-v3", num_envs=2, vectorization_mode="vector_entry_point", scenario="rtk")
     assert venv.unwrapped.task.config.sensor is SENSOR_PRESETS["rtk"]
     from marine_formation.envs.sb3 import SharedPolicyVecEnv
 
@@ -214,7 +214,7 @@ def test_scenarios_are_listed_versioned_and_overridable():
 @pytest.mark.parametrize("name", marine_formation.scenario_names())
 def test_every_scenario_passes_the_pettingzoo_and_gymnasium_checkers(name):
     parallel_api_test(marine_formation.parallel_env(scenario=name, max_episode_steps=30), num_cycles=30)
-    check_env(gym.make("MarineFormationResidual-v2", scenario=name, max_episode_steps=30).unwrapped,
+    check_env(gym.make("MarineFormationResidual-v3", scenario=name, max_episode_steps=30).unwrapped,
               skip_render_check=True)
 
 

@@ -118,9 +118,10 @@ def test_reward_and_episode_end_by_hand():
     assert np.allclose(pos[0], np.hypot(*(eta[:, :2] - slot[:, :2]).T))
     for i in range(2):
         effort = np.mean((task.tau_applied[0, i] / c.action_scale) ** 2)
-        rate = np.log(1 + pos[0, i] / 0.01) + 0.5 * np.log(1 + abs(head[0, i]) / 1e-3) + 2.0 * effort
-        assert r[i] == pytest.approx(-c.decision_dt * rate, rel=1e-12)
-    assert task.max_cost_rate == pytest.approx(np.log(1 + 1000 / 0.01) + 0.5 * np.log(1 + np.pi / 1e-3) + 2.0)
+        rate = np.log(1 + pos[0, i] / 0.01) + 0.5 * np.log(1 + abs(head[0, i]) / 1e-3) + 2.0 * min(effort, 1.0)
+        c_max = np.log(1 + 1000 / 0.01) + 0.5 * np.log(1 + np.pi / 1e-3) + 2.0
+        assert r[i] == pytest.approx(c.decision_dt * (1.0 - rate / c_max), rel=1e-12)
+    assert task.max_cost_rate == pytest.approx(c_max)
     assert not task.terminated[0] and not task.truncated[0]
     task.step(a)
     assert task.truncated[0] and not task.terminated[0]

@@ -46,25 +46,59 @@ def test_the_expert_beats_zero_thrust_which_beats_driving_off():
 
 @pytest.mark.parametrize("seed", [3, 11])
 def test_the_return_per_simulated_second_does_not_depend_on_the_decision_rate(seed):
-    returns = [_episode(zero, mode="residual", decision_dt=dt, seed=seed)[0] / EPISODE for dt in (0.1, 0.5, 1.0)]
-    assert max(returns) - min(returns) <= 0.05 * abs(np.mean(returns))  # measured: within 0.3 %
+    # compared on the cost it forgoes (1 - return per second), which the constant survival part would hide
+    costs = [1.0 - _episode(zero, mode="residual", decision_dt=dt, seed=seed)[0] / EPISODE for dt in (0.1, 0.5, 1.0)]
+    assert max(costs) - min(costs) <= 0.05 * np.mean(costs)  # measured: within 0.3 %
 
 
-def test_the_steady_state_carries_most_of_the_expert_return():
-    shares = [(lambda r: r[1] / r[0])(_episode(zero, mode="residual", seed=s)) for s in (0, 7)]
+def test_the_steady_state_carries_most_of_the_expert_cost():
+    """The cost the expert's return forgoes (``decision_dt - r`` a step) is mostly earned after the transient."""
+    def cost_shares(seed):
+        total, early, t = _episode(zero, mode="residual", seed=seed)
+        return (100.0 - early) / (t - total)
+
+    shares = [cost_shares(s) for s in (0, 7)]
     assert max(shares) <= 0.5  # measured: 0.41-0.44 (the first release: 0.955)
 
 
-def test_a_terminating_step_pays_for_the_rest_of_the_episode():
+def test_rewards_are_the_survival_form_of_the_cost_and_bounded():
+    """r = dt (1 - c / c_max) in [0, dt]: the return is env v2's cost-and-penalty return / c_max + T exactly."""
+    dt, steps = 0.5, 40
+    env = marine_formation.parallel_env(n_vessels=2, spacing=100.0, max_episode_steps=steps, decision_dt=dt)
+    env.reset(seed=0)
+    rate = env.task.max_cost_rate
+    for _ in range(steps):
+        _, rewards, *_ = env.step({a: np.ones(3) for a in env.agents})  # full thrust: the effort term at its bound
+        for i, a in enumerate(env.possible_agents):
+            pos, head = env.task.errors()
+            cost = (np.log1p(pos[0, i] / 0.005) + 0.5 * np.log1p(abs(head[0, i]) / 1e-3)
+                    + np.mean((env.task.tau_applied[0, i] / env.config.action_scale) ** 2))
+            assert rewards[a] == pytest.approx(dt * (1.0 - cost / rate), rel=1e-9, abs=1e-12)
+            assert 0.0 <= rewards[a] <= dt
+
+
+def test_a_terminating_step_forgoes_the_rest_of_the_episode():
     env = marine_formation.parallel_env(n_vessels=2, spacing=100.0, max_episode_steps=100)
     eta = np.array([[0.0, 0.0, 0.0], [0.0, 5.0, 0.0]])  # 5 m apart: a collision at once
     env.reset(seed=0, options={"eta": eta, "nu": np.zeros((2, 3))})
     _, rewards, term, _, _ = env.step({a: np.zeros(3) for a in env.agents})
-    rate = env.task.max_cost_rate
     assert all(term.values())
-    # no surviving policy can earn less than -rate per second over the 99 remaining steps
-    assert all(r <= -rate * 99 * env.config.decision_dt for r in rewards.values())
-    assert all(r >= -rate * 100 * env.config.decision_dt - 1e-9 for r in rewards.values())
+    # one ordinary reward, no penalty: the 99 steps not lived are forgone, and any surviving policy earns >= 0
+    assert all(0.0 <= r <= env.config.decision_dt for r in rewards.values())
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step({a: np.zeros(3) for a in env.possible_agents})
+
+
+def test_the_gym_env_refuses_a_step_after_its_episode_ended():
+    env = gym.make("MarineFormation-v3", max_episode_steps=2)
+    env.reset(seed=0)
+    for _ in range(2):
+        *_, trunc, _ = env.step(np.zeros(env.action_space.shape))
+    assert trunc
+    with pytest.raises(RuntimeError, match="after the episode ended"):
+        env.step(np.zeros(env.action_space.shape))
+    env.reset(seed=1)
+    env.step(np.zeros(env.action_space.shape))  # a reset starts the next episode
 
 
 def _steps_until_truncation(step, reset):
@@ -79,7 +113,7 @@ def _steps_until_truncation(step, reset):
 
 @pytest.mark.parametrize("n", [7, 1300])  # shorter and longer than the registered 1200
 def test_gym_make_max_episode_steps_reaches_the_env(n):
-    env = gym.make("MarineFormationResidual-v2", max_episode_steps=n)
+    env = gym.make("MarineFormationResidual-v3", max_episode_steps=n)
     assert env.unwrapped.config.max_episode_steps == n
     env.reset(seed=0)
     for k in range(1, n + 1):
@@ -93,7 +127,7 @@ def test_gym_make_max_episode_steps_reaches_the_env(n):
 
 def test_every_entry_point_truncates_at_max_episode_steps():
     n = 9
-    venv = gym.make_vec("MarineFormation-v2", num_envs=2, max_episode_steps=n)
+    venv = gym.make_vec("MarineFormation-v3", num_envs=2, max_episode_steps=n)
     venv.reset(seed=0)
     truncs = [venv.step(np.zeros(venv.action_space.shape))[3] for _ in range(n)]
     assert not any(t.any() for t in truncs[:-1]) and truncs[-1].all()
@@ -155,13 +189,13 @@ def test_episode_metrics_in_info_equal_metrics_py_on_the_same_rollout():
 
 def test_every_view_reports_the_episode_metrics_at_its_end():
     n = 6
-    gym_env = gym.make("MarineFormation-v2", max_episode_steps=n)
+    gym_env = gym.make("MarineFormation-v3", max_episode_steps=n)
     gym_env.reset(seed=0)
     for _ in range(n):
         _, _, term, trunc, info = gym_env.step(np.zeros(gym_env.action_space.shape))
     assert trunc and "formation_rms" in info and info["episode_seconds"] == pytest.approx(n * 0.5)
 
-    venv = gym.make_vec("MarineFormation-v2", num_envs=2, max_episode_steps=n)
+    venv = gym.make_vec("MarineFormation-v3", num_envs=2, max_episode_steps=n)
     venv.reset(seed=0)
     for k in range(n):
         _, _, _, trunc, infos = venv.step(np.zeros(venv.action_space.shape))

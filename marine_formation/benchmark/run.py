@@ -79,7 +79,7 @@ def make_env(scenario: str, options: dict, config: BenchmarkConfig):
     if abs(trained_dt - config.decision_dt) > 1e-12:
         raise ValueError(f"the policy acts every {trained_dt:g} s, the benchmark every {config.decision_dt:g} s: run "
                          f"it with --decision-dt {trained_dt:g}")
-    env = gym.make("MarineFormation-v2", scenario=scenario, decision_dt=config.decision_dt,
+    env = gym.make("MarineFormation-v3", scenario=scenario, decision_dt=config.decision_dt,
                    max_episode_steps=config.steps, **options)
     return MeasurementObservation(env) if measurement else env
 

@@ -16,8 +16,7 @@ def _time_limit_of_gymnasium_make() -> int | None:
     """The ``max_episode_steps`` given to ``gymnasium.make`` if it is constructing this env, else None.
 
     ``gymnasium.make(ID, max_episode_steps=N)`` wraps the env in a ``TimeLimit`` of N but does not pass N
-    to the env, which needs it for its own truncation, its termination penalty (the seconds left of the
-    episode) and its elapsed-time observation. Gymnasium offers no hook for this (registered
+    to the env, which needs it for its own truncation and its elapsed-time observation. Gymnasium offers no hook for this (registered
     ``additional_wrappers`` are refused by ``make_vec`` with a vector entry point), so the value is read from
     ``make``'s frame; with any other caller, or a Gymnasium whose ``make`` has no such argument, the env keeps
     its configured length. ``tests/test_task.py`` checks the behaviour on the installed Gymnasium.
@@ -49,8 +48,8 @@ class MarineFormationEnv(RenderMixin, gym.Env):
     arguments are those of the parallel env; ``info`` holds the per-vessel arrays
     ``(n_vessels, ...)``.
 
-    Registered as ``MarineFormation-v2`` (force mode), ``MarineFormationResidual-v2``
-    (``action_mode="residual"``) and ``MarineVesselTracking-v2`` (one vessel), 1200 steps;
+    Registered as ``MarineFormation-v3`` (force mode), ``MarineFormationResidual-v3``
+    (``action_mode="residual"``) and ``MarineVesselTracking-v3`` (one vessel), 1200 steps;
     ``gym.make(ID, max_episode_steps=N)`` gives the env itself N steps, as ``make_vec`` does.
     """
 
@@ -67,16 +66,21 @@ class MarineFormationEnv(RenderMixin, gym.Env):
         self.observation_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (V * self.task.obs_dim,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (V * 3,), np.float32)
         self.render_mode = self.config.render_mode
+        self._running = False
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=_checks.seed(seed))
         self.task.reset(None, [self.np_random], options)
         self._reset_renderer()
+        self._running = True
         if self.render_mode == "human":
             self.render()
         return self.task.observations()[0].reshape(-1), self._info()
 
     def step(self, action):
+        if not self._running:
+            raise RuntimeError("step() called before reset() or after the episode ended (terminated or "
+                               "truncated); call reset() first")
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
@@ -88,6 +92,7 @@ class MarineFormationEnv(RenderMixin, gym.Env):
         term, trunc = bool(self.task.terminated[0]), bool(self.task.truncated[0])
         info = self._info()
         if term or trunc:
+            self._running = False
             info.update(self.task.episode_metrics(0))
         return obs, reward, term, trunc, info
 

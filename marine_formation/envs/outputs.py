@@ -79,17 +79,19 @@ def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, ex
 @njit(inline="always", **JIT)
 def cost_rate(e_pos, e_head, effort, params):
     """The per-second cost of one vessel, ``>= 0`` and at most ``FormationTask.max_cost_rate``:
-    ``w_pos ln(1 + min(e_p, E_max) / p0) + w_head ln(1 + |e_psi| / psi0) + w_effort mean((tau / tau_max)^2)``."""
+    ``w_pos ln(1 + min(e_p, E_max) / p0) + w_head ln(1 + |e_psi| / psi0) + w_effort min(mean((tau / tau_max)^2), 1)``
+    (the effort counts up to full thrust, which an unsaturated residual can exceed)."""
     w_pos, w_head, w_effort, p0, psi0, e_max = params[0], params[1], params[2], params[3], params[4], params[5]
     return (w_pos * math.log1p(min(e_pos, e_max) / p0) + w_head * math.log1p(abs(e_head) / psi0)
-            + w_effort * effort)
+            + w_effort * min(effort, 1.0))
 
 
 @njit(**JIT)
 def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided, separation, rew):
     """Errors, hull clearances (:mod:`marine_formation.safety`), collisions and rewards of env ``e`` from the true
-    state (see the env's Rewards section): ``r_i = -decision_dt * cost_rate_i`` (the fleet mean if ``team``)."""
-    weights, action_scale, team, safety, decision_dt, length, beam = params
+    state (see the env's Rewards section): ``r_i = decision_dt * (1 - cost_rate_i / c_max)``, in
+    ``[0, decision_dt]`` (the fleet mean if ``team``)."""
+    weights, action_scale, team, safety, decision_dt, length, beam, inv_max_rate = params
     r0 = e * n_vessels
     for v in range(n_vessels):
         i = r0 + v
@@ -108,7 +110,8 @@ def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided
         for j in range(3):
             x = tau[i, j] / action_scale[j]
             effort += x * x
-        rew[e, v] = -decision_dt * cost_rate(pos_err[e, v], head_err[e, v], effort / 3.0, weights)
+        rew[e, v] = decision_dt * (1.0 - cost_rate(pos_err[e, v], head_err[e, v], effort / 3.0, weights)
+                                   * inv_max_rate)
     if team:
         mean = 0.0
         for v in range(n_vessels):
@@ -119,11 +122,11 @@ def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided
 
 
 @njit(**JIT)
-def end_env(e, n_vessels, steps, params, pos_err, collided, diverged, lost, terminated, truncated, rew):
+def end_env(e, n_vessels, steps, params, pos_err, collided, diverged, lost, terminated, truncated):
     """Episode end of env ``e``: terminated by divergence, a vessel farther than ``max_position_error`` from
     its slot (``lost``) or a collision; truncated after ``max_steps`` decision steps otherwise. A terminated
-    episode pays the largest cost rate for the rest of its nominal length, so ending early never pays."""
-    max_steps, max_position_error, max_rate, decision_dt = params
+    episode forgoes the rewards (all ``>= 0``) of the seconds it did not live, so ending early never pays."""
+    max_steps, max_position_error = params
     far, hit = False, False
     for v in range(n_vessels):
         far = far or pos_err[e, v] > max_position_error
@@ -131,9 +134,6 @@ def end_env(e, n_vessels, steps, params, pos_err, collided, diverged, lost, term
     lost[e] = far
     terminated[e] = diverged[e] or far or hit
     truncated[e] = steps[e] >= max_steps and not terminated[e]
-    if terminated[e] and steps[e] < max_steps:
-        for v in range(n_vessels):
-            rew[e, v] -= max_rate * (max_steps - steps[e]) * decision_dt
 
 
 @njit(**JIT)
@@ -155,7 +155,7 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
                 meas[i, 1 + j], meas[i, 4 + j], meas[i, 7 + j] = eta_m[i, j], nu_m[i, j], tau[i, j]
         observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, obs_params[0], obs_params[1], obs)
         reward_env(e, n_vessels, eta, tau, slot, reward_params, pos_err, head_err, collided, separation, rew)
-        end_env(e, n_vessels, steps, end_params, pos_err, collided, diverged, lost, terminated, truncated, rew)
+        end_env(e, n_vessels, steps, end_params, pos_err, collided, diverged, lost, terminated, truncated)
         if add:
             for v in range(n_vessels):
                 i = e * n_vessels + v

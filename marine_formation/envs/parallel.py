@@ -71,18 +71,24 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
 
     ## Rewards
 
-    Per vessel and decision step of ``decision_dt`` seconds, ``r_i = -decision_dt * c_i`` with the cost
-    rate (per simulated second, so a return does not depend on the decision rate)
+    Per vessel and decision step of ``decision_dt`` seconds, ``r_i = decision_dt * (1 - c_i / c_max)``, in
+    ``[0, decision_dt]``, with the cost rate (per simulated second, so a return does not depend on the
+    decision rate)
 
-    ``c_i = w_pos ln(1 + min(e_p, E_max) / p0) + w_head ln(1 + |e_psi| / psi0) + w_effort mean((tau / tau_max)^2)``
+    ``c_i = w_pos ln(1 + min(e_p, E_max) / p0) + w_head ln(1 + |e_psi| / psi0) + w_effort min(mean((tau / tau_max)^2), 1)``
 
     ``RewardWeights(position=1, heading=0.5, effort=1, position_floor=p0=0.005 m, heading_floor=psi0=1e-3 rad)``
-    (floors Froude-scaled), ``E_max = max_position_error``. The logarithm keeps the reward informative from
-    hundreds of metres down to millimetres. Bounded: ``-decision_dt * c_max <= r_i <= 0`` with
+    (floors Froude-scaled), ``E_max = max_position_error`` and its bound
     ``c_max = w_pos ln(1 + E_max / p0) + w_head ln(1 + pi / psi0) + w_effort`` (17.2 per second at the
-    defaults). A terminating step also pays ``c_max`` for every second left of the nominal episode
-    (``max_episode_steps * decision_dt``): a terminated episode's return is never above that of a policy
-    that survives from the same state, so ending early never pays. With ``team_reward=True`` every vessel
+    defaults). The logarithm keeps the reward informative from hundreds of metres down to millimetres;
+    the expert earns about 0.41 per step of 0.5 s, a vessel lost 1000 m away about 0.1.
+
+    Ending early never pays, without a penalty step: every reward is ``>= 0``, so a terminated episode
+    forgoes the rewards of the seconds it did not live (the convention of Gymnasium's MuJoCo
+    ``healthy_reward``). The return is exactly ``R_v2 / c_max + T`` of env v2's (cost plus a penalty of
+    ``c_max`` per second left), with ``T`` the nominal episode length, so the two order every pair of
+    episodes alike; v2's terminating step was worth about 1e4 ordinary steps, which left PPO's critic
+    explaining none of the return's variance (docs/learning.md). With ``team_reward=True`` every vessel
     receives the fleet mean.
 
     ## Starting State
@@ -163,6 +169,9 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
 
     ## Version History
 
+    * v3: rewards ``decision_dt (1 - c / c_max)`` in ``[0, decision_dt]`` and no termination penalty (the same
+      ordering of episodes as v2, scaled for standard algorithms); the effort term counts up to full thrust;
+      stepping the Gymnasium env after its episode ended raises.
     * v2: collisions, near misses and starts from the clearance between hull footprints (length and
       beam) instead of centre distances (``safety_distance`` is now a clearance, default contact;
       ``near_miss_distance`` default L/2 of clearance); eq. 35's period Froude-scaled on model ships;
@@ -174,7 +183,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     * v0: initial release.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "name": "marine_formation_v1", "is_parallelizable": True,
+    metadata = {"render_modes": ["human", "rgb_array"], "name": "marine_formation_v3", "is_parallelizable": True,
                 "render_fps": 10}
 
     def __init__(self, config: FormationConfig | None = None, **kwargs):

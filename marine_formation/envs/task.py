@@ -74,12 +74,12 @@ class FormationTask:
         lam = c.model.froude_scale
         weights = np.array([w.position, w.heading, w.effort, w.position_floor / lam, w.heading_floor,
                             c.max_position_error])
-        #: the largest per-second cost of a vessel: the bound behind the termination penalty
+        #: the largest per-second cost of a vessel ``c_max``: the reward is ``decision_dt (1 - c / c_max)``
         self.max_cost_rate = float(w.position * np.log1p(c.max_position_error / weights[3])
                                    + w.heading * np.log1p(np.pi / w.heading_floor) + w.effort)
         self._reward_params = (weights, c.action_scale, c.team_reward, c.safety_distance, c.decision_dt,
-                               c.model.length, c.model.beam)
-        self._end_params = (c.max_episode_steps, c.max_position_error, self.max_cost_rate, c.decision_dt)
+                               c.model.length, c.model.beam, 1.0 / self.max_cost_rate)
+        self._end_params = (c.max_episode_steps, c.max_position_error)
         self.steps = np.zeros(E, dtype=np.int64)
         self._obs = np.zeros((E, V, self.obs_dim), dtype=np.float32)
         self._rew = np.zeros((E, V))
