@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from marine_formation.benchmark.policies import PerVessel, ZeroAction
+from marine_formation.benchmark.policies import ObservationNormalizer, PerVessel, ZeroAction
 from marine_formation.benchmark.run import BenchmarkConfig, make_env, play
 
 ALGOS = ("ppo", "sac", "td3")
@@ -60,7 +60,10 @@ def zero_init_residual(model, algo: str) -> None:
             layer.bias.zero_()
 
 
-def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamma: float = 0.99):
+def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamma: float = 0.99,
+               learning_starts: int = 10_000):
+    """PPO with rollouts of up to 512 steps per env; SAC and TD3 with one gradient step per vector step (a replay
+    ratio of 1 / num_envs: 6 vessel-envs on the default 2 fleets) after ``learning_starts`` vessel-steps."""
     from stable_baselines3 import PPO, SAC, TD3
 
     if algo == "ppo":
@@ -68,22 +71,21 @@ def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamm
         batch = max(16, min(256, n_steps * venv.num_envs // 4))
         return PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=batch, learning_rate=3e-4, gamma=gamma,
                    seed=seed, device="cpu", policy_kwargs=dict(log_std_init=log_std_init), verbose=0)
-    if algo == "sac":
-        return SAC("MlpPolicy", venv, learning_starts=min(1000, steps // 2), gamma=gamma, seed=seed, device="cpu",
-                   verbose=0)
-    return TD3("MlpPolicy", venv, learning_starts=min(1000, steps // 2), gamma=gamma, seed=seed, device="cpu",
-               verbose=0)
+    off_policy = dict(learning_starts=min(learning_starts, steps // 2), gamma=gamma, train_freq=1, gradient_steps=1,
+                      batch_size=256, seed=seed, device="cpu", verbose=0)
+    return (SAC if algo == "sac" else TD3)("MlpPolicy", venv, **off_policy)
 
 
-def validate(model, options: dict, seeds: int, seconds: float) -> dict[str, float]:
+def validate(model, options: dict, seeds: int, seconds: float,
+             normalizer: ObservationNormalizer | None = None) -> dict[str, float]:
     """Mean return and late formation RMS of ``model`` (None: the base controller alone) on the validation
-    seeds, through the benchmark's centralised env."""
+    seeds, through the benchmark's centralised env, with the observation normalisation it trains under."""
     config = BenchmarkConfig(("nominal",), ("eso_dsc",), seeds=1, seconds=seconds,
                              decision_dt=options["decision_dt"])
     opts = {k: v for k, v in options.items() if k not in ("scenario", "decision_dt")}
     env = make_env(options["scenario"], opts, config)
     n = env.unwrapped.config.n_vessels
-    policy = ZeroAction(env) if model is None else PerVessel(model, n)
+    policy = ZeroAction(env) if model is None else PerVessel(model, n, normalizer)
     returns, errors = [], []
     for k in range(seeds):
         total, _, info, _ = play(env, policy, VALIDATION_SEED + k)
@@ -115,7 +117,7 @@ def curve(path: Path, rows: list[dict], base: dict) -> None:
 def train(args) -> dict:
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.logger import configure
-    from stable_baselines3.common.vec_env import VecMonitor
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from marine_formation.envs.sb3 import SharedPolicyVecEnv
 
@@ -127,7 +129,13 @@ def train(args) -> dict:
     venv = VecMonitor(SharedPolicyVecEnv(n_fleets=fleets, max_episode_steps=steps, **options),
                       info_keywords=("formation_rms_settled",))
     venv.seed(args.seed)
-    model = make_model(args.algo, venv, args.seed, max(args.timesteps, 1), args.log_std_init, args.gamma)
+    # VecMonitor inside: the logged episode returns are the env's; the normalised rewards only train
+    norm = None
+    if args.norm_obs or args.norm_reward:
+        venv = norm = VecNormalize(venv, norm_obs=args.norm_obs, norm_reward=args.norm_reward, gamma=args.gamma,
+                                   clip_obs=10.0)
+    model = make_model(args.algo, venv, args.seed, max(args.timesteps, 1), args.log_std_init, args.gamma,
+                       args.learning_starts)
     if args.mode == "residual":
         zero_init_residual(model, args.algo)
     formats = ["csv"]
@@ -139,7 +147,9 @@ def train(args) -> dict:
         print("tensorboard is not installed: CSV logs only (pip install tensorboard)", file=sys.stderr)
     model.set_logger(configure(str(out), formats))
     config = {"env": options, "algo": args.algo, "mode": args.mode, "timesteps": args.timesteps, "seed": args.seed,
-              "fleets": fleets, "episode_seconds": args.episode_seconds, "validation_seeds":
+              "fleets": fleets, "episode_seconds": args.episode_seconds, "gamma": args.gamma,
+              "log_std_init": args.log_std_init, "norm_obs": args.norm_obs, "norm_reward": args.norm_reward,
+              "validation_seeds":
               [VALIDATION_SEED, VALIDATION_SEED + args.eval_seeds - 1], "command": "python baselines/train.py " +
               " ".join(shlex.quote(a) for a in args.argv)}
     base = validate(None, options if args.mode == "residual" else {**options, "action_mode": "residual",
@@ -149,12 +159,17 @@ def train(args) -> dict:
     best = {"formation_rms_settled": np.inf}
     start = time.perf_counter()
 
+    def normalizer() -> ObservationNormalizer | None:
+        return ObservationNormalizer.of(norm) if args.norm_obs else None
+
     def save(name: str, extra: dict) -> None:
         model.save(out / f"{name}.zip")
+        stats = normalizer()
+        extra = {**extra, "observation_normalization": None if stats is None else stats.to_json()}
         (out / f"{name}.json").write_text(json.dumps({**config, **extra}, indent=1))
 
     def evaluate_now(timesteps: int) -> None:
-        score = validate(model, options, args.eval_seeds, args.episode_seconds)
+        score = validate(model, options, args.eval_seeds, args.episode_seconds, normalizer())
         rows.append({"timesteps": timesteps, "wall_s": time.perf_counter() - start, **score})
         model.logger.record("validation/return", score["return"])
         model.logger.record("validation/formation_rms_settled", score["formation_rms_settled"])
@@ -224,8 +239,17 @@ def parse(argv=None):
     p.add_argument("--decision-dt", type=float, default=0.5)
     p.add_argument("--episode-seconds", type=float, default=600.0)
     p.add_argument("--log-std-init", type=float, default=-2.0, help="PPO's initial log standard deviation")
-    p.add_argument("--gamma", type=float, default=0.99, help="discount per decision step (0.99: a 50 s horizon "
-                   "at the default decision step; the vessel's slowest time constants are minutes)")
+    p.add_argument("--gamma", type=float, default=None, help="discount per decision step (default 0.99: a 50 s "
+                   "horizon at the default decision step; the vessel's slowest time constants are minutes)")
+    p.add_argument("--horizon", type=float, default=None, help="the discount as a horizon in simulated seconds, "
+                   "gamma = 1 - decision_dt / horizon (instead of --gamma; the same horizon at any decision step)")
+    p.add_argument("--norm-reward", action=argparse.BooleanOptionalAction, default=True, help="scale rewards by "
+                   "the running std of the discounted return (SB3's VecNormalize; on by default)")
+    p.add_argument("--norm-obs", action=argparse.BooleanOptionalAction, default=False, help="standardise "
+                   "observations by running statistics (VecNormalize), saved in the model's .json and applied by "
+                   "the benchmark")
+    p.add_argument("--learning-starts", type=int, default=10_000, help="SAC/TD3: vessel-steps of random actions "
+                   "before the first update")
     p.add_argument("--observe-estimates", action="store_true", help="observe the base ESO's estimates")
     p.add_argument("--env-options", type=json.loads, default={}, help="more env options as a JSON object, e.g. "
                    "'{\"reward_weights\": {\"effort\": 20}}' (saved with the model, so the benchmark rebuilds them)")
@@ -238,8 +262,17 @@ def parse(argv=None):
     if not isinstance(args.env_options, dict) or owned & set(args.env_options):
         p.error(f"--env-options must be a JSON object without the options set by other flags ({sorted(owned)}), "
                 f"got {args.env_options!r}")
+    if args.gamma is not None and args.horizon is not None:
+        p.error("give --gamma or --horizon, not both")
+    if args.horizon is not None:
+        if not args.horizon > args.decision_dt:
+            p.error(f"--horizon must be more than --decision-dt ({args.decision_dt} s), got {args.horizon}")
+        args.gamma = 1.0 - args.decision_dt / args.horizon
+    args.gamma = 0.99 if args.gamma is None else args.gamma
     if not 0.0 < args.gamma <= 1.0:
         p.error(f"--gamma must be in (0, 1], got {args.gamma}")
+    if args.learning_starts < 0:
+        p.error(f"--learning-starts must be >= 0, got {args.learning_starts}")
     args.argv = list(sys.argv[1:] if argv is None else argv)
     return args
 

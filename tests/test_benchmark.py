@@ -147,3 +147,25 @@ def test_summaries_pair_by_seed():
     rows = summarize(records, "a")
     diff = next(r for r in rows if r["controller"] == "b")["formation_rms_settled_diff"]
     assert diff[0] == pytest.approx(0.5) and diff[1] == pytest.approx(0.0, abs=1e-12)  # paired: no spread
+
+
+def test_env_options_reach_every_controller_and_may_not_be_contradicted(tmp_path, monkeypatch):
+    """Single-vessel tracking through the benchmark: every controller's env has one CyberShip II."""
+    from marine_formation.benchmark.run import run_cell
+
+    single = {"n_vessels": 1, "model": "cybership2"}
+    config = BenchmarkConfig(("nominal",), ("eso_dsc", "pd"), seeds=1, seconds=5.0, env_options=single)
+    out = run_cell(("nominal", config.seed_start), config)
+    assert {name: path.shape for name, path in out["paths"].items()} == {"eso_dsc": (11, 1, 2), "pd": (11, 1, 2)}
+    env = make_env("nominal", resolve("eso_dsc").env_options, config)
+    assert env.unwrapped.config.model.name == "cybership2"
+    sidecar = tmp_path / "m.json"
+    sidecar.write_text(json.dumps({"env": {"action_mode": "force", "n_vessels": 3}}))
+    (tmp_path / "m.zip").write_bytes(b"")
+    from marine_formation.benchmark import policies
+
+    monkeypatch.setattr(policies, "_load_sb3", lambda path: None)  # only the options matter here
+    with pytest.raises(ValueError, match="same env"):
+        BenchmarkConfig(("nominal",), (f"sb3:{tmp_path / 'm.zip'}",), env_options=single)
+    with pytest.raises(ValueError, match="cannot set"):
+        BenchmarkConfig(("nominal",), ("pd",), env_options={"decision_dt": 1.0})

@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "baselines"))
@@ -48,3 +49,42 @@ def test_a_zero_initialised_residual_is_exactly_its_base(tmp_path, algo):
     learned = [r for r in records if r["controller"] == algo]
     for a, b in zip(base, learned):
         assert {k: v for k, v in a.items() if k != "controller"} == {k: v for k, v in b.items() if k != "controller"}
+
+
+def test_observation_normalisation_is_saved_and_applied_as_vecnormalize_does(tmp_path):
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from marine_formation.benchmark.policies import ObservationNormalizer, resolve
+
+    out = tmp_path / "norm"
+    train.train(train.parse(["--algo", "ppo", "--mode", "force", "--scenario", "nominal", "--norm-obs",
+                             "--timesteps", "128", "--eval-every", "64", "--out", str(out), *TINY]))
+    meta = json.loads((out / "model.json").read_text())
+    assert meta["norm_obs"] and meta["norm_reward"]
+    stats = meta["observation_normalization"]
+    norm = ObservationNormalizer.from_json(stats, len(stats["mean"]), "test")
+    assert np.all(norm.var > 0) and np.any(norm.mean != 0)  # running statistics, not the initial ones
+    # SB3's own transform with the same statistics
+    import gymnasium as gym
+
+    space = gym.spaces.Box(-10, 10, (len(stats["mean"]),), np.float32)
+    dummy = type("E", (gym.Env,), {"observation_space": space, "action_space": gym.spaces.Box(-1, 1, (3,)),
+                                   "reset": lambda self, **k: (space.sample(), {}),
+                                   "step": lambda self, a: (space.sample(), 0.0, False, False, {})})
+    vn = VecNormalize(DummyVecEnv([dummy]), norm_reward=False, clip_obs=norm.clip, epsilon=norm.epsilon)
+    vn.obs_rms.mean, vn.obs_rms.var = norm.mean, norm.var
+    obs = np.random.default_rng(0).uniform(-3, 3, (5, space.shape[0])).astype(np.float32)
+    assert np.allclose(norm(obs), vn.normalize_obs(obs), atol=1e-6)
+    # the benchmark's sb3: spec wraps the model with it
+    spec = resolve(f"sb3:{out / 'model.zip'}")
+    env = gym.make("MarineFormation-v3", **{k: v for k, v in spec.env_options.items() if k != "scenario"})
+    policy = spec.build(env)
+    assert policy.normalizer is not None and np.array_equal(policy.normalizer.mean, norm.mean)
+
+
+def test_horizon_sets_the_discount_per_decision_step():
+    assert train.parse(["--horizon", "200", "--decision-dt", "2"]).gamma == pytest.approx(0.99)
+    assert train.parse(["--horizon", "50"]).gamma == pytest.approx(0.99)
+    assert train.parse([]).gamma == 0.99
+    with pytest.raises(SystemExit):
+        train.parse(["--horizon", "50", "--gamma", "0.9"])

@@ -12,6 +12,7 @@ the cells and :mod:`.report` for the outputs.
 from __future__ import annotations
 
 import argparse
+import json
 import shlex
 import sys
 from pathlib import Path
@@ -35,6 +36,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed-start", type=int, default=SEED_START, help="first seed (default: the held-out range)")
     p.add_argument("--seconds", type=float, default=600.0, help="episode length [s]")
     p.add_argument("--decision-dt", type=float, default=0.5, help="decision step [s] of every controller")
+    p.add_argument("--env-options", type=json.loads, default={}, help="env options every controller's env gets, "
+                   "as a JSON object, e.g. '{\"n_vessels\": 1, \"model\": \"cybership2\"}'")
     p.add_argument("--reference", default=DEFAULT_REFERENCE,
                    help="the controller the paired differences are taken against ('none' for no differences)")
     p.add_argument("--workers", type=int, default=1, help="processes running cells in parallel")
@@ -50,7 +53,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace, argv: list[str] | None = None) -> dict:
     controllers = tuple(args.controllers.split(",")) if args.controllers else default_controllers()
     config = BenchmarkConfig(tuple(args.scenarios.split(",")), controllers, args.seeds, args.seed_start,
-                             args.seconds, args.decision_dt)
+                             args.seconds, args.decision_dt, args.env_options)
     names = [resolve(s).name for s in controllers]
     reference = None if args.reference in ("none", "") or args.reference not in names else args.reference
     result = run(config, workers=args.workers, ray_address=args.ray or None, use_ray=args.ray is not None,
@@ -67,7 +70,7 @@ def main(args: argparse.Namespace, argv: list[str] | None = None) -> dict:
         f"{args.workers} worker processes" if args.workers > 1 else "1 process")
     header = {"title": args.title, "command": command.strip(), "machine": machine(), "wall_s": result["wall_s"],
               "workers": workers, "seeds": config.seeds, "seed_start": config.seed_start, "seconds": config.seconds,
-              "decision_dt": config.decision_dt, "controller_wall_s": result["controller_wall_s"],
+              "decision_dt": config.decision_dt, "env_options": config.env_options, "controller_wall_s": result["controller_wall_s"],
               "solve_times": solve}
     files = write(Path(args.out), result, rows, reference, header, Path(args.doc) if args.doc else None,
                   append=args.doc_append)

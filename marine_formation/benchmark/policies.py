@@ -4,7 +4,7 @@
 |---|---|
 | ``eso_dsc``, ``eso_dsc_robust``, ``dsc_no_eso``, ``pd`` | a built-in controller, inside the loop at the controller's rate, through the residual env with the zero action (``a = 0`` is exactly the base controller, tested) |
 | ``mpc`` | :class:`~marine_formation.control.mpc.FormationMPC` (the ``mpc`` extra) through ``predict`` on the measurement, in force mode; it knows the thrusters' limits, rate and lag, and is built from the controller's model (``expert_model``) |
-| ``sb3:PATH.zip`` | a Stable-Baselines3 model (PPO, SAC, TD3, A2C or DDPG, found by loading); the env options it was trained with are read from ``PATH.json`` (``{"env": {...}}``, as ``baselines/train.py`` writes) or default to residual over ``eso_dsc``; a per-vessel policy (``SharedPolicyVecEnv``) is applied to every vessel |
+| ``sb3:PATH.zip`` | a Stable-Baselines3 model (PPO, SAC, TD3, A2C or DDPG, found by loading); the env options it was trained with are read from ``PATH.json`` (``{"env": {...}}``, as ``baselines/train.py`` writes) or default to residual over ``eso_dsc``; a per-vessel policy (``SharedPolicyVecEnv``) is applied to every vessel; ``observation_normalization`` in the sidecar (``VecNormalize``'s statistics, :class:`ObservationNormalizer`) is applied to its observations |
 | ``torch:PATH.pt`` | a per-vessel torch MLP policy on a history of observations (:class:`~marine_formation.imitation.HistoryPolicy`, as ``baselines/behaviour_cloning.py`` and ``baselines/dagger.py`` save it); ``PATH.json`` holds ``env``, ``history``, ``obs_dim``, ``hidden`` |
 | ``export:DIR`` | a policy exported by :func:`export_policies` (``baselines/rllib_ppo.py``, ``baselines/torchrl_ppo.py``): ``torch.export`` programs (one shared or one per vessel) mapping vessel observations ``(batch, obs_dim)`` to actions ``(batch, 3)``, run with torch alone (no Ray, no TorchRL); ``DIR/policy.json`` holds ``env``, ``obs_dim`` and ``agents`` (agent -> program file) |
 | ``module:callable`` | ``callable(env)`` returns a policy with SB3's ``predict``; the callable's attribute ``env_options`` (a dict, optional) configures the env before it is built |
@@ -48,14 +48,53 @@ class ZeroAction:
         return np.zeros(self.shape, dtype=np.float32), None
 
 
-class PerVessel:
-    """A per-vessel SB3 policy (trained on ``SharedPolicyVecEnv``) applied to every vessel of the centralised env."""
+@dataclass(frozen=True, eq=False)
+class ObservationNormalizer:
+    """SB3 ``VecNormalize``'s observation transform from its saved statistics:
+    ``clip((obs - mean) / sqrt(var + epsilon), -clip, clip)``, kept as JSON beside a model (no pickle)."""
 
-    def __init__(self, model, n_vessels: int):
-        self.model, self.n_vessels = model, n_vessels
+    mean: np.ndarray
+    var: np.ndarray
+    epsilon: float = 1e-8
+    clip: float = 10.0
+
+    @classmethod
+    def of(cls, vec_normalize) -> "ObservationNormalizer":
+        rms = vec_normalize.obs_rms
+        return cls(np.array(rms.mean, dtype=np.float64), np.array(rms.var, dtype=np.float64),
+                   float(vec_normalize.epsilon), float(vec_normalize.clip_obs))
+
+    @classmethod
+    def from_json(cls, d: dict, obs_dim: int, where: str) -> "ObservationNormalizer":
+        try:
+            mean, var = np.asarray(d["mean"], dtype=np.float64), np.asarray(d["var"], dtype=np.float64)
+            norm = cls(mean, var, float(d.get("epsilon", 1e-8)), float(d.get("clip", 10.0)))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"{where}: observation_normalization needs 'mean' and 'var' lists ({exc})") from exc
+        if mean.shape != (obs_dim,) or var.shape != (obs_dim,) or not (np.isfinite(mean).all() and (var >= 0).all()):
+            raise ValueError(f"{where}: observation_normalization must hold {obs_dim} finite means and "
+                             f"non-negative variances, got shapes {mean.shape} and {var.shape}")
+        return norm
+
+    def to_json(self) -> dict:
+        return {"mean": self.mean.tolist(), "var": self.var.tolist(), "epsilon": self.epsilon, "clip": self.clip}
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        z = (np.asarray(obs, dtype=np.float64) - self.mean) / np.sqrt(self.var + self.epsilon)
+        return np.clip(z, -self.clip, self.clip).astype(np.float32)
+
+
+class PerVessel:
+    """A per-vessel SB3 policy (trained on ``SharedPolicyVecEnv``) applied to every vessel of the centralised env
+    (``n_vessels=1``: a policy of the whole observation), with the observation normalisation it trained under."""
+
+    def __init__(self, model, n_vessels: int, normalizer: ObservationNormalizer | None = None):
+        self.model, self.n_vessels, self.normalizer = model, n_vessels, normalizer
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs = np.asarray(observation).reshape(self.n_vessels, -1)
+        if self.normalizer is not None:
+            obs = self.normalizer(obs)
         action, _ = self.model.predict(obs, deterministic=deterministic)
         return np.asarray(action, dtype=np.float32).reshape(-1), None
 
@@ -79,9 +118,13 @@ def _sb3_spec(spec: str) -> ControllerSpec:
         raise ValueError(f"controller {spec!r}: no file {path}")
     sidecar = path.with_suffix(".json")
     env = {"action_mode": "residual", "base_controller": "eso_dsc"}
-    if sidecar.exists():
-        env = dict(json.loads(sidecar.read_text()).get("env", env))
+    meta = json.loads(sidecar.read_text()) if sidecar.exists() else {}
+    env = dict(meta.get("env", env))
     model = _load_sb3(path)
+    normalizer = None
+    if meta.get("observation_normalization") is not None:
+        normalizer = ObservationNormalizer.from_json(meta["observation_normalization"],
+                                                     model.observation_space.shape[0], str(sidecar))
 
     def build(gym_env):
         n_vessels = gym_env.unwrapped.config.n_vessels
@@ -89,7 +132,7 @@ def _sb3_spec(spec: str) -> ControllerSpec:
         if not per_vessel and model.observation_space.shape != gym_env.observation_space.shape:
             raise ValueError(f"{path}: the model observes {model.observation_space.shape}, the env with options "
                              f"{env} gives {gym_env.observation_space.shape}; put its env options in {sidecar}")
-        return PerVessel(model, n_vessels) if per_vessel and n_vessels > 1 else model
+        return PerVessel(model, n_vessels if per_vessel else 1, normalizer)
 
     # a run folder's checkpoint is named after the folder (runs/ppo_hard/best_model.zip -> ppo_hard)
     name = path.parent.name if path.stem in ("model", "best_model") and path.parent.name else path.stem

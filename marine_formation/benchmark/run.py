@@ -14,7 +14,7 @@ import multiprocessing
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import gymnasium as gym
 import numpy as np
@@ -32,7 +32,8 @@ RECORD_FIELDS = ("scenario", "scenario_version", "controller", "seed", "return",
 @dataclass(frozen=True)
 class BenchmarkConfig:
     """What to run: ``scenarios`` x ``seeds`` cells for every controller spec, ``seconds``-long episodes at
-    ``decision_dt``; ``trajectory_seed`` (default the first seed): the seed whose paths are kept for figures."""
+    ``decision_dt``; ``env_options``: options every controller's env gets (e.g. ``{"n_vessels": 1, "model":
+    "cybership2"}`` for single-vessel tracking), which no controller's own options may contradict."""
 
     scenarios: tuple[str, ...]
     controllers: tuple[str, ...]
@@ -40,12 +41,23 @@ class BenchmarkConfig:
     seed_start: int = SEED_START
     seconds: float = 600.0
     decision_dt: float = 0.5
+    env_options: dict = field(default_factory=dict)
 
     def __post_init__(self):
         for name in self.scenarios:
             get_scenario(name)
+        if not isinstance(self.env_options, dict):
+            raise ValueError(f"env_options must be a dict of env options, got {self.env_options!r}")
+        owned = sorted({"scenario", "decision_dt", "max_episode_steps", "action_mode"} & set(self.env_options))
+        if owned:
+            raise ValueError(f"env_options cannot set {owned}: the benchmark and each controller set them")
         for spec in self.controllers:
-            resolve(spec)  # a bad spec fails here, before any cell runs
+            c = resolve(spec)  # a bad spec fails here, before any cell runs
+            clash = {k: (v, c.env_options[k]) for k, v in self.env_options.items()
+                     if k in c.env_options and c.env_options[k] != v}
+            if clash:
+                raise ValueError(f"controller {spec!r} was made for env options {clash} (benchmark's, its own): "
+                                 "every controller must meet the same env")
         if int(self.seeds) != self.seeds or self.seeds < 1:
             raise ValueError(f"seeds must be a positive integer, got {self.seeds!r}")
         if not (math.isfinite(self.seconds) and self.seconds >= self.decision_dt > 0):
@@ -69,10 +81,10 @@ def default_config(**changes) -> BenchmarkConfig:
 
 
 def make_env(scenario: str, options: dict, config: BenchmarkConfig):
-    """The centralised Gymnasium env of ``scenario`` with a controller's ``options``."""
+    """The centralised Gymnasium env of ``scenario`` with the benchmark's and a controller's ``options``."""
     from ..envs import MeasurementObservation
 
-    options = dict(options)
+    options = {**config.env_options, **options}
     measurement = options.pop("observation", None) == "measurement"
     options.pop("scenario", None)  # a policy's saved options name the scenario it trained on; the cell's wins
     trained_dt = options.pop("decision_dt", config.decision_dt)

@@ -1,0 +1,201 @@
+"""The from-scratch task ladder (docs/learning.md): each rung's recipe, its training seeds and its scores.
+
+    python baselines/ladder.py train nominal --seeds 0 1 2 --jobs 2     # runs/ladder/nominal_s{0,1,2}
+    python baselines/ladder.py score nominal                            # held-out seeds, paired, curves
+    python baselines/ladder.py list
+
+A rung is one task with one PPO recipe (force mode, no base controller in the loop) run by
+``baselines/train.py`` with several seeds. ``score`` plays each seed's best checkpoint and the reference
+controllers on the benchmark's held-out seeds (10 from 10 000; the same starts and loads for every
+controller, at the rung's decision step), and writes ``runs/ladder/RUNG.md`` (the table: late formation RMS
+per seed, the paired difference to ``eso_dsc_robust`` with its 95 % Student-t interval, terminations,
+collisions, the ratio to the expert), ``RUNG.json`` (the records) and ``RUNG_curve.png`` (validation late
+RMS against timesteps: the mean over seeds and the band between the best and worst seed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+REFERENCES = ("eso_dsc_robust", "eso_dsc", "pd")
+
+
+@dataclass(frozen=True)
+class Rung:
+    """One task of the ladder and the PPO recipe that learns it from scratch."""
+
+    summary: str
+    scenario: str
+    timesteps: int
+    decision_dt: float = 2.0  # s: the slow hull needs no faster decisions (docs/learning.md)
+    episode_seconds: float = 600.0
+    env: dict = field(default_factory=dict)  # env options beyond the scenario's (and the benchmark's)
+    flags: tuple[str, ...] = ()  # more baselines/train.py flags
+
+    def train_args(self, seed: int, out: Path) -> list[str]:
+        args = ["--algo", "ppo", "--mode", "force", "--scenario", self.scenario, "--decision-dt",
+                f"{self.decision_dt:g}", "--episode-seconds", f"{self.episode_seconds:g}", "--timesteps",
+                str(self.timesteps), "--eval-every", str(max(self.timesteps // 20, 1)), "--eval-seeds", "5",
+                "--seed", str(seed), "--out", str(out), "--quiet", *self.flags]
+        if self.env:
+            args += ["--env-options", json.dumps(self.env)]
+        return args
+
+
+SINGLE_CS2 = {"n_vessels": 1, "model": "cybership2"}
+RUNGS: dict[str, Rung] = {
+    "tracking_cybership2": Rung("one CyberShip II (1:70 model ship) tracking the paper's path", "nominal", 1_000_000,
+                                decision_dt=0.5, episode_seconds=300.0, env=SINGLE_CS2),
+    "tracking_supply": Rung("one Northern Clipper supply vessel tracking the paper's path", "nominal", 1_000_000,
+                            env={"n_vessels": 1}),
+    "nominal": Rung("3 vessels in line abreast, the nominal scenario", "nominal", 3_000_000),
+    "rtk": Rung("3 vessels, RTK sensors (noise, bias, 10 Hz, 0.1 s latency)", "rtk", 3_000_000),
+    "hard": Rung("3 vessels: rtk + slow thrusters + mismatch + rough sea", "hard", 3_000_000),
+}
+
+
+def run_folder(root: Path, rung: str, seed: int) -> Path:
+    return root / f"{rung}_s{seed}"
+
+
+def train(rung: str, seeds: list[int], jobs: int, root: Path) -> None:
+    """Each seed's run as its own ``baselines/train.py`` process, ``jobs`` at a time, one thread each."""
+    spec = RUNGS[rung]
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    pending = [(seed, [sys.executable, str(HERE / "train.py"), *spec.train_args(seed, run_folder(root, rung, seed))])
+               for seed in seeds]
+    running: list[tuple[int, subprocess.Popen, float]] = []
+    failed = []
+    while pending or running:
+        while pending and len(running) < jobs:
+            seed, cmd = pending.pop(0)
+            print(f"{rung} seed {seed}: {shlex.join(cmd[1:])}", flush=True)
+            running.append((seed, subprocess.Popen(cmd, env=env), time.perf_counter()))
+        time.sleep(2.0)
+        for item in list(running):
+            seed, proc, start = item
+            if proc.poll() is not None:
+                running.remove(item)
+                print(f"{rung} seed {seed}: exit {proc.returncode} after {time.perf_counter() - start:.0f} s",
+                      flush=True)
+                if proc.returncode:
+                    failed.append(seed)
+    if failed:
+        raise SystemExit(f"{rung}: seeds {failed} failed")
+
+
+def curve(path: Path, runs: dict[int, Path], rung: str, reference: float) -> None:
+    from marine_formation._optional import require_matplotlib
+
+    plt = require_matplotlib()
+    tables = {}
+    for seed, folder in runs.items():
+        rows = np.genfromtxt(folder / "validation.csv", delimiter=",", names=True)
+        tables[seed] = (rows["timesteps"], rows["formation_rms_settled"])
+    n = min(len(t[0]) for t in tables.values())
+    steps = np.array([t[0][:n] for t in tables.values()]).mean(axis=0)
+    errors = np.array([t[1][:n] for t in tables.values()])
+    fig, ax = plt.subplots(figsize=(6, 3.4))
+    ax.fill_between(steps, errors.min(axis=0), errors.max(axis=0), alpha=0.25, label="best to worst seed")
+    ax.plot(steps, np.exp(np.log(errors).mean(axis=0)), marker="o", ms=3, label=f"geometric mean, {len(runs)} seeds")
+    ax.axhline(reference, color="k", ls="--", lw=1, label="eso_dsc_robust (validation seeds)")
+    ax.set_yscale("log")
+    ax.set_xlabel("timesteps (vessel decision steps)")
+    ax.set_ylabel("validation late formation RMS [m]")
+    ax.set_title(f"PPO from scratch: {rung}", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def score(rung: str, seeds: list[int], root: Path, n_seeds: int, workers: int, mpc: bool) -> str:
+    from marine_formation.benchmark import BenchmarkConfig, run
+    from marine_formation.benchmark.report import interval
+
+    spec = RUNGS[rung]
+    runs = {s: run_folder(root, rung, s) for s in seeds if (run_folder(root, rung, s) / "best_model.zip").exists()}
+    if not runs:
+        raise SystemExit(f"{rung}: no trained seed under {root} (run: python baselines/ladder.py train {rung})")
+    learned = [f"sb3:{folder / 'best_model.zip'}" for folder in runs.values()]
+    controllers = REFERENCES + (("mpc",) if mpc else ()) + tuple(learned)
+    config = BenchmarkConfig((spec.scenario,), controllers, seeds=n_seeds, seconds=spec.episode_seconds,
+                             decision_dt=spec.decision_dt, env_options=dict(spec.env))
+    start = time.perf_counter()
+    result = run(config, workers=workers, quiet=True)
+    records = result["records"]
+
+    def per_seed(name: str, metric: str) -> np.ndarray:
+        return np.array([r[metric] for r in sorted((r for r in records if r["controller"] == name),
+                                                    key=lambda r: r["seed"])])
+
+    ref = per_seed("eso_dsc_robust", "formation_rms_settled")
+    lines = [f"| controller | late formation RMS [m] | vs `eso_dsc_robust` (paired) [m] | ratio | terminated | "
+             "collisions | effort |", "|---|---|---|---|---|---|---|"]
+    names = list(dict.fromkeys(r["controller"] for r in records))
+    for name in names:
+        rms = per_seed(name, "formation_rms_settled")
+        m, h, _ = interval(rms)
+        d, dh, _ = interval(rms - ref)
+        e, eh, _ = interval(per_seed(name, "effort"))
+        diff = "(reference)" if name == "eso_dsc_robust" else f"{d:+.3g} ± {dh:.2g}"
+        lines.append(f"| `{name}` | {m:.3g} ± {h:.2g} | {diff} | {m / ref.mean():.2f} | "
+                     f"{int(per_seed(name, 'terminated').sum())}/{len(rms)} | {int(per_seed(name, 'collisions').sum())} | "
+                     f"{e:.3f} ± {eh:.2g} |")
+    walls = {s: json.loads((folder / "summary.json").read_text())["wall_s"] for s, folder in runs.items()}
+    base = json.loads(next(iter(runs.values())).joinpath("summary.json").read_text())["base"]
+    curve(root / f"{rung}_curve.png", runs, rung, base["formation_rms_settled"])
+    command = f"python baselines/ladder.py train {rung} --seeds {' '.join(map(str, runs))}"
+    text = "\n".join([
+        f"### {rung}: {spec.summary}", "",
+        f"Recipe: `{command}` = per seed `python baselines/train.py {shlex.join(spec.train_args(0, Path('OUT')))}` "
+        f"(seed 0 shown). {spec.timesteps:,} timesteps per seed; wall time per seed "
+        + ", ".join(f"{w / 60:.1f} min" for w in walls.values()) + " (one core each, two seeds at a time on this "
+        "2-core machine).", "",
+        f"Scored by `python baselines/ladder.py score {rung}`: {n_seeds} held-out seeds from {config.seed_start}, "
+        f"{spec.episode_seconds:g} s episodes at a {spec.decision_dt:g} s decision step, env options "
+        f"`{ {'scenario': spec.scenario, **spec.env} }`; {time.perf_counter() - start:.0f} s.", "", *lines, ""])
+    (root / f"{rung}.md").write_text(text)
+    (root / f"{rung}.json").write_text(json.dumps({"records": records, "train_wall_s": walls}, indent=1))
+    return text
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("command", choices=("train", "score", "list"))
+    p.add_argument("rung", nargs="?", choices=tuple(RUNGS))
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="training seeds (default 0 1 2)")
+    p.add_argument("--jobs", type=int, default=2, help="training processes at a time")
+    p.add_argument("--score-seeds", type=int, default=10, help="held-out episodes per controller")
+    p.add_argument("--workers", type=int, default=2, help="benchmark worker processes")
+    p.add_argument("--mpc", action="store_true", help="score the MPC too (the mpc extra; slow)")
+    p.add_argument("--root", default="runs/ladder", help="folder of the runs and the scores")
+    args = p.parse_args(argv)
+    if args.command == "list":
+        for name, rung in RUNGS.items():
+            print(f"{name:22s} {rung.timesteps:>10,} steps  {rung.summary}")
+        return
+    if args.rung is None:
+        p.error(f"{args.command} needs a rung: one of {list(RUNGS)}")
+    if args.jobs < 1 or args.workers < 1 or args.score_seeds < 2:
+        p.error("--jobs and --workers must be >= 1 and --score-seeds >= 2 (an interval needs two)")
+    root = Path(args.root)
+    if args.command == "train":
+        train(args.rung, args.seeds, args.jobs, root)
+    else:
+        print(score(args.rung, args.seeds, root, args.score_seeds, args.workers, args.mpc))
+
+
+if __name__ == "__main__":
+    main()
