@@ -61,18 +61,24 @@ def zero_init_residual(model, algo: str) -> None:
 
 
 def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamma: float = 0.99,
-               learning_starts: int = 10_000):
-    """PPO with rollouts of up to 512 steps per env; SAC and TD3 with one gradient step per vector step (a replay
-    ratio of 1 / num_envs: 6 vessel-envs on the default 2 fleets) after ``learning_starts`` vessel-steps."""
+               learning_starts: int = 10_000, target_kl: float | None = None, lr_schedule: str = "constant"):
+    """PPO with rollouts of up to 512 steps per env (``target_kl``: its epochs stop early past 1.5 x that KL);
+    SAC and TD3 with one gradient step per vector step (a replay ratio of 1 / num_envs: 6 vessel-envs on the
+    default 2 fleets) after ``learning_starts`` vessel-steps. ``lr_schedule="linear"`` anneals the learning rate
+    from 3e-4 to 0 over the run."""
     from stable_baselines3 import PPO, SAC, TD3
 
+    lr = 3e-4 if lr_schedule == "constant" else (lambda progress_remaining: 3e-4 * progress_remaining)
     if algo == "ppo":
         n_steps = max(16, min(512, steps // venv.num_envs))
         batch = max(16, min(256, n_steps * venv.num_envs // 4))
-        return PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=batch, learning_rate=3e-4, gamma=gamma,
-                   seed=seed, device="cpu", policy_kwargs=dict(log_std_init=log_std_init), verbose=0)
+        return PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=batch, learning_rate=lr, gamma=gamma,
+                   target_kl=target_kl, seed=seed, device="cpu", policy_kwargs=dict(log_std_init=log_std_init),
+                   verbose=0)
     off_policy = dict(learning_starts=min(learning_starts, steps // 2), gamma=gamma, train_freq=1, gradient_steps=1,
                       batch_size=256, seed=seed, device="cpu", verbose=0)
+    if lr_schedule == "linear":  # else each algorithm's own default rate (SAC 3e-4, TD3 1e-3)
+        off_policy["learning_rate"] = lr
     return (SAC if algo == "sac" else TD3)("MlpPolicy", venv, **off_policy)
 
 
@@ -135,7 +141,7 @@ def train(args) -> dict:
         venv = norm = VecNormalize(venv, norm_obs=args.norm_obs, norm_reward=args.norm_reward, gamma=args.gamma,
                                    clip_obs=10.0)
     model = make_model(args.algo, venv, args.seed, max(args.timesteps, 1), args.log_std_init, args.gamma,
-                       args.learning_starts)
+                       args.learning_starts, args.target_kl, args.lr_schedule)
     if args.mode == "residual":
         zero_init_residual(model, args.algo)
     formats = ["csv"]
@@ -149,6 +155,7 @@ def train(args) -> dict:
     config = {"env": options, "algo": args.algo, "mode": args.mode, "timesteps": args.timesteps, "seed": args.seed,
               "fleets": fleets, "episode_seconds": args.episode_seconds, "gamma": args.gamma,
               "log_std_init": args.log_std_init, "norm_obs": args.norm_obs, "norm_reward": args.norm_reward,
+              "target_kl": args.target_kl, "lr_schedule": args.lr_schedule,
               "validation_seeds":
               [VALIDATION_SEED, VALIDATION_SEED + args.eval_seeds - 1], "command": "python baselines/train.py " +
               " ".join(shlex.quote(a) for a in args.argv)}
@@ -248,6 +255,10 @@ def parse(argv=None):
     p.add_argument("--norm-obs", action=argparse.BooleanOptionalAction, default=False, help="standardise "
                    "observations by running statistics (VecNormalize), saved in the model's .json and applied by "
                    "the benchmark")
+    p.add_argument("--target-kl", type=float, default=None, help="PPO: stop an update's epochs once the KL to the "
+                   "rollout's policy passes 1.5 x this (from scratch: 0.02; without it PPO's late updates collapsed)")
+    p.add_argument("--lr-schedule", choices=("constant", "linear"), default="constant", help="learning rate 3e-4 "
+                   "constant, or annealed linearly to 0")
     p.add_argument("--learning-starts", type=int, default=10_000, help="SAC/TD3: vessel-steps of random actions "
                    "before the first update")
     p.add_argument("--observe-estimates", action="store_true", help="observe the base ESO's estimates")
@@ -271,6 +282,8 @@ def parse(argv=None):
     args.gamma = 0.99 if args.gamma is None else args.gamma
     if not 0.0 < args.gamma <= 1.0:
         p.error(f"--gamma must be in (0, 1], got {args.gamma}")
+    if args.target_kl is not None and not args.target_kl > 0:
+        p.error(f"--target-kl must be > 0, got {args.target_kl}")
     if args.learning_starts < 0:
         p.error(f"--learning-starts must be >= 0, got {args.learning_starts}")
     args.argv = list(sys.argv[1:] if argv is None else argv)

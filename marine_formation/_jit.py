@@ -3,15 +3,23 @@
 Kernels are compiled once per machine and cached on disk (``cache=True``). Numba
 writes the cache next to the sources (``__pycache__``) or, where that is read-only,
 in the user's cache folder. In a container run as a non-root user both can be
-read-only: then the cache goes to a folder under the system's temporary directory,
-or, if none is writable, caching is turned off (kernels compile in every process).
-Either fallback is announced by one warning. ``NUMBA_CACHE_DIR`` chooses the folder
-explicitly and is always respected.
+read-only: then the cache goes to a private folder under the system's temporary
+directory, or, if none can be made, caching is turned off (kernels compile in every
+process). Either fallback is announced by one warning. ``NUMBA_CACHE_DIR`` chooses the
+folder explicitly and is always respected.
+
+Numba unpickles the index files it finds in its cache folder, so a folder that another
+user could have made or written is never used: the temporary-directory fallback is used
+only if it is a real directory (not a symlink), owned by this user and closed to
+everyone else (mode 0700, checked with ``lstat``); otherwise a fresh private folder is
+made for this process (``tempfile.mkdtemp``), which caches nothing across processes but
+trusts nothing.
 """
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 import warnings
 from pathlib import Path
@@ -36,22 +44,57 @@ def _user_cache() -> Path:
     return Path(base) / "numba"
 
 
+def _uid() -> int:
+    return os.getuid() if hasattr(os, "getuid") else 0
+
+
+def _is_private(folder: Path) -> bool:
+    """``folder`` is a directory, not a symlink, owned by this user, with no permission for group or others."""
+    try:
+        st = os.lstat(folder)
+    except OSError:
+        return False
+    return stat.S_ISDIR(st.st_mode) and st.st_uid == _uid() and not st.st_mode & 0o077
+
+
+def private_cache_folder(tmp: str | Path | None = None) -> tuple[Path, bool]:
+    """``(folder, shared across processes)``: this user's cache folder under the temporary directory, made
+    with mode 0700 if missing and used only if :func:`_is_private`; else a fresh ``mkdtemp`` folder (False)."""
+    tmp = Path(tmp or tempfile.gettempdir())
+    folder = tmp / f"marine_formation-numba-cache-{_uid()}"
+    try:
+        os.mkdir(folder, 0o700)
+    except FileExistsError:
+        pass
+    except OSError:
+        return Path(tempfile.mkdtemp(prefix="marine_formation-numba-", dir=tmp)), False
+    if _is_private(folder):
+        return folder, True
+    return Path(tempfile.mkdtemp(prefix="marine_formation-numba-", dir=tmp)), False
+
+
 def _choose_cache() -> tuple[bool, str | None]:
     """``(cache enabled, folder or None for numba's own choice)``."""
     if numba.config.CACHE_DIR:
         return True, numba.config.CACHE_DIR
     if _writable(_PACKAGE / "__pycache__") or _writable(_user_cache()):
         return True, None
-    fallback = Path(tempfile.gettempdir()) / f"marine_formation-numba-cache-{os.getuid() if hasattr(os, 'getuid') else 0}"
-    if _writable(fallback):
+    try:
+        fallback, shared = private_cache_folder()
+    except OSError:
+        fallback, shared = None, False
+    if fallback is not None and _writable(fallback):
         numba.config.CACHE_DIR = str(fallback)
+        why = ("" if shared else f"; {Path(tempfile.gettempdir()) / f'marine_formation-numba-cache-{_uid()}'} is "
+               "not a private folder of this user (symlink, another owner or open permissions), so this process "
+               "caches in a fresh folder of its own")
         warnings.warn(f"marine_formation: the package folder and {_user_cache()} are read-only; compiled kernels are "
-                      f"cached in {fallback} (set NUMBA_CACHE_DIR to choose another folder)", RuntimeWarning,
+                      f"cached in {fallback}{why} (set NUMBA_CACHE_DIR to choose another folder)", RuntimeWarning,
                       stacklevel=3)
         return True, str(fallback)
     warnings.warn("marine_formation: no writable folder for numba's kernel cache (package folder, "
-                  f"{_user_cache()}, {fallback}); kernels are compiled in every process. Set NUMBA_CACHE_DIR to a "
-                  "writable folder to cache them.", RuntimeWarning, stacklevel=3)
+                  f"{_user_cache()}, the temporary directory); kernels are compiled in every process. Set "
+                  "NUMBA_CACHE_DIR to a writable folder to cache them.", RuntimeWarning, stacklevel=3)
     return False, None
 
 

@@ -247,3 +247,38 @@ def test_no_configuration_or_action_lets_nan_out(config, scale, seed):
         assert _finite_outputs(obs, rewards, infos, env.state())
         assert all(env.observation_space(a).contains(o) for a, o in obs.items())
         assert not (any(term.values()) and any(trunc.values()))
+
+
+@pytest.mark.parametrize("plant", ["another owner", "open permissions", "symlink", "a file"])
+def test_a_cache_folder_planted_by_another_user_is_never_trusted(tmp_path, plant):
+    """Numba unpickles its cache index: the temporary-directory fallback must be this user's private folder."""
+    from marine_formation._jit import _uid, private_cache_folder
+
+    expected = tmp_path / f"marine_formation-numba-cache-{_uid()}"
+    elsewhere = tmp_path / "attacker"
+    elsewhere.mkdir(mode=0o777)
+    (elsewhere / "planted.nbi").write_bytes(b"a pickle that must not be read")
+    if plant == "another owner":
+        expected.mkdir(mode=0o700)
+        if os.getuid() != 0:
+            pytest.skip("chown to another user needs root (CI runs as root)")
+        os.chown(expected, 65534, 65534)  # nobody
+    elif plant == "open permissions":
+        expected.mkdir()
+        os.chmod(expected, 0o777)
+    elif plant == "symlink":
+        expected.symlink_to(elsewhere, target_is_directory=True)
+    else:
+        expected.write_text("not a folder")
+    folder, shared = private_cache_folder(tmp_path)
+    assert not shared and folder != expected and folder.parent == tmp_path
+    st = os.lstat(folder)
+    assert st.st_uid == os.getuid() and st.st_mode & 0o777 == 0o700 and not list(folder.iterdir())
+
+
+def test_the_cache_fallback_is_made_private_and_reused(tmp_path):
+    from marine_formation._jit import private_cache_folder
+
+    first, shared = private_cache_folder(tmp_path)
+    assert shared and os.lstat(first).st_mode & 0o777 == 0o700
+    assert private_cache_folder(tmp_path) == (first, True)  # the next process finds its own folder again
