@@ -41,7 +41,8 @@ class Rung:
     decision_dt: float = 2.0  # s: the slow hull needs no faster decisions (docs/learning.md)
     episode_seconds: float = 600.0
     env: dict = field(default_factory=dict)  # env options beyond the scenario's (and the benchmark's)
-    flags: tuple[str, ...] = ()  # more baselines/train.py flags
+    # PPO's updates bounded: without both, 2 of 2 nominal seeds collapsed from < 1 m to 80-500 m (docs/learning.md)
+    flags: tuple[str, ...] = ("--target-kl", "0.02", "--lr-schedule", "linear")
 
     def train_args(self, seed: int, out: Path) -> list[str]:
         args = ["--algo", "ppo", "--mode", "force", "--scenario", self.scenario, "--decision-dt",

@@ -164,7 +164,7 @@ def test_env_options_reach_every_controller_and_may_not_be_contradicted(tmp_path
     (tmp_path / "m.zip").write_bytes(b"")
     from marine_formation.benchmark import policies
 
-    monkeypatch.setattr(policies, "_load_sb3", lambda path: None)  # only the options matter here
+    monkeypatch.setattr(policies, "_load_sb3", lambda path, trust: None)  # only the options matter here
     with pytest.raises(ValueError, match="same env"):
         BenchmarkConfig(("nominal",), (f"sb3:{tmp_path / 'm.zip'}",), env_options=single)
     with pytest.raises(ValueError, match="cannot set"):

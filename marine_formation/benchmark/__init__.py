@@ -38,6 +38,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--decision-dt", type=float, default=0.5, help="decision step [s] of every controller")
     p.add_argument("--env-options", type=json.loads, default={}, help="env options every controller's env gets, "
                    "as a JSON object, e.g. '{\"n_vessels\": 1, \"model\": \"cybership2\"}'")
+    p.add_argument("--trust-policy-files", action="store_true", help="load policy files that can run code when "
+                   "loaded (export: programs, SB3 zips with custom Python objects): only files you made or trust")
     p.add_argument("--reference", default=DEFAULT_REFERENCE,
                    help="the controller the paired differences are taken against ('none' for no differences)")
     p.add_argument("--workers", type=int, default=1, help="processes running cells in parallel")
@@ -53,8 +55,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace, argv: list[str] | None = None) -> dict:
     controllers = tuple(args.controllers.split(",")) if args.controllers else default_controllers()
     config = BenchmarkConfig(tuple(args.scenarios.split(",")), controllers, args.seeds, args.seed_start,
-                             args.seconds, args.decision_dt, args.env_options)
-    names = [resolve(s).name for s in controllers]
+                             args.seconds, args.decision_dt, args.env_options, args.trust_policy_files)
+    names = [resolve(s, config.trust_policy_files).name for s in controllers]
     reference = None if args.reference in ("none", "") or args.reference not in names else args.reference
     result = run(config, workers=args.workers, ray_address=args.ray or None, use_ray=args.ray is not None,
                  quiet=args.quiet)

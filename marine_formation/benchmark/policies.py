@@ -99,28 +99,91 @@ class PerVessel:
         return np.asarray(action, dtype=np.float32).reshape(-1), None
 
 
-def _load_sb3(path: Path):
+TRUST_FLAG = "--trust-policy-files"
+
+
+def _read_box(entry: dict, key: str, where: Path):
+    """A ``Box`` rebuilt from the readable fields SB3 writes beside a pickled space (dtype, shape, bounds)."""
+    import gymnasium as gym
+
+    try:
+        if "Box" not in entry[":type:"]:
+            raise ValueError(f"a {entry[':type:']}")
+        shape = entry["_shape"]
+        shape = tuple(json.loads(shape) if isinstance(shape, str) else shape)
+        bounds = [np.array(entry[b].replace("[", " ").replace("]", " ").split() if isinstance(entry[b], str)
+                           else entry[b], dtype=np.float64).reshape(-1) for b in ("low", "high")]
+        if any(b.size != int(np.prod(shape)) for b in bounds):
+            raise ValueError("bounds printed in summary")
+        dtype = np.dtype(entry["dtype"])
+        return gym.spaces.Box(bounds[0].reshape(shape).astype(dtype), bounds[1].reshape(shape).astype(dtype), shape,
+                              dtype)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: its {key} cannot be read without unpickling ({exc}); load it with "
+                         f"{TRUST_FLAG} only if you trust the file") from exc
+
+
+def _safe_objects(path: Path, algo) -> dict:
+    """``custom_objects`` replacing every pickled entry of the zip's ``data`` with a value built here: the spaces
+    from their readable fields, the algorithm's own MLP policy class, and None for the training state (schedules,
+    buffers, last observations), which inference never reads."""
+    import zipfile
+
+    with zipfile.ZipFile(path) as z:
+        data = json.loads(z.read("data"))
+    pickled = {k for k, v in data.items() if isinstance(v, dict) and ":serialized:" in v}
+    if "policy_kwargs" in pickled:
+        raise ValueError(f"{path}: its policy_kwargs hold Python objects, which cannot be read without "
+                         f"unpickling; load it with {TRUST_FLAG} only if you trust the file")
+    policy = data.get("policy_class", {})
+    if not str(policy.get("__module__", "")).startswith("stable_baselines3."):
+        raise ValueError(f"{path}: its policy class is not one of Stable-Baselines3's")
+    safe = dict.fromkeys(pickled)
+    safe.update(policy_class=algo.policy_aliases["MlpPolicy"], lr_schedule=lambda _: 0.0,
+                observation_space=_read_box(data["observation_space"], "observation_space", path),
+                action_space=_read_box(data["action_space"], "action_space", path))
+    for schedule in ("clip_range", "clip_range_vf"):
+        if schedule in pickled:
+            safe[schedule] = lambda _: 0.0
+    if "train_freq" in pickled:  # off-policy: the rollout rule is never used to predict
+        safe["train_freq"] = 1
+    if "buffer_size" in data:  # nor the replay buffer, which loading would allocate
+        safe["buffer_size"] = 1
+    return safe
+
+
+def _load_sb3(path: Path, trust: bool = False):
+    """The model in an SB3 zip. Untrusted (the default), nothing in the file is unpickled: SB3 keeps Python
+    objects (classes, spaces, schedules) as cloudpickle in the zip's ``data``, which would run code on load, so
+    each is replaced by a value built here, and the weights come from ``torch.load(weights_only=True)`` (SB3's
+    own). ``trust=True``: SB3's plain ``load``, for custom policies in files you made or trust."""
     from .._optional import require
 
     sb3 = require("stable_baselines3", "rl", "scoring an SB3 model")
     errors = []
-    for algo in SB3_ALGOS:
+    for name in SB3_ALGOS:
+        algo = getattr(sb3, name)
         try:
-            return getattr(sb3, algo).load(str(path), device="cpu")
+            objects = None if trust else _safe_objects(path, algo)
+            return algo.load(str(path), device="cpu", custom_objects=objects)
+        except ValueError as exc:
+            if not trust and TRUST_FLAG in str(exc):
+                raise
+            errors.append(f"{name}: {exc}")
         except Exception as exc:  # noqa: BLE001 - the zip names its class only through a failed load
-            errors.append(f"{algo}: {type(exc).__name__}")
-    raise ValueError(f"{path} is not a Stable-Baselines3 model of {list(SB3_ALGOS)} ({'; '.join(errors)})")
+            errors.append(f"{name}: {type(exc).__name__}")
+    raise ValueError(f"{path} is not a Stable-Baselines3 model of {list(SB3_ALGOS)} ({'; '.join(errors)[:500]})")
 
 
-def _sb3_spec(spec: str) -> ControllerSpec:
+def _sb3_spec(spec: str, trust: bool) -> ControllerSpec:
     path = Path(spec[4:])
     if not path.exists():
         raise ValueError(f"controller {spec!r}: no file {path}")
     sidecar = path.with_suffix(".json")
     env = {"action_mode": "residual", "base_controller": "eso_dsc"}
-    meta = json.loads(sidecar.read_text()) if sidecar.exists() else {}
+    meta = _read_json(sidecar) if sidecar.exists() else {}
     env = dict(meta.get("env", env))
-    model = _load_sb3(path)
+    model = _load_sb3(path, trust)
     normalizer = None
     if meta.get("observation_normalization") is not None:
         normalizer = ObservationNormalizer.from_json(meta["observation_normalization"],
@@ -144,7 +207,11 @@ def _torch_spec(spec: str) -> ControllerSpec:
     sidecar = path.with_suffix(".json")
     if not path.exists() or not sidecar.exists():
         raise ValueError(f"controller {spec!r}: needs {path} and its sidecar {sidecar}")
-    meta = json.loads(sidecar.read_text())
+    meta = _read_json(sidecar)
+    for key in ("history", "obs_dim", "hidden"):
+        if isinstance(meta.get(key), bool) or not isinstance(meta.get(key), int) or meta[key] < 1:
+            raise ValueError(f"{sidecar}: {key!r} must be a positive integer (the policy's shape), got "
+                             f"{meta.get(key)!r}")
     env = dict(meta.get("env", {"action_mode": "force"}))
 
     def build(gym_env):
@@ -196,13 +263,25 @@ class ExportedPolicies:
         return torch.stack(actions).numpy().astype(np.float32).reshape(-1), None
 
 
-def _export_spec(spec: str) -> ControllerSpec:
+def _export_spec(spec: str, trust: bool) -> ControllerSpec:
     folder = Path(spec[7:])
     meta_path = folder / "policy.json"
     if not meta_path.exists():
         raise ValueError(f"controller {spec!r}: no {meta_path} (baselines/rllib_ppo.py and torchrl_ppo.py write it "
                          "under OUT/export)")
-    meta = json.loads(meta_path.read_text())
+    if not trust:
+        raise ValueError(f"controller {spec!r}: torch.export programs carry weights and constants that torch "
+                         f"unpickles when it loads them, so code in the file would run; pass {TRUST_FLAG} "
+                         "(BenchmarkConfig(trust_policy_files=True)) for exports you made or trust")
+    meta = _read_json(meta_path)
+    if not isinstance(meta.get("agents"), dict) or not meta["agents"]:
+        raise ValueError(f"{meta_path}: 'agents' must map agent names to program files")
+    root = folder.resolve()
+    for agent, program in meta["agents"].items():
+        target = (folder / str(program)).resolve()
+        if not isinstance(program, str) or target.parent != root or not target.is_file():
+            raise ValueError(f"{meta_path}: agent {agent!r}'s program {program!r} must be a file directly inside "
+                             f"{folder}")
     env = dict(meta.get("env", {}))
     env.pop("max_episode_steps", None)  # the benchmark sets the episode length
 
@@ -242,8 +321,20 @@ def _mpc_build(env):
                         rate_limit=cfg.thrust_rate_limit, time_constant=cfg.thrust_time_constant)
 
 
-def resolve(spec: str) -> ControllerSpec:
-    """The :class:`ControllerSpec` of a spec string (see the module doc); a clear error for a bad one."""
+def _read_json(path: Path) -> dict:
+    try:
+        body = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not a readable JSON file ({exc})") from exc
+    if not isinstance(body, dict):
+        raise ValueError(f"{path}: must hold a JSON object, got {type(body).__name__}")
+    return body
+
+
+def resolve(spec: str, trust: bool = False) -> ControllerSpec:
+    """The :class:`ControllerSpec` of a spec string (see the module doc); a clear error for a bad one.
+    ``trust``: the user trusts the policy files (SB3 zips with custom objects, ``export:`` programs), which
+    can run code when loaded."""
     if not isinstance(spec, str) or not spec:
         raise ValueError(f"a controller spec must be a non-empty string, got {spec!r}")
     if spec in BUILTIN:
@@ -251,11 +342,11 @@ def resolve(spec: str) -> ControllerSpec:
     if spec == MPC:
         return ControllerSpec(MPC, {"action_mode": "force", "observation": "measurement"}, _mpc_build)
     if spec.startswith("sb3:"):
-        return _sb3_spec(spec)
+        return _sb3_spec(spec, trust)
     if spec.startswith("torch:"):
         return _torch_spec(spec)
     if spec.startswith("export:"):
-        return _export_spec(spec)
+        return _export_spec(spec, trust)
     if ":" in spec:
         return _module_spec(spec)
     raise ValueError(f"unknown controller {spec!r}; use one of {list(BUILTIN) + [MPC]}, 'sb3:PATH.zip', "

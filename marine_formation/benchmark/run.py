@@ -42,6 +42,7 @@ class BenchmarkConfig:
     seconds: float = 600.0
     decision_dt: float = 0.5
     env_options: dict = field(default_factory=dict)
+    trust_policy_files: bool = False  # load policy files that can run code (policies.TRUST_FLAG)
 
     def __post_init__(self):
         for name in self.scenarios:
@@ -52,7 +53,7 @@ class BenchmarkConfig:
         if owned:
             raise ValueError(f"env_options cannot set {owned}: the benchmark and each controller set them")
         for spec in self.controllers:
-            c = resolve(spec)  # a bad spec fails here, before any cell runs
+            c = resolve(spec, self.trust_policy_files)  # a bad spec fails here, before any cell runs
             clash = {k: (v, c.env_options[k]) for k, v in self.env_options.items()
                      if k in c.env_options and c.env_options[k] != v}
             if clash:
@@ -123,7 +124,7 @@ def run_cell(cell: tuple[str, int], config: BenchmarkConfig) -> dict:
     out = {"records": [], "paths": {}, "solve_times": {}, "wall_s": {}}
     version = get_scenario(scenario).version
     for spec in config.controllers:
-        c = resolve(spec)
+        c = resolve(spec, config.trust_policy_files)
         env = make_env(scenario, c.env_options, config)
         policy = ZeroAction(env) if c.build is None else c.build(env)
         start = time.perf_counter()
@@ -187,7 +188,7 @@ def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = Non
             results.append(run_cell(cell, config))
             bar.update(1)
     bar.close()
-    order = {name: k for k, name in enumerate(resolve(s).name for s in config.controllers)}
+    order = {name: k for k, name in enumerate(resolve(s, config.trust_policy_files).name for s in config.controllers)}
     records = sorted((r for res in results for r in res["records"]),
                      key=lambda r: (config.scenarios.index(r["scenario"]), order[r["controller"]], r["seed"]))
     paths = {cell[0]: res["paths"] for cell, res in zip(cells, results) if res["paths"]}
