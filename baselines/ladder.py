@@ -142,7 +142,7 @@ def score(rung: str, seeds: list[int], root: Path, n_seeds: int, workers: int, m
                                                     key=lambda r: r["seed"])])
 
     ref = per_seed("eso_dsc_robust", "formation_rms_settled")
-    lines = [f"| controller | late formation RMS [m] | vs `eso_dsc_robust` (paired) [m] | ratio | terminated | "
+    lines = ["| controller | late formation RMS [m] | vs `eso_dsc_robust` (paired) [m] | ratio | terminated | "
              "collisions | effort |", "|---|---|---|---|---|---|---|"]
     names = list(dict.fromkeys(r["controller"] for r in records))
     for name in names:

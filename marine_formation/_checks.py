@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+import tempfile
 from numbers import Integral, Real
+from pathlib import Path
 
 import numpy as np
 
@@ -110,3 +112,19 @@ def seed(value):
     if value is None:
         return None
     return integer("seed", value, 0)
+
+
+class UsageError(ValueError):
+    """A user error found by a command-line tool: printed as one line naming the flag, without a traceback."""
+
+
+def writable_folder(flag: str, folder) -> Path:
+    """``folder`` made if missing and tried with a file, or a :class:`UsageError` naming ``flag``."""
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise UsageError(f"{flag} {folder}: cannot write there ({exc.strerror or exc})") from None
+    return folder

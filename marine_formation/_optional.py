@@ -5,12 +5,16 @@ from __future__ import annotations
 import importlib
 
 
+class MissingExtra(ImportError):
+    """An optional dependency is not installed; the message names the extra that brings it."""
+
+
 def require(module: str, extra: str, feature: str):
-    """``import module`` or an ImportError that says which extra of marine-formation provides it."""
+    """``import module`` or a :class:`MissingExtra` that says which extra of marine-formation provides it."""
     try:
         return importlib.import_module(module)
     except ImportError as exc:
-        raise ImportError(f"{feature} needs {module.split('.')[0]}: pip install 'marine-formation[{extra}]'") from exc
+        raise MissingExtra(f"{feature} needs {module.split('.')[0]}: pip install 'marine-formation[{extra}]'") from exc
 
 
 def require_matplotlib():

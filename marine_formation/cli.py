@@ -1,14 +1,30 @@
 """Command line: ``marine-formation reproduce --out DIR``, ``marine-formation benchmark``,
-``marine-formation dataset`` and ``marine-formation bench``."""
+``marine-formation dataset`` and ``marine-formation bench``.
+
+A user error (a bad flag, a policy that cannot be loaded, an output folder that cannot be written) is found
+before any episode runs and printed as one line naming the flag, with exit status 2; a traceback means a bug
+(``--debug`` shows tracebacks for user errors too). Ctrl-C exits with status 130; the benchmark keeps the
+cells it finished (``--resume`` continues).
+"""
 
 from __future__ import annotations
 
 import argparse
+import math
+import re
 import sys
+from pathlib import Path
+
+from ._checks import UsageError, writable_folder
+from ._optional import MissingExtra
+
+#: Minari's ``(namespace/)name-vN``, with namespaces of plain names only: nothing can escape the datasets root
+DATASET_ID = re.compile(r"(?:[A-Za-z0-9_][A-Za-z0-9_.\-]*/)*[A-Za-z0-9_][A-Za-z0-9_.\-]*-v\d+")
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="marine-formation", description=__doc__)
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="marine-formation", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--debug", action="store_true", help="show the traceback of a user error too")
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("reproduce", help="run the paper's simulations, write figures and a metrics table")
     rep.add_argument("--out", default="results", help="output folder (default: results)")
@@ -28,53 +44,141 @@ def main(argv: list[str] | None = None) -> int:
     data.add_argument("--seed", type=int, default=0, help="episode k is seeded seed + k")
     data.add_argument("--dataset-id", default=None, help="write a Minari dataset with this id (the datasets extra), "
                       "e.g. marine_formation/nominal-eso_dsc_robust-v0")
-    data.add_argument("--npz", default=None, help="write the dataset to this npz file")
+    data.add_argument("--overwrite", action="store_true", help="replace an existing Minari dataset of that id")
+    data.add_argument("--npz", default=None, help="write the dataset to this file (.npz is added if missing)")
     data.add_argument("--decision-dt", type=float, default=0.5)
     data.add_argument("--seconds", type=float, default=600.0, help="episode length [s]")
     data.add_argument("--reference-episodes", type=int, default=100, help="episodes behind each reference score")
     data.add_argument("--envs", type=int, default=64, help="episodes collected at once on the vector env")
     data.add_argument("--action-noise", type=float, default=0.0, help="std of Gaussian noise on the played "
                       "actions (the labels stay the expert's; DART)")
-    args = parser.parse_args(argv)
-    if args.command == "dataset":
-        from .datasets import collect, write_minari, write_npz
+    return parser
 
-        if args.dataset_id is None and args.npz is None:
-            parser.error("dataset: give --dataset-id, --npz or both")
-        if args.episodes < 1 or args.reference_episodes < 1:
-            parser.error("dataset: --episodes and --reference-episodes must be at least 1")
-        res = collect(args.scenario, args.controller, args.episodes, args.seed, args.decision_dt, args.seconds,
-                      args.reference_episodes, args.envs, args.action_noise)
-        meta = res["metadata"]
-        print(f"{meta['episodes']} episodes, {meta['transitions']:,} fleet transitions at "
-              f"{res['transitions_per_s']:,.0f} per second ({res['transitions_per_s'] * meta['n_vessels']:,.0f} vessel "
-              f"transitions/s); reference scores: zero action {meta['ref_min_score']:.1f}, "
-              f"{args.controller} {meta['ref_max_score']:.1f} ({meta['reference_episodes']} episodes from seed "
-              f"{meta['reference_seed']})")
-        if args.npz:
-            print(f"wrote {write_npz(args.npz, res['episodes'], meta)}")
-        if args.dataset_id:
-            dataset = write_minari(args.dataset_id, res["episodes"], meta)
-            print(f"wrote Minari dataset {args.dataset_id} ({dataset.total_episodes} episodes, "
-                  f"{dataset.total_steps} steps)")
-        return 0
+
+def _dataset_plan(args) -> dict:
+    """Every check of ``dataset`` before collection: flags, the Minari id (inside the datasets root, new unless
+    ``--overwrite``) and the npz file's folder."""
+    from .benchmark.policies import BUILTIN
+    from .scenarios import scenario_names
+
+    if args.dataset_id is None and args.npz is None:
+        raise UsageError("give --dataset-id, --npz or both")
+    if args.scenario not in scenario_names():
+        raise UsageError(f"--scenario: unknown {args.scenario!r}; choose from {scenario_names()}")
+    if args.controller not in BUILTIN:
+        raise UsageError(f"--controller must be one of {list(BUILTIN)} (an in-loop expert), got {args.controller!r}")
+    for flag, value in (("--episodes", args.episodes), ("--reference-episodes", args.reference_episodes),
+                        ("--envs", args.envs)):
+        if value < 1:
+            raise UsageError(f"{flag} must be at least 1, got {value}")
+    if args.seed < 0:
+        raise UsageError(f"--seed must be >= 0, got {args.seed}")
+    for flag, value in (("--decision-dt", args.decision_dt), ("--seconds", args.seconds)):
+        if not (math.isfinite(value) and value > 0):
+            raise UsageError(f"{flag} must be a finite number of seconds > 0, got {value}")
+    if args.seconds < args.decision_dt:
+        raise UsageError(f"--seconds ({args.seconds:g}) must be at least --decision-dt ({args.decision_dt:g})")
+    if not (math.isfinite(args.action_noise) and args.action_noise >= 0):
+        raise UsageError(f"--action-noise must be a finite std >= 0, got {args.action_noise}")
+    plan = {"npz": None, "dataset_id": None}
+    if args.npz is not None:
+        npz = Path(args.npz)
+        npz = npz if npz.suffix == ".npz" else npz.with_name(npz.name + ".npz")  # numpy's own rule, made visible
+        if not npz.name or npz.is_dir():
+            raise UsageError(f"--npz {args.npz!r}: must name a file")
+        writable_folder("--npz", npz.parent)
+        plan["npz"] = npz
+    if args.dataset_id is not None:
+        if not DATASET_ID.fullmatch(args.dataset_id):
+            raise UsageError(f"--dataset-id {args.dataset_id!r}: must be Minari's (namespace/)name-vN with names "
+                             "of letters, digits, '_', '-' and '.' (no '..', no leading '/')")
+        from ._optional import require
+
+        require("minari", "datasets", "writing Minari datasets")
+        from minari.storage.datasets_root_dir import get_dataset_path
+
+        root = get_dataset_path().resolve()
+        target = (root / args.dataset_id).resolve()
+        if root not in target.parents:
+            raise UsageError(f"--dataset-id {args.dataset_id!r}: resolves outside the datasets root {root}")
+        if target.exists() and not args.overwrite:
+            raise UsageError(f"--dataset-id {args.dataset_id!r}: a dataset of that id exists in {root}; pass "
+                             "--overwrite to replace it")
+        writable_folder("--dataset-id", root)
+        plan["dataset_id"] = args.dataset_id
+    return plan
+
+
+def _dataset(args) -> int:
+    from .datasets import collect, write_minari, write_npz
+
+    plan = _dataset_plan(args)
+    res = collect(args.scenario, args.controller, args.episodes, args.seed, args.decision_dt, args.seconds,
+                  args.reference_episodes, args.envs, args.action_noise)
+    meta = res["metadata"]
+    print(f"{meta['episodes']} episodes, {meta['transitions']:,} fleet transitions at "
+          f"{res['transitions_per_s']:,.0f} per second ({res['transitions_per_s'] * meta['n_vessels']:,.0f} vessel "
+          f"transitions/s); reference scores: zero action {meta['ref_min_score']:.1f}, "
+          f"{args.controller} {meta['ref_max_score']:.1f} ({meta['reference_episodes']} episodes from seed "
+          f"{meta['reference_seed']})")
+    if plan["npz"] is not None:
+        print(f"wrote {write_npz(plan['npz'], res['episodes'], meta)}")
+    if plan["dataset_id"] is not None:
+        if args.overwrite:
+            import minari
+
+            if plan["dataset_id"] in minari.list_local_datasets():
+                minari.delete_dataset(plan["dataset_id"])
+        dataset = write_minari(plan["dataset_id"], res["episodes"], meta)
+        print(f"wrote Minari dataset {plan['dataset_id']} ({dataset.total_episodes} episodes, "
+              f"{dataset.total_steps} steps) in {dataset.spec.data_path}")
+    return 0
+
+
+def _reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    writable_folder("--out", args.out)
+    res = reproduce(args.out, gains=args.gains, progress=not args.no_progress)
+    print((res["tables"][1]).read_text())
+    print(f"wrote {len(res['figures'])} figures and {', '.join(str(p) for p in res['tables'])} "
+          f"in {res['seconds']:.1f} s")
+    return 0
+
+
+def _run(args, argv) -> int:
+    if args.command == "dataset":
+        return _dataset(args)
     if args.command == "benchmark":
         from .benchmark import main as benchmark
 
-        benchmark(args, None if argv is None else argv[1:])
+        words = sys.argv[1:] if argv is None else list(argv)
+        benchmark(args, words[words.index("benchmark") + 1:])
         return 0
     if args.command == "reproduce":
-        from .reproduce import reproduce
-
-        res = reproduce(args.out, gains=args.gains, progress=not args.no_progress)
-        print((res["tables"][1]).read_text())
-        print(f"wrote {len(res['figures'])} figures and {', '.join(str(p) for p in res['tables'])} "
-              f"in {res['seconds']:.1f} s")
-        return 0
+        return _reproduce(args)
     from .bench import run_all
 
     run_all(quick=args.quick, peers=not args.skip_peers)
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return _run(args, argv)
+    except (UsageError, MissingExtra) as exc:
+        if args.debug:
+            raise
+        print(f"marine-formation {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        kept = ""
+        if args.command == "benchmark":
+            kept = (f"; the finished cells are kept in {Path(args.out) / 'results.jsonl'}: run the same command "
+                    "with --resume to finish")
+        print(f"marine-formation {args.command}: interrupted{kept}", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

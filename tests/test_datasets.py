@@ -89,8 +89,8 @@ def test_the_command_writes_the_npz_and_rejects_bad_input(tmp_path, capsys):
     assert len(eps) == 2 and meta["controller"] == "eso_dsc_robust"
     with pytest.raises(ValueError, match="controller must be one of"):
         collect("nominal", "mpc", 1)
-    with pytest.raises(SystemExit):
-        cli(["dataset", "--episodes", "2"])  # neither --npz nor --dataset-id
+    assert cli(["dataset", "--episodes", "2"]) == 2  # neither --npz nor --dataset-id
+    assert "give --dataset-id, --npz or both" in capsys.readouterr().err
 
 
 def test_cloning_and_dagger_write_policies_the_benchmark_scores(tiny, tmp_path):

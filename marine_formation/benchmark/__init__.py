@@ -13,18 +13,30 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shlex
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from .._checks import UsageError, writable_folder
 from ..scenarios import scenario_names
 from .policies import BUILTIN, MPC, resolve
-from .report import machine, summarize, write
-from .run import SEED_START, BenchmarkConfig, default_controllers, run, run_cell
+from .report import clear, machine, summarize, write
+from .run import SEED_START, BenchmarkConfig, check_controllers, default_controllers, run, run_cell
 
 DEFAULT_REFERENCE = "eso_dsc_robust"
+
+
+def _json_object(text: str) -> dict:
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"not JSON ({exc})") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"must be a JSON object, got {text!r}")
+    return value
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -36,12 +48,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed-start", type=int, default=SEED_START, help="first seed (default: the held-out range)")
     p.add_argument("--seconds", type=float, default=600.0, help="episode length [s]")
     p.add_argument("--decision-dt", type=float, default=0.5, help="decision step [s] of every controller")
-    p.add_argument("--env-options", type=json.loads, default={}, help="env options every controller's env gets, "
+    p.add_argument("--env-options", type=_json_object, default={}, help="env options every controller's env gets, "
                    "as a JSON object, e.g. '{\"n_vessels\": 1, \"model\": \"cybership2\"}'")
     p.add_argument("--trust-policy-files", action="store_true", help="load policy files that can run code when "
                    "loaded (export: programs, SB3 zips with custom Python objects): only files you made or trust")
-    p.add_argument("--reference", default=DEFAULT_REFERENCE,
-                   help="the controller the paired differences are taken against ('none' for no differences)")
+    p.add_argument("--reference", default=None,
+                   help="the controller the paired differences are taken against (default eso_dsc_robust where it "
+                   "runs; 'none' for no differences)")
     p.add_argument("--workers", type=int, default=1, help="processes running cells in parallel")
     p.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
                    help="run the cells as Ray tasks (a local cluster, or the one at ADDRESS)")
@@ -50,16 +63,75 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--doc-append", action="store_true", help="append to --doc as a section instead of replacing it")
     p.add_argument("--title", default="Benchmark", help="the table's heading (a section's, with --doc-append)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out from its results.jsonl (the "
+                   "cells it finished are kept; the same flags are required)")
+
+
+def _flags(args: argparse.Namespace) -> tuple[BenchmarkConfig, str | None]:
+    """The config and reference of the command line, or a :class:`UsageError` naming the flag."""
+    scenarios = tuple(x.strip() for x in args.scenarios.split(","))
+    unknown = [x for x in scenarios if x not in scenario_names()]
+    if unknown:
+        raise UsageError(f"--scenarios: unknown {unknown}; choose from {scenario_names()}")
+    controllers = tuple(x.strip() for x in args.controllers.split(",")) if args.controllers else default_controllers()
+    if "" in controllers:
+        raise UsageError(f"--controllers: an empty name in {args.controllers!r}")
+    for flag, value, low in (("--seeds", args.seeds, 1), ("--seed-start", args.seed_start, 0),
+                             ("--workers", args.workers, 1)):
+        if value < low:
+            raise UsageError(f"{flag} must be at least {low}, got {value}")
+    for flag, value in (("--seconds", args.seconds), ("--decision-dt", args.decision_dt)):
+        if not (math.isfinite(value) and value > 0):
+            raise UsageError(f"{flag} must be a finite number of seconds > 0, got {value}")
+    if args.seconds < args.decision_dt:
+        raise UsageError(f"--seconds ({args.seconds:g}) must be at least --decision-dt ({args.decision_dt:g})")
+    if not isinstance(args.env_options, dict):
+        raise UsageError(f"--env-options must be a JSON object, got {args.env_options!r}")
+    try:
+        config = BenchmarkConfig(scenarios, controllers, args.seeds, args.seed_start, args.seconds, args.decision_dt,
+                                 args.env_options, args.trust_policy_files)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    names = [resolve(s, config.trust_policy_files).name for s in controllers]
+    if args.reference is None:  # the default: eso_dsc_robust where it runs
+        return config, DEFAULT_REFERENCE if DEFAULT_REFERENCE in names else None
+    if args.reference in ("none", ""):
+        return config, None
+    if args.reference not in names:
+        raise UsageError(f"--reference {args.reference!r} is not one of the controllers {names} (or 'none')")
+    return config, args.reference
+
+
+def prepare(args: argparse.Namespace) -> dict:
+    """Every check of the command before any episode runs: flags, controllers (each built and asked for one
+    action), the output folder and ``--doc`` writable, and ``--resume``'s journal."""
+    config, reference = _flags(args)
+    out = writable_folder("--out", args.out)
+    doc = Path(args.doc) if args.doc else None
+    if doc is not None:
+        writable_folder("--doc", doc.parent)
+    try:
+        check_controllers(config)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    journal = out / "results.jsonl"
+    if args.resume and not journal.exists():
+        raise UsageError(f"--resume: no {journal} to resume (a run writes it as its cells finish)")
+    if not args.resume:
+        clear(out)
+    return {"config": config, "reference": reference, "out": out, "doc": doc, "journal": journal}
 
 
 def main(args: argparse.Namespace, argv: list[str] | None = None) -> dict:
-    controllers = tuple(args.controllers.split(",")) if args.controllers else default_controllers()
-    config = BenchmarkConfig(tuple(args.scenarios.split(",")), controllers, args.seeds, args.seed_start,
-                             args.seconds, args.decision_dt, args.env_options, args.trust_policy_files)
-    names = [resolve(s, config.trust_policy_files).name for s in controllers]
-    reference = None if args.reference in ("none", "") or args.reference not in names else args.reference
-    result = run(config, workers=args.workers, ray_address=args.ray or None, use_ray=args.ray is not None,
-                 quiet=args.quiet)
+    plan = prepare(args)
+    config, reference = plan["config"], plan["reference"]
+    try:
+        result = run(config, workers=args.workers, ray_address=args.ray or None, use_ray=args.ray is not None,
+                     quiet=args.quiet, journal=plan["journal"], resume=args.resume)
+    except ValueError as exc:  # the journal of --resume belongs to other settings
+        if args.resume and "--resume" in str(exc):
+            raise UsageError(str(exc)) from None
+        raise
     rows = summarize(result["records"], reference)
     solve = {}
     for name, times in result["solve_times"].items():
@@ -72,10 +144,9 @@ def main(args: argparse.Namespace, argv: list[str] | None = None) -> dict:
         f"{args.workers} worker processes" if args.workers > 1 else "1 process")
     header = {"title": args.title, "command": command.strip(), "machine": machine(), "wall_s": result["wall_s"],
               "workers": workers, "seeds": config.seeds, "seed_start": config.seed_start, "seconds": config.seconds,
-              "decision_dt": config.decision_dt, "env_options": config.env_options, "controller_wall_s": result["controller_wall_s"],
-              "solve_times": solve}
-    files = write(Path(args.out), result, rows, reference, header, Path(args.doc) if args.doc else None,
-                  append=args.doc_append)
+              "decision_dt": config.decision_dt, "env_options": config.env_options,
+              "controller_wall_s": result["controller_wall_s"], "solve_times": solve}
+    files = write(plan["out"], result, rows, reference, header, plan["doc"], append=args.doc_append)
     print(files[2].read_text())
     print("wrote " + ", ".join(str(f) for f in files))
     return {"result": result, "rows": rows, "files": files}

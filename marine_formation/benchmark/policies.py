@@ -309,7 +309,13 @@ def _module_spec(spec: str) -> ControllerSpec:
         factory = getattr(importlib.import_module(module), name)
     except (ImportError, AttributeError) as exc:
         raise ValueError(f"controller {spec!r}: cannot import {name!r} from {module!r} ({exc})") from exc
-    options = dict(getattr(factory, "env_options", {}))
+    if not callable(factory):
+        raise ValueError(f"controller {spec!r}: {name!r} of {module!r} is a {type(factory).__name__}, not a callable "
+                         "factory(env) -> policy")
+    options = getattr(factory, "env_options", {})
+    if not isinstance(options, dict):
+        raise ValueError(f"controller {spec!r}: its env_options must be a dict, got {options!r}")
+    options = dict(options)
     return ControllerSpec(spec, options, factory)
 
 

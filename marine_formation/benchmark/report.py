@@ -106,10 +106,45 @@ def markdown(rows: list[dict], reference: str | None, header: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: what a run writes in its folder (``results.jsonl``, the journal, is written as the cells finish)
+OUTPUTS = ("results.csv", "results.json", "summary.md", "summary.json", "formation_rms.png", "trajectories.png")
+
+
+def clear(out: Path) -> None:
+    """Remove an earlier run's outputs and journal from ``out`` (a fresh run starts in a clean folder)."""
+    for name in OUTPUTS + ("results.jsonl",):
+        (out / name).unlink(missing_ok=True)
+
+
 def write(out: Path, result: dict, rows: list[dict], reference: str | None, header: dict,
           doc: Path | None = None, append: bool = False) -> list[Path]:
-    """``results.csv``, ``results.json``, ``summary.md``, ``summary.json`` and the figures, in ``out``."""
+    """``results.csv``, ``results.json``, ``summary.md``, ``summary.json`` and the figures, in ``out``, all or
+    none: they are written in a staging folder and moved in together (the outputs of an earlier run that
+    this one does not write are removed), and ``doc`` is replaced in one move."""
+    import shutil
+    import tempfile
+
     out.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".writing-", dir=out))
+    try:
+        _write(stage, result, rows, reference, header, doc, append)
+        final = []
+        for name in OUTPUTS:
+            if (stage / name).exists():
+                os.replace(stage / name, out / name)
+                final.append(out / name)
+            else:
+                (out / name).unlink(missing_ok=True)
+        if doc is not None:
+            os.replace(stage / "doc.md", doc)
+            final.insert(4, doc)
+        return final
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def _write(out: Path, result: dict, rows: list[dict], reference: str | None, header: dict, doc: Path | None,
+           append: bool) -> None:
     records = result["records"]
     written = [out / "results.csv", out / "results.json", out / "summary.md", out / "summary.json"]
     with open(written[0], "w", newline="") as f:
@@ -125,12 +160,10 @@ def write(out: Path, result: dict, rows: list[dict], reference: str | None, head
     if doc is not None:
         doc.parent.mkdir(parents=True, exist_ok=True)
         if append and doc.exists():  # one more section: its own heading one level down, its own command
-            doc.write_text(doc.read_text().rstrip() + "\n\n" + "#" + text)
+            (out / "doc.md").write_text(doc.read_text().rstrip() + "\n\n" + "#" + text)
         else:
-            doc.write_text(text)
-        written.append(doc)
-    written += figures(out, rows, result["paths"])
-    return written
+            (out / "doc.md").write_text(text)
+    figures(out, rows, result["paths"])
 
 
 def figures(out: Path, rows: list[dict], paths: dict) -> list[Path]:

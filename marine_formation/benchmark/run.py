@@ -9,12 +9,15 @@ plays one episode. A record holds the scenario, its version, the controller, the
 
 from __future__ import annotations
 
+import json
 import math
 import multiprocessing
+import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -47,6 +50,9 @@ class BenchmarkConfig:
     def __post_init__(self):
         for name in self.scenarios:
             get_scenario(name)
+        repeated = sorted({s for s in self.scenarios if self.scenarios.count(s) > 1})
+        if repeated:
+            raise ValueError(f"scenarios {repeated} are listed more than once")
         if not isinstance(self.env_options, dict):
             raise ValueError(f"env_options must be a dict of env options, got {self.env_options!r}")
         owned = sorted({"scenario", "decision_dt", "max_episode_steps", "action_mode"} & set(self.env_options))
@@ -59,6 +65,11 @@ class BenchmarkConfig:
             if clash:
                 raise ValueError(f"controller {spec!r} was made for env options {clash} (benchmark's, its own): "
                                  "every controller must meet the same env")
+        names = [resolve(spec, self.trust_policy_files).name for spec in self.controllers]
+        shared = {n: [s for s, m in zip(self.controllers, names) if m == n] for n in names if names.count(n) > 1}
+        if shared:
+            raise ValueError(f"controllers must have distinct names in the results; {shared} share them (a spec "
+                             "listed twice, or checkpoints named after the same run folder: copy one elsewhere)")
         if int(self.seeds) != self.seeds or self.seeds < 1:
             raise ValueError(f"seeds must be a positive integer, got {self.seeds!r}")
         if not (math.isfinite(self.seconds) and self.seconds >= self.decision_dt > 0):
@@ -71,6 +82,13 @@ class BenchmarkConfig:
     def cells(self) -> list[tuple[str, int]]:
         return [(s, self.seed_start + k) for s in self.scenarios for k in range(self.seeds)]
 
+    def fingerprint(self) -> dict:
+        """What the cells' results depend on (a journal resumes only a run with the same fingerprint)."""
+        from .. import __version__
+
+        return {**asdict(self), "scenarios": list(self.scenarios), "controllers": list(self.controllers),
+                "package_version": __version__}
+
 
 def default_controllers() -> tuple[str, ...]:
     """Every built-in controller; ``mpc`` where CasADi (the ``mpc`` extra) is installed."""
@@ -79,6 +97,33 @@ def default_controllers() -> tuple[str, ...]:
 
 def default_config(**changes) -> BenchmarkConfig:
     return BenchmarkConfig(**{"scenarios": tuple(scenario_names()), "controllers": default_controllers(), **changes})
+
+
+def check_controllers(config: BenchmarkConfig) -> None:
+    """Build every controller on the first scenario's env and ask it for one action, before any episode runs: a
+    policy that cannot be built, has no ``predict``, or returns an action of the wrong shape or not finite is an
+    error naming the spec."""
+    scenario = config.scenarios[0]
+    for spec in config.controllers:
+        c = resolve(spec, config.trust_policy_files)
+        env = make_env(scenario, c.env_options, config)
+        try:
+            policy = ZeroAction(env) if c.build is None else c.build(env)
+            if not callable(getattr(policy, "predict", None)):
+                raise ValueError(f"controller {spec!r} built {type(policy).__name__}, which has no predict(obs) "
+                                 "(SB3's protocol: predict(observation, deterministic=True) -> (action, state))")
+            obs, _ = env.reset(seed=config.seed_start)
+            out = policy.predict(obs, deterministic=True)
+            action = out[0] if isinstance(out, tuple) and len(out) == 2 else None
+            try:
+                action = None if action is None else np.asarray(action, dtype=np.float64)
+            except (TypeError, ValueError):
+                action = None
+            if action is None or action.shape != env.action_space.shape or not np.isfinite(action).all():
+                raise ValueError(f"controller {spec!r}: predict must return (action, state) with a finite action of "
+                                 f"shape {env.action_space.shape}, got {type(out).__name__} {out!r:.120}")
+        finally:
+            env.close()
 
 
 def make_env(scenario: str, options: dict, config: BenchmarkConfig):
@@ -163,31 +208,86 @@ def _progress(total: int, quiet: bool):
         return Counter()
 
 
+class Journal:
+    """``results.jsonl``: the run's fingerprint, then one line per finished cell, flushed to disk as the cell
+    finishes, so that an interrupted or failed run keeps what it finished and ``--resume`` continues it."""
+
+    def __init__(self, path: Path, config: BenchmarkConfig, resume: bool):
+        self.path, self.fingerprint = Path(path), json.loads(json.dumps(config.fingerprint()))
+        self.done: dict[tuple[str, int], dict] = {}
+        if resume and self.path.exists():
+            self.done = self._read()
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            with open(self.path, "w") as f:
+                f.write(json.dumps({"fingerprint": self.fingerprint}) + "\n")
+
+    def _read(self) -> dict:
+        lines = self.path.read_text().splitlines()
+        try:
+            head = json.loads(lines[0])["fingerprint"] if lines else None
+        except (json.JSONDecodeError, KeyError, TypeError):
+            head = None
+        if head != self.fingerprint:
+            diff = sorted(k for k, v in self.fingerprint.items() if not isinstance(head, dict) or head.get(k) != v)
+            raise ValueError(f"--resume: {self.path} was written by a run with other settings ({', '.join(diff)} "
+                             "differ); run without --resume to start afresh, or with that run's settings")
+        done = {}
+        for line in lines[1:]:
+            try:
+                entry = json.loads(line)
+            except json.JSONDecodeError:  # the line being written when the run stopped
+                continue
+            res = entry["result"]
+            res["paths"] = {k: np.asarray(v) for k, v in res["paths"].items()}
+            done[(entry["cell"][0], int(entry["cell"][1]))] = res
+        return done
+
+    def add(self, cell: tuple[str, int], result: dict) -> None:
+        body = {**result, "paths": {k: np.asarray(v).tolist() for k, v in result["paths"].items()}}
+        with open(self.path, "a") as f:
+            f.write(json.dumps({"cell": list(cell), "result": body}) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+
+
 def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = None, use_ray: bool = False,
-        quiet: bool = False) -> dict:
+        quiet: bool = False, journal: Path | None = None, resume: bool = False) -> dict:
     """All cells of ``config``; results are sorted by (scenario, controller, seed), so they are the same
     whether the cells ran serially, on ``workers`` processes or as Ray tasks (to the last bit, except that a
     process which has just compiled the kernels can differ from one that loads them from numba's cache in
-    the last bit of a float; tested to 1e-12)."""
+    the last bit of a float; tested to 1e-12). ``journal``: a :class:`Journal` file written as cells finish;
+    with ``resume``, the cells it holds are not run again."""
     cells = config.cells()
+    log = Journal(journal, config, resume) if journal is not None else None
+    done = dict(log.done) if log is not None else {}
+    todo = [cell for cell in cells if cell not in done]
     bar = _progress(len(cells), quiet)
-    results = []
+    bar.update(len(cells) - len(todo))
     start = time.perf_counter()
-    if use_ray:
-        results = _run_ray(cells, config, ray_address, bar)
-    elif workers > 1:
-        # spawned, not forked: a forked child of a process that has used torch (an sb3: spec is loaded to
-        # check it) deadlocks in torch's thread pool on its first inference
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=int(workers), mp_context=context) as pool:
-            for r in pool.map(run_cell, cells, [config] * len(cells)):
-                results.append(r)
-                bar.update(1)
-    else:
-        for cell in cells:
-            results.append(run_cell(cell, config))
-            bar.update(1)
-    bar.close()
+
+    def finished(cell, result):
+        done[cell] = result
+        if log is not None:
+            log.add(cell, result)
+        bar.update(1)
+
+    try:
+        if use_ray:
+            _run_ray(todo, config, ray_address, finished)
+        elif workers > 1 and todo:
+            # spawned, not forked: a forked child of a process that has used torch (an sb3: spec is loaded to
+            # check it) deadlocks in torch's thread pool on its first inference
+            context = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=int(workers), mp_context=context) as pool:
+                for cell, r in zip(todo, pool.map(run_cell, todo, [config] * len(todo))):
+                    finished(cell, r)
+        else:
+            for cell in todo:
+                finished(cell, run_cell(cell, config))
+    finally:
+        bar.close()
+    results = [done[cell] for cell in cells]
     order = {name: k for k, name in enumerate(resolve(s, config.trust_policy_files).name for s in config.controllers)}
     records = sorted((r for res in results for r in res["records"]),
                      key=lambda r: (config.scenarios.index(r["scenario"]), order[r["controller"]], r["seed"]))
@@ -203,7 +303,7 @@ def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = Non
             "wall_s": time.perf_counter() - start}
 
 
-def _run_ray(cells, config, address, bar) -> list[dict]:
+def _run_ray(cells, config, address, finished) -> None:
     from .._optional import require
 
     ray = require("ray", "ray", "the benchmark's --ray mode")
@@ -211,8 +311,5 @@ def _run_ray(cells, config, address, bar) -> list[dict]:
         ray.init(address=address or None, include_dashboard=False, log_to_driver=False)
     task = ray.remote(run_cell)
     pending = [task.remote(cell, config) for cell in cells]
-    results = []
-    for ref in pending:  # in submission order: the same order as serially
-        results.append(ray.get(ref))
-        bar.update(1)
-    return results
+    for cell, ref in zip(cells, pending):  # in submission order: the same order as serially
+        finished(cell, ray.get(ref))
