@@ -77,6 +77,7 @@ nav:
   - Learned baselines: learning.md
   - Datasets and imitation: datasets.md
   - Libraries and scale-out: libraries.md
+  - Trust and safety: trust.md
   - Architecture: architecture.md
   - Notebooks: notebooks/
   - API reference: reference/

@@ -2,7 +2,7 @@
 
     python baselines/rllib_ppo.py --iterations 20 --num-env-runners 2 --out runs/rllib_ppo
     python baselines/rllib_ppo.py --address auto --num-env-runners 16 ...     # on a running Ray cluster
-    marine-formation benchmark --controllers eso_dsc_robust,export:runs/rllib_ppo/export
+    marine-formation benchmark --controllers eso_dsc_robust,export:runs/rllib_ppo/export --trust-policy-files
 
 The env is the PettingZoo parallel env through RLlib's ``ParallelPettingZooEnv``
 (:func:`marine_formation.integrations.rllib_env`), on RLlib's new API stack (``RLModule``, ``Learner``,
@@ -158,7 +158,7 @@ def main(argv=None) -> int:
             writer.writerows(rows)
         path = export(algo, agents, args.policy, dict(args.env_options), obs_dim, args.out / "export")
         print(f"checkpoint {args.out / 'checkpoint'}; exported policy {path} "
-              f"(marine-formation benchmark --controllers export:{path})")
+              f"(marine-formation benchmark --controllers export:{path} --trust-policy-files)")
         algo.stop()
     finally:
         ray.shutdown()

@@ -2,7 +2,7 @@
 
     python baselines/torchrl_ppo.py --iterations 50 --out runs/torchrl_mappo            # MAPPO
     python baselines/torchrl_ppo.py --critic local --out runs/torchrl_ippo             # IPPO
-    marine-formation benchmark --controllers eso_dsc_robust,export:runs/torchrl_mappo/export
+    marine-formation benchmark --controllers eso_dsc_robust,export:runs/torchrl_mappo/export --trust-policy-files
 
 The structure of TorchRL's multi-agent PPO tutorial: the env is the PettingZoo parallel env through
 TorchRL's ``PettingZooWrapper`` with the vessels in one group (:func:`marine_formation.integrations.torchrl_env`);
@@ -173,7 +173,7 @@ def main(argv=None) -> int:
     obs_dim = env.observation_spec["vessels", "observation"].shape[-1]
     path = export(policy, dict(args.env_options), agents, obs_dim, args.out / "export")
     print(f"checkpoint {args.out / 'checkpoint.pt'}; exported policy {path} "
-          f"(marine-formation benchmark --controllers export:{path})")
+          f"(marine-formation benchmark --controllers export:{path} --trust-policy-files)")
     return 0
 
 

@@ -125,7 +125,7 @@ def test_training_and_benchmark_on_a_started_ray_cluster(tmp_path):
         bench = tmp_path / "bench"
         subprocess.run([str(Path(sys.executable).with_name("marine-formation")), "benchmark", "--ray", address,
                         "--scenarios", "nominal", "--controllers", f"eso_dsc_robust,export:{out / 'export'}",
-                        "--seeds", "2", "--seconds", "20", "--out", str(bench)],
+                        "--trust-policy-files", "--seeds", "2", "--seconds", "20", "--out", str(bench)],
                        check=True, cwd=ROOT, env=env, timeout=300, capture_output=True)
         rows = json.loads((bench / "results.json").read_text())["records"]
         assert sorted({r["controller"] for r in rows}) == ["cluster", "eso_dsc_robust"] and len(rows) == 4
