@@ -10,13 +10,14 @@ from pathlib import Path
 import numpy as np
 
 
-def integer(name: str, value, minimum: int | None = None) -> int:
-    """``value`` as an int (bools, NaN and non-whole numbers rejected), at least ``minimum``."""
+def integer(name: str, value, minimum: int | None = None, maximum: int | None = None) -> int:
+    """``value`` as an int (bools, NaN and non-whole numbers rejected) in ``[minimum, maximum]``."""
     ok = isinstance(value, (Integral, np.integer)) and not isinstance(value, (bool, np.bool_))
     if not ok and isinstance(value, (Real, np.floating)) and not isinstance(value, (bool, np.bool_)):
         ok = math.isfinite(value) and float(value).is_integer()
-    if not ok or (minimum is not None and int(value) < minimum):
+    if not ok or (minimum is not None and int(value) < minimum) or (maximum is not None and int(value) > maximum):
         bound = "" if minimum is None else f" >= {minimum}"
+        bound += "" if maximum is None else f"{' and' if bound else ''} <= {maximum}"
         raise ValueError(f"{name} must be an integer{bound}, got {value!r}")
     return int(value)
 
@@ -27,8 +28,20 @@ def boolean(name: str, value) -> bool:
     return bool(value)
 
 
-def number(name: str, value, minimum: float = -math.inf, strict: bool = False, allow_none: bool = False):
-    """A finite float ``> minimum`` (``strict``) or ``>= minimum``; None passes through if ``allow_none``."""
+def _bounds(minimum: float, strict: bool, maximum: float) -> str:
+    rel = ">" if strict else ">="
+    text = "" if minimum == -math.inf else f" {rel} {minimum:g}"
+    return text + ("" if maximum == math.inf else f"{' and' if text else ''} <= {maximum:g}")
+
+
+def _is_bool(value) -> bool:
+    return isinstance(value, (bool, np.bool_)) or (isinstance(value, np.ndarray) and value.dtype == bool)
+
+
+def number(name: str, value, minimum: float = -math.inf, strict: bool = False, allow_none: bool = False,
+           maximum: float = math.inf):
+    """A finite float ``> minimum`` (``strict``) or ``>= minimum``, and ``<= maximum``; booleans and strings
+    refused; None passes through if ``allow_none``."""
     if value is None and allow_none:
         return None
     try:
@@ -37,30 +50,36 @@ def number(name: str, value, minimum: float = -math.inf, strict: bool = False, a
         ok = False
     if ok:
         v = float(value)
-        ok = v > minimum if strict else v >= minimum
+        ok = (v > minimum if strict else v >= minimum) and v <= maximum
     if not ok:
-        rel = ">" if strict else ">="
-        bound = "" if minimum == -math.inf else f" {rel} {minimum}"
-        raise ValueError(f"{name} must be a finite number{bound}, got {value!r}")
+        raise ValueError(f"{name} must be a finite number{_bounds(minimum, strict, maximum)}, got {value!r}")
     return float(value)
 
 
-def positive(name: str, value, allow_none: bool = False):
-    return number(name, value, 0.0, strict=True, allow_none=allow_none)
+def positive(name: str, value, allow_none: bool = False, maximum: float = math.inf):
+    return number(name, value, 0.0, strict=True, allow_none=allow_none, maximum=maximum)
 
 
-def vector(name: str, value, n: int, minimum: float = -math.inf, strict: bool = False, unit: str = "") -> np.ndarray:
-    """``n`` finite numbers (a scalar is broadcast) above ``minimum``, as a new float64 array."""
+def vector(name: str, value, n: int, minimum: float = -math.inf, strict: bool = False, unit: str = "",
+           maximum=math.inf) -> np.ndarray:
+    """``n`` finite real numbers (a scalar is broadcast) above ``minimum`` and at most ``maximum`` (a number or
+    ``n`` numbers), as a new float64 array; booleans, strings and complex numbers refused."""
     try:
-        if isinstance(value, str):
+        if isinstance(value, str) or _is_bool(value) or (isinstance(value, (list, tuple)) and any(
+                _is_bool(x) or isinstance(x, (str, complex)) for x in value)):
             raise ValueError
-        arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
-        ok = np.isfinite(arr).all() and (np.all(arr > minimum) if strict else np.all(arr >= minimum))
+        raw = np.asarray(value)
+        if raw.dtype.kind not in "iuf":
+            raise ValueError
+        arr = np.broadcast_to(raw.astype(np.float64), (n,)).copy()
+        ok = (np.isfinite(arr).all() and (np.all(arr > minimum) if strict else np.all(arr >= minimum))
+              and np.all(arr <= maximum))
     except (TypeError, ValueError):
         ok = False
     if not ok:
-        rel = ">" if strict else ">="
-        bound = "" if minimum == -math.inf else f" {rel} {minimum}"
+        top = maximum if np.ndim(maximum) == 0 else math.inf
+        bound = _bounds(minimum, strict, top) + ("" if np.ndim(maximum) == 0 else
+                                                 f" and <= {np.round(np.asarray(maximum), 6).tolist()}")
         raise ValueError(f"{name} must be {n} finite numbers{bound}{' ' + unit if unit else ''}, got {value!r}")
     return arr
 
@@ -74,6 +93,8 @@ def choice(name: str, value, options):
 def value_range(owner: str, name: str, value, low=-math.inf, high=math.inf) -> tuple[float, float]:
     """A ``(low, high)`` pair inside ``[low, high]``."""
     try:
+        if isinstance(value, str) or any(_is_bool(x) or isinstance(x, str) for x in value):
+            raise ValueError
         lo, hi = (float(x) for x in value)
     except (TypeError, ValueError):
         raise ValueError(f"{owner}.{name} must be a (low, high) pair, got {value!r}") from None
@@ -128,3 +149,16 @@ def writable_folder(flag: str, folder) -> Path:
     except OSError as exc:
         raise UsageError(f"{flag} {folder}: cannot write there ({exc.strerror or exc})") from None
     return folder
+
+
+def real_array(name: str, value) -> np.ndarray:
+    """``value`` as a float64 array if it holds real numbers (integers or floats); strings, booleans, complex
+    numbers and objects are refused rather than parsed or truncated."""
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError):
+        raw = None
+    if raw is None or raw.dtype.kind not in "iuf":
+        kind = "nothing" if value is None else type(value).__name__ if raw is None else f"dtype {raw.dtype}"
+        raise ValueError(f"{name} must hold real numbers (int or float), got {kind}: {value!r:.80}")
+    return raw.astype(np.float64)

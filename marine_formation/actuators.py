@@ -69,8 +69,8 @@ THRUSTER_PRESETS: dict[str, tuple[float, float] | None] = {"ideal": None, "dp": 
 
 def thruster_preset(name: str, tau_max, froude_scale: float = 1.0) -> tuple[np.ndarray | None, np.ndarray | None]:
     """``(rate_limit [N/s, N/s, N m/s], time_constant [s])`` of a preset for thrust limits ``tau_max``."""
-    if name not in THRUSTER_PRESETS:
-        raise ValueError(f"unknown thrusters preset {name!r}; choose one of {sorted(THRUSTER_PRESETS)}")
+    if not isinstance(name, str) or name not in THRUSTER_PRESETS:
+        raise ValueError(f"thrusters must be one of {sorted(THRUSTER_PRESETS)} or None, got {name!r}")
     preset = THRUSTER_PRESETS[name]
     if preset is None:
         return None, None

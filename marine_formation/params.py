@@ -244,6 +244,6 @@ def get_vessel_model(model: str | VesselModel) -> VesselModel:
     """A preset by name, or the model itself."""
     if isinstance(model, VesselModel):
         return model
-    if model not in VESSEL_MODELS:
-        raise ValueError(f"unknown vessel model {model!r}; choose one of {sorted(VESSEL_MODELS)}")
+    if not isinstance(model, str) or model not in VESSEL_MODELS:
+        raise ValueError(f"unknown vessel model {model!r}; choose one of {sorted(VESSEL_MODELS)} or pass a VesselModel")
     return VESSEL_MODELS[model]()

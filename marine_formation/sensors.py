@@ -35,6 +35,13 @@ MAX_LATENCY_PERIODS = 50
 _WHITE, _BIAS_KEEP, _BIAS_STEP, _PERIOD, _LATENCY, _DROP, _FLAGS = range(7)
 
 
+#: Ranges of a sensor's fields (full scale, per channel of position, heading, speed, yaw rate): wide, but beyond
+#: them the channel measures nothing (a 100 m position std, a minute between samples, 99 % of samples lost); the
+#: latency's delay line holds 5 s (50 control periods of 0.1 s)
+SENSOR_LIMITS = {"noise_std": (100.0, np.pi, 10.0, 1.0), "bias_time_constant": 1e6, "update_period": 60.0,
+                 "latency": 5.0, "dropout": 0.99}
+
+
 @dataclass(frozen=True, eq=False)
 class Sensor:
     """Measurement model, 4 numbers per setting: ``(position, heading, speed, yaw rate)``.
@@ -54,17 +61,19 @@ class Sensor:
 
     def __post_init__(self):
         unit = "[m, rad, m/s, rad/s]"
+        noise = SENSOR_LIMITS["noise_std"]
         checked = {
-            "noise_std": _checks.vector("sensor noise_std", self.noise_std, 4, 0.0, unit=unit),
-            "bias_std": _checks.vector("sensor bias_std", self.bias_std, 4, 0.0, unit=unit),
+            "noise_std": _checks.vector("sensor noise_std", self.noise_std, 4, 0.0, unit=unit, maximum=noise),
+            "bias_std": _checks.vector("sensor bias_std", self.bias_std, 4, 0.0, unit=unit, maximum=noise),
             "bias_time_constant": _checks.vector("sensor bias_time_constant", self.bias_time_constant, 4, 0.0,
-                                                 strict=True, unit="[s]"),
-            "update_period": _checks.vector("sensor update_period", self.update_period, 4, 0.0, unit="[s]"),
-            "latency": _checks.vector("sensor latency", self.latency, 4, 0.0, unit="[s]"),
-            "dropout": _checks.vector("sensor dropout", self.dropout, 4, 0.0, unit="(probability)"),
+                                                 strict=True, unit="[s]", maximum=SENSOR_LIMITS["bias_time_constant"]),
+            "update_period": _checks.vector("sensor update_period", self.update_period, 4, 0.0, unit="[s]",
+                                            maximum=SENSOR_LIMITS["update_period"]),
+            "latency": _checks.vector("sensor latency", self.latency, 4, 0.0, unit="[s]",
+                                      maximum=SENSOR_LIMITS["latency"]),
+            "dropout": _checks.vector("sensor dropout", self.dropout, 4, 0.0, unit="(probability)",
+                                      maximum=SENSOR_LIMITS["dropout"]),
         }
-        if np.any(checked["dropout"] >= 1.0):
-            raise ValueError(f"sensor dropout must lie in [0, 1) per channel, got {checked['dropout'].tolist()}")
         for name, value in checked.items():
             object.__setattr__(self, name, value)
         object.__setattr__(self, "noisy", bool(np.any(self.noise_std > 0) or np.any(self.bias_std > 0)
@@ -142,7 +151,7 @@ def sensor_preset(spec, froude_scale: float = 1.0) -> Sensor:
     """A :class:`Sensor` from a preset name (Froude-scaled to the model) or the sensor itself."""
     if isinstance(spec, Sensor):
         return spec
-    if spec not in SENSOR_PRESETS:
+    if not isinstance(spec, str) or spec not in SENSOR_PRESETS:
         raise ValueError(f"unknown sensor preset {spec!r}; choose one of {sorted(SENSOR_PRESETS)} or pass a Sensor")
     base = SENSOR_PRESETS[spec]
     return base if froude_scale == 1.0 else base.scaled(froude_scale)

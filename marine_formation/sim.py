@@ -79,8 +79,8 @@ class PlantVariation:
     damping: tuple[float, float] = (1.0, 1.0)
 
     def __post_init__(self):
-        for name in ("mass", "damping"):
-            object.__setattr__(self, name, _checks.value_range("plant_variation", name, getattr(self, name), 1e-3))
+        for name in ("mass", "damping"):  # factors of a plausible loading and fouling (docs/scenarios.md)
+            object.__setattr__(self, name, _checks.value_range("plant_variation", name, getattr(self, name), 0.5, 2.0))
 
     @staticmethod
     def of(spec) -> "PlantVariation | None":

@@ -208,8 +208,8 @@ def make_path(spec, length_scale: float = 1.0) -> Path:
     full-scale defaults are Froude-scaled by ``length_scale`` (1/70 for a 1:70 model ship)."""
     if isinstance(spec, Path):
         return spec
-    if spec not in PATHS:
-        raise ValueError(f"unknown path {spec!r}; choose one of {sorted(PATHS)} or pass a Path")
+    if not isinstance(spec, str) or spec not in PATHS:
+        raise ValueError(f"path must be one of {sorted(PATHS)} or a Path, got {spec!r}")
     return PATHS[spec]().froude_scaled(length_scale)
 
 

@@ -95,7 +95,7 @@ def test_presets_carry_the_cited_orders_of_magnitude_and_froude_scale():
         sensor_preset("gps")
     with pytest.raises(ValueError, match="whole multiples of the control period"):
         _drifting_loop(Sensor(latency=(0.15, 0, 0, 0)))
-    with pytest.raises(ValueError, match="dropout must lie in"):
+    with pytest.raises(ValueError, match="dropout must be 4 finite numbers >= 0 and <= 0.99"):
         Sensor(dropout=(1.0, 0, 0, 0))
 
 

@@ -33,7 +33,7 @@ def test_playing_the_shadow_experts_labels_is_the_expert():
 
 
 def test_the_shadow_does_not_act_and_its_label_is_its_command():
-    plain = mf.parallel_env(action_mode="force", **OPTIONS)
+    plain = mf.parallel_env(action_mode="force", **{k: v for k, v in OPTIONS.items() if k != "base_controller"})
     shadowed = mf.parallel_env(action_mode="force", expert_labels=True, **OPTIONS)
     plain.reset(seed=5)
     _, info = shadowed.reset(seed=5)

@@ -152,14 +152,14 @@ def test_options_of_the_wrong_type_fail_at_construction_naming_the_option(kwargs
 
 def test_memory_is_bounded_in_simulated_time():
     """10^6 s of simulated time (past the episode length) must not grow memory."""
-    config = FormationConfig(physics_dt=0.5, control_dt=0.5, decision_dt=100.0, max_episode_steps=10)
+    config = FormationConfig(physics_dt=0.5, control_dt=0.5, decision_dt=50.0, max_episode_steps=10)
     task = FormationTask(config, n_envs=1)
     task.reset(None, [np.random.default_rng(0)])
     zero = np.zeros((1, 3, 3))
-    for _ in range(1000):  # 10^5 s: past the shared table, into the per-env windows
+    for _ in range(2000):  # 10^5 s: past the shared table, into the per-env windows
         task.step(zero)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    for _ in range(9000):  # to 10^6 s
+    for _ in range(18000):  # to 10^6 s
         task.step(zero)
     grown_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
     assert task.sim.state.t[0] == pytest.approx(1e6)
@@ -224,7 +224,7 @@ configurations = st.fixed_dictionaries({
     "base_controller": st.sampled_from(["eso_dsc", "dsc_no_eso", "pd"]),
     "expert_gains": st.sampled_from(["default", "paper"]),
     "thrust_limit": st.sampled_from(["model", None]),
-    "measurement_noise": st.sampled_from([(0, 0, 0, 0), (0.5, 0.01, 0.05, 0.001), (1e3, 3.0, 1e2, 1.0)]),
+    "measurement_noise": st.sampled_from([(0, 0, 0, 0), (0.5, 0.01, 0.05, 0.001), (100.0, 3.0, 10.0, 1.0)]),
     "thrust_rate_limit": st.sampled_from([None, (1e4, 1e4, 1e5)]),
     "thrust_time_constant": st.sampled_from([None, (10.0, 10.0, 5.0)]),
     "disturbance": st.sampled_from(["none", "paper", "default"]),
@@ -237,6 +237,10 @@ configurations = st.fixed_dictionaries({
 def test_no_configuration_or_action_lets_nan_out(config, scale, seed):
     if config["action_mode"] == "force" and config["thrust_limit"] is None:
         config["thrust_limit"] = "model"
+    if config["action_mode"] == "force":  # options a force env would refuse as having no effect
+        del config["base_controller"], config["expert_gains"]
+    elif config["base_controller"] == "pd":
+        del config["expert_gains"]
     env = marine_formation.parallel_env(max_episode_steps=15, **config)
     rng = np.random.default_rng(seed)
     obs, infos = env.reset(seed=seed)

@@ -70,7 +70,7 @@ def test_formation_shapes_have_distinct_slots(shape, n):
     (lambda: formation_offsets("blob", 3), "unknown formation shape 'blob'"),
     (lambda: formation_offsets("diamond", 3), "diamond"),
     (lambda: Mission.make(formation=np.zeros((2, 3)), n_vessels=3), r"\(3, 3\)"),
-    (lambda: make_path("spiral"), "unknown path 'spiral'"),
+    (lambda: make_path("spiral"), "path must be one of .* got 'spiral'"),
     (lambda: Circle(radius=-1), "radius"),
     (lambda: PaperPath(speed=0), "speed"),
 ])

@@ -103,6 +103,6 @@ GAIN_PRESETS = {"paper": PAPER_GAINS, "default": DEFAULT_GAINS, "robust": ROBUST
 def get_gains(spec) -> ESODSCGains:
     if isinstance(spec, ESODSCGains):
         return spec
-    if spec not in GAIN_PRESETS:
-        raise ValueError(f"unknown gain preset {spec!r}; choose one of {sorted(GAIN_PRESETS)}")
+    if not isinstance(spec, str) or spec not in GAIN_PRESETS:
+        raise ValueError(f"expert_gains must be one of {sorted(GAIN_PRESETS)} or an ESODSCGains, got {spec!r}")
     return GAIN_PRESETS[spec]

@@ -30,6 +30,8 @@ def _time_limit_of_gymnasium_make() -> int | None:
         while frame is not None:
             if frame.f_code is registration.make.__code__:
                 steps = frame.f_locals.get("max_episode_steps")
+                if isinstance(steps, (bool, np.bool_)):
+                    raise ValueError(f"max_episode_steps must be an integer >= 1, got {steps!r}")
                 return int(steps) if isinstance(steps, (int, np.integer)) and steps > 0 else None
             frame = frame.f_back
         return None
@@ -81,7 +83,7 @@ class MarineFormationEnv(RenderMixin, gym.Env):
         if not self._running:
             raise RuntimeError("step() called before reset() or after the episode ended (terminated or "
                                "truncated); call reset() first")
-        a = np.asarray(action, dtype=np.float64)
+        a = _checks.real_array("action", action)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
         self.task.step(a.reshape(1, self.config.n_vessels, 3))

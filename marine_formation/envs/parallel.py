@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
@@ -147,6 +149,15 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``settle_after`` / ``near_miss_distance`` | 100 s / half a hull length of clearance | episode metrics (see Info) |
     | ``render_mode`` | None | ``"human"`` or ``"rgb_array"`` |
 
+    Every number is held to a range at construction, with the bound in the error (full scale, Froude-scaled;
+    ``marine_formation.envs.config``): up to 100 vessels, distances and start boxes up to 10 km, time steps up
+    to 1 / 10 / 60 s (physics / control / decision), thruster lags up to 600 s, model factors 0.5-2, reward
+    weights up to 1000, sensor noise up to (100 m, pi rad, 10 m/s, 1 rad/s), latency up to 5 s, update period up
+    to 60 s and dropout up to 0.99; booleans are refused where a number is meant, and an option that has no
+    effect in the chosen mode (``expert_model``, ``expert_gains``, ``base_controller``, ``residual_gain`` in force
+    mode without ``expert_labels``; ``expert_gains`` over ``pd``; ``expert_labels`` in residual mode) is an error
+    unless a scenario set it.
+
     ## Info
 
     Per agent: ``tau_applied`` [N, N, N m], ``action_clipped``, ``measurement``
@@ -226,17 +237,18 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     def step(self, actions: dict):
         if not self.agents:
             raise RuntimeError("step() called before reset() or on a finished episode; call reset() first")
-        try:
-            a = np.array([actions[ag] for ag in self.possible_agents], dtype=np.float64)
-        except (KeyError, ValueError, TypeError):  # missing agent or ragged / non-numeric actions
-            a = None
-        if a is None or len(actions) != len(self.agents) or a.shape != (self.config.n_vessels, 3):
-            missing = [ag for ag in self.agents if ag not in actions]
-            extra = [ag for ag in actions if ag not in self.agents]
-            if missing or extra:
-                raise ValueError(f"actions must have one entry per live agent; missing {missing}, unexpected {extra}")
-            bad = {ag: np.shape(act) for ag, act in actions.items() if np.shape(act) != (3,)}
+        if not isinstance(actions, Mapping):
+            raise ValueError(f"actions must be a dict {{agent: action (3,)}} over {self.agents}, got "
+                             f"{type(actions).__name__}")
+        missing = [ag for ag in self.agents if ag not in actions]
+        extra = [ag for ag in actions if ag not in self.agents]
+        if missing or extra:
+            raise ValueError(f"actions must have one entry per live agent; missing {missing}, unexpected {extra}")
+        per_agent = [_checks.real_array(f"actions[{ag!r}]", actions[ag]) for ag in self.possible_agents]
+        bad = {ag: act.shape for ag, act in zip(self.possible_agents, per_agent) if act.shape != (3,)}
+        if bad:
             raise ValueError(f"each action must have shape (3,); got {bad}")
+        a = np.stack(per_agent)
         task = self.task
         task.step_checked(a[None])
         obs, infos = self._obs(), self._infos()

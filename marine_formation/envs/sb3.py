@@ -28,7 +28,7 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 
 from .. import _checks
-from .config import FormationConfig
+from .config import MAX_ENVS, FormationConfig
 from .task import OBS_CLIP, FormationTask
 
 try:
@@ -43,8 +43,7 @@ class SharedPolicyVecEnv(VecEnv):
     """``n_fleets`` formation envs flattened into ``n_fleets * n_vessels`` SB3 envs."""
 
     def __init__(self, n_fleets: int = 1, config: FormationConfig | None = None, **kwargs):
-        if int(n_fleets) != n_fleets or n_fleets < 1:
-            raise ValueError(f"n_fleets must be a positive integer, got {n_fleets!r}")
+        n_fleets = _checks.integer("n_fleets", n_fleets, 1, MAX_ENVS)
         self.config = FormationConfig.build(config, **kwargs)
         self.n_fleets, self.n_vessels = int(n_fleets), self.config.n_vessels
         self.task = FormationTask(self.config, n_envs=self.n_fleets)
@@ -71,7 +70,7 @@ class SharedPolicyVecEnv(VecEnv):
         return self.task.observations().reshape(self.num_envs, -1)
 
     def step_async(self, actions: np.ndarray) -> None:
-        a = np.asarray(actions, dtype=np.float64)
+        a = _checks.real_array("actions", actions)
         if a.shape != (self.num_envs, 3):
             raise ValueError(f"actions must have shape ({self.num_envs}, 3), got {a.shape}")
         self._actions[:] = a.reshape(self.n_fleets, self.n_vessels, 3)

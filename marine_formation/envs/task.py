@@ -139,8 +139,16 @@ class FormationTask:
             nu0[k, :, :2] += rng.uniform(-1.0, 1.0, size=(V, 2)) * c.init_speed_range
         if "eta" in options:
             eta0[:] = _checks.finite_array(options["eta"], (V, 3), "reset option 'eta'")
+            far = np.hypot(*(eta0[:, :, :2] - ref0.eta[None, :, :2]).transpose(2, 0, 1)).max()
+            if far > c.max_position_error:
+                raise ValueError(f"reset option 'eta' puts a vessel {far:.4g} m from its slot, beyond "
+                                 f"max_position_error ({c.max_position_error:g} m): the episode would be lost at once")
         if "nu" in options:
             nu0[:] = _checks.finite_array(options["nu"], (V, 3), "reset option 'nu'")
+            fast = np.hypot(nu0[:, :, 0], nu0[:, :, 1]).max()
+            if fast > self.sim.max_speed:
+                raise ValueError(f"reset option 'nu' gives a vessel {fast:.4g} m/s, above the simulator's runaway "
+                                 f"speed ({self.sim.max_speed:g} m/s)")
         self.loop.reset(envs, rngs, eta0, nu0)
         rows = (envs[:, None] * V + np.arange(V)).reshape(-1)
         acc_rows = self.episode_acc[rows]

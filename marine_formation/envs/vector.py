@@ -9,7 +9,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .. import _checks
-from .config import FormationConfig
+from .config import MAX_ENVS, FormationConfig
 from .rendering import RenderMixin
 from .task import OBS_CLIP, FormationTask
 
@@ -29,8 +29,7 @@ class MarineFormationVectorEnv(RenderMixin, VectorEnv):
     metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}  # renders sub-env 0
 
     def __init__(self, num_envs: int = 1, config: FormationConfig | None = None, **kwargs):
-        if int(num_envs) != num_envs or num_envs < 1:
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        num_envs = _checks.integer("num_envs", num_envs, 1, MAX_ENVS)
         self.config = FormationConfig.build(config, **kwargs)
         self.num_envs = int(num_envs)
         self.task = FormationTask(self.config, n_envs=self.num_envs)
@@ -57,7 +56,7 @@ class MarineFormationVectorEnv(RenderMixin, VectorEnv):
         return self._obs(), self._infos()
 
     def step(self, actions):
-        a = np.asarray(actions, dtype=np.float64)
+        a = _checks.real_array("actions", actions)
         if a.shape != self.action_space.shape:
             raise ValueError(f"actions must have shape {self.action_space.shape}, got {a.shape}")
         resetting = np.flatnonzero(self._autoreset)
