@@ -2,6 +2,7 @@
 
     python baselines/ladder.py train nominal --seeds 0 1 2 --jobs 2     # runs/ladder/nominal_s{0,1,2}
     python baselines/ladder.py score nominal                            # held-out seeds, paired, curves
+    python baselines/ladder.py ship nominal                             # baselines/policies/ppo_scratch_nominal_s*
     python baselines/ladder.py list
 
 A rung is one task with one PPO recipe (force mode, no base controller in the loop) run by
@@ -62,7 +63,8 @@ RUNGS: dict[str, Rung] = {
                             env={"n_vessels": 1}),
     "nominal": Rung("3 vessels in line abreast, the nominal scenario", "nominal", 3_000_000),
     "rtk": Rung("3 vessels, RTK sensors (noise, bias, 10 Hz, 0.1 s latency)", "rtk", 3_000_000),
-    "hard": Rung("3 vessels: rtk + slow thrusters + mismatch + rough sea", "hard", 3_000_000),
+    # 3 M steps reached 1.9 m (3 seeds; docs/learning.md): still falling as the learning rate ran out
+    "hard": Rung("3 vessels: rtk + slow thrusters + mismatch + rough sea", "hard", 8_000_000),
 }
 
 
@@ -172,9 +174,30 @@ def score(rung: str, seeds: list[int], root: Path, n_seeds: int, workers: int, m
     return text
 
 
+SHIPPED_FILES = ("best_model.zip", "best_model.json", "curve.png", "validation.csv", "summary.json", "progress.csv")
+
+
+def ship(rung: str, seeds: list[int], root: Path, dest: Path = HERE / "policies") -> list[Path]:
+    """Copy each seed's run (the selected checkpoint, its sidecar, curve, validation, summary and SB3's training
+    log with the critic's explained variance) to ``dest/ppo_scratch_RUNG_sK``."""
+    import shutil
+
+    out = []
+    for seed in seeds:
+        src, folder = run_folder(root, rung, seed), dest / f"ppo_scratch_{rung}_s{seed}"
+        missing = [f for f in SHIPPED_FILES if not (src / f).exists()]
+        if missing:
+            raise SystemExit(f"{src}: missing {missing} (train it first)")
+        folder.mkdir(parents=True, exist_ok=True)
+        for name in SHIPPED_FILES:
+            shutil.copy2(src / name, folder / name)
+        out.append(folder)
+    return out
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("command", choices=("train", "score", "list"))
+    p.add_argument("command", choices=("train", "score", "ship", "list"))
     p.add_argument("rung", nargs="?", choices=tuple(RUNGS))
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="training seeds (default 0 1 2)")
     p.add_argument("--jobs", type=int, default=2, help="training processes at a time")
@@ -194,6 +217,9 @@ def main(argv=None) -> None:
     root = Path(args.root)
     if args.command == "train":
         train(args.rung, args.seeds, args.jobs, root)
+    elif args.command == "ship":
+        for folder in ship(args.rung, args.seeds, root):
+            print(f"shipped {folder}")
     else:
         print(score(args.rung, args.seeds, root, args.score_seeds, args.workers, args.mpc))
 

@@ -2,12 +2,12 @@
 
     P=baselines/policies
     marine-formation benchmark --controllers eso_dsc,eso_dsc_robust,dsc_no_eso,sb3:$P/ppo_residual_hard/best_model.zip,\\
-sb3:$P/ppo_residual_nominal/best_model.zip,sb3:$P/ppo_residual_dsc_no_eso_nominal/best_model.zip,\\
-sb3:$P/ppo_force_nominal/best_model.zip --workers 2 --out results/learned
+sb3:$P/ppo_residual_nominal/best_model.zip,sb3:$P/ppo_residual_dsc_no_eso_nominal/best_model.zip \\
+    --workers 2 --out results/learned
     python baselines/learning_targets.py results/learned/results.json
 
 Ratios are of means over the same held-out seeds (paired); intervals are Student-t intervals of the paired
-per-seed differences.
+per-seed differences. The from-scratch policies act every 2 s and are scored by ``baselines/ladder.py score``.
 """
 
 from __future__ import annotations
@@ -54,9 +54,6 @@ def main(path: str) -> None:
     res = values(records, "nominal", "ppo_residual_dsc_no_eso_nominal", "formation_rms_settled").mean()
     print(f"nominal, residual over dsc_no_eso: {res:.3f} m against dsc_no_eso {dsc:.3f} and eso_dsc {eso:.3f}: closes "
           f"{(dsc - res) / (dsc - eso):.0%} of the gap (target >= 50 %)")
-    force = values(records, "nominal", "ppo_force_nominal", "formation_rms_settled").mean()
-    print(f"nominal, PPO from scratch: {force:.3f} m (eso_dsc {eso:.3f}, eso_dsc_robust "
-          f"{values(records, 'nominal', 'eso_dsc_robust', 'formation_rms_settled').mean():.3f}, dsc_no_eso {dsc:.3f})")
 
 
 if __name__ == "__main__":

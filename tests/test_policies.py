@@ -43,3 +43,21 @@ def test_a_shipped_clone_states_its_making_and_runs_through_the_benchmark(path):
                              decision_dt=meta["env"]["decision_dt"])
     record = run(config, quiet=True)["records"][0]
     assert record["controller"] == path.parent.name and record["formation_rms_settled"] >= 0.0
+
+
+SCRATCH = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("ppo_scratch_nominal_s*"))
+
+
+def test_from_scratch_nominal_policies_hold_the_formation_as_well_as_the_robust_expert():
+    """The stated result (docs/learning.md): every training seed of PPO from scratch on `nominal` within 1.5x of
+    eso_dsc_robust's late formation RMS, no episode terminated; here on two held-out seeds outside the 10 the
+    docs report."""
+    assert len(SCRATCH) >= 3  # three training seeds
+    specs = tuple(f"sb3:{p / 'best_model.zip'}" for p in SCRATCH)
+    config = BenchmarkConfig(("nominal",), ("eso_dsc_robust",) + specs, seeds=2, seed_start=10_050, seconds=600.0,
+                             decision_dt=2.0)
+    records = run(config, quiet=True)["records"]
+    expert = {r["seed"]: r["formation_rms_settled"] for r in records if r["controller"] == "eso_dsc_robust"}
+    for r in records:
+        assert not r["terminated"] and r["collisions"] == 0
+        assert r["formation_rms_settled"] <= 1.5 * expert[r["seed"]], r

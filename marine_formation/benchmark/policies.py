@@ -145,6 +145,8 @@ def _safe_objects(path: Path, algo) -> dict:
     for schedule in ("clip_range", "clip_range_vf"):
         if schedule in pickled:
             safe[schedule] = lambda _: 0.0
+    if "learning_rate" in pickled:  # a schedule (a function) rather than a number
+        safe["learning_rate"] = 0.0
     if "train_freq" in pickled:  # off-policy: the rollout rule is never used to predict
         safe["train_freq"] = 1
     if "buffer_size" in data:  # nor the replay buffer, which loading would allocate
