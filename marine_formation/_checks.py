@@ -162,3 +162,20 @@ def real_array(name: str, value) -> np.ndarray:
         kind = "nothing" if value is None else type(value).__name__ if raw is None else f"dtype {raw.dtype}"
         raise ValueError(f"{name} must hold real numbers (int or float), got {kind}: {value!r:.80}")
     return raw.astype(np.float64)
+
+
+def flags_at_least(**flags: tuple[int, int]) -> None:
+    """Each command-line count ``--name`` (given as ``name=(value, minimum)``, ``_`` for ``-``) at least its
+    minimum, or a :class:`UsageError` naming the flag."""
+    for name, (value, low) in flags.items():
+        if value < low:
+            raise UsageError(f"--{name.replace('_', '-')} must be at least {low}, got {value}")
+
+
+def episode_flags(seconds: float, decision_dt: float) -> None:
+    """``--seconds`` and ``--decision-dt``: finite and positive, an episode at least one decision long."""
+    for flag, value in (("--seconds", seconds), ("--decision-dt", decision_dt)):
+        if not (math.isfinite(value) and value > 0):
+            raise UsageError(f"{flag} must be a finite number of seconds > 0, got {value}")
+    if seconds < decision_dt:
+        raise UsageError(f"--seconds ({seconds:g}) must be at least --decision-dt ({decision_dt:g})")

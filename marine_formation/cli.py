@@ -15,7 +15,7 @@ import re
 import sys
 from pathlib import Path
 
-from ._checks import UsageError, writable_folder
+from ._checks import UsageError, episode_flags, flags_at_least, writable_folder
 from ._optional import MissingExtra
 
 #: Minari's ``(namespace/)name-vN``, with namespaces of plain names only: nothing can escape the datasets root
@@ -67,17 +67,9 @@ def _dataset_plan(args) -> dict:
         raise UsageError(f"--scenario: unknown {args.scenario!r}; choose from {scenario_names()}")
     if args.controller not in BUILTIN:
         raise UsageError(f"--controller must be one of {list(BUILTIN)} (an in-loop expert), got {args.controller!r}")
-    for flag, value in (("--episodes", args.episodes), ("--reference-episodes", args.reference_episodes),
-                        ("--envs", args.envs)):
-        if value < 1:
-            raise UsageError(f"{flag} must be at least 1, got {value}")
-    if args.seed < 0:
-        raise UsageError(f"--seed must be >= 0, got {args.seed}")
-    for flag, value in (("--decision-dt", args.decision_dt), ("--seconds", args.seconds)):
-        if not (math.isfinite(value) and value > 0):
-            raise UsageError(f"{flag} must be a finite number of seconds > 0, got {value}")
-    if args.seconds < args.decision_dt:
-        raise UsageError(f"--seconds ({args.seconds:g}) must be at least --decision-dt ({args.decision_dt:g})")
+    flags_at_least(episodes=(args.episodes, 1), reference_episodes=(args.reference_episodes, 1),
+                   envs=(args.envs, 1), seed=(args.seed, 0))
+    episode_flags(args.seconds, args.decision_dt)
     if not (math.isfinite(args.action_noise) and args.action_noise >= 0):
         raise UsageError(f"--action-noise must be a finite std >= 0, got {args.action_noise}")
     plan = {"npz": None, "dataset_id": None}

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import shlex
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from .._checks import UsageError, writable_folder
+from .._checks import UsageError, episode_flags, flags_at_least, writable_folder
 from ..scenarios import scenario_names
 from .policies import BUILTIN, MPC, resolve
 from .report import clear, machine, summarize, write
@@ -76,15 +75,8 @@ def _flags(args: argparse.Namespace) -> tuple[BenchmarkConfig, str | None]:
     controllers = tuple(x.strip() for x in args.controllers.split(",")) if args.controllers else default_controllers()
     if "" in controllers:
         raise UsageError(f"--controllers: an empty name in {args.controllers!r}")
-    for flag, value, low in (("--seeds", args.seeds, 1), ("--seed-start", args.seed_start, 0),
-                             ("--workers", args.workers, 1)):
-        if value < low:
-            raise UsageError(f"{flag} must be at least {low}, got {value}")
-    for flag, value in (("--seconds", args.seconds), ("--decision-dt", args.decision_dt)):
-        if not (math.isfinite(value) and value > 0):
-            raise UsageError(f"{flag} must be a finite number of seconds > 0, got {value}")
-    if args.seconds < args.decision_dt:
-        raise UsageError(f"--seconds ({args.seconds:g}) must be at least --decision-dt ({args.decision_dt:g})")
+    flags_at_least(seeds=(args.seeds, 1), seed_start=(args.seed_start, 0), workers=(args.workers, 1))
+    episode_flags(args.seconds, args.decision_dt)
     if not isinstance(args.env_options, dict):
         raise UsageError(f"--env-options must be a JSON object, got {args.env_options!r}")
     try:
