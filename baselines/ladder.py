@@ -195,6 +195,25 @@ def ship(rung: str, seeds: list[int], root: Path, dest: Path = HERE / "policies"
     return out
 
 
+def to_doc(rung: str, text: str, root: Path, doc: Path) -> None:
+    """Put the rung's table between ``<!-- ladder:RUNG -->`` and ``<!-- /ladder:RUNG -->`` in ``doc`` (appended
+    at the end the first time), with its curve copied to ``doc``'s ``figures/ladder_RUNG.png``."""
+    import shutil
+
+    figure = doc.parent / "figures" / f"ladder_{rung}.png"
+    figure.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(root / f"{rung}_curve.png", figure)
+    block = (f"<!-- ladder:{rung} -->\n{text}\n![{rung}: validation late formation RMS of the training seeds]"
+             f"(figures/{figure.name})\n<!-- /ladder:{rung} -->")
+    body = doc.read_text()
+    start, end = f"<!-- ladder:{rung} -->", f"<!-- /ladder:{rung} -->"
+    if start in body and end in body:
+        body = body[:body.index(start)] + block + body[body.index(end) + len(end):]
+    else:
+        body = body.rstrip() + "\n\n" + block + "\n"
+    doc.write_text(body)
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("command", choices=("train", "score", "ship", "list"))
@@ -205,6 +224,8 @@ def main(argv=None) -> None:
     p.add_argument("--workers", type=int, default=2, help="benchmark worker processes")
     p.add_argument("--mpc", action="store_true", help="score the MPC too (the mpc extra; slow)")
     p.add_argument("--root", default="runs/ladder", help="folder of the runs and the scores")
+    p.add_argument("--doc", default=None, help="score: also put the table and curve in this Markdown file "
+                   "(docs/learning.md) between <!-- ladder:RUNG --> markers")
     args = p.parse_args(argv)
     if args.command == "list":
         for name, rung in RUNGS.items():
@@ -221,7 +242,10 @@ def main(argv=None) -> None:
         for folder in ship(args.rung, args.seeds, root):
             print(f"shipped {folder}")
     else:
-        print(score(args.rung, args.seeds, root, args.score_seeds, args.workers, args.mpc))
+        text = score(args.rung, args.seeds, root, args.score_seeds, args.workers, args.mpc)
+        print(text)
+        if args.doc:
+            to_doc(args.rung, text, root, Path(args.doc))
 
 
 if __name__ == "__main__":

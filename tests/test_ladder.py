@@ -25,3 +25,10 @@ def test_a_tiny_rung_trains_its_seeds_and_is_scored_paired_against_the_expert(tm
     records = json.loads((tmp_path / "tiny.json").read_text())["records"]
     assert len(records) == 5 * 2 and {r["seed"] for r in records} == {10_000, 10_001}
     assert (tmp_path / "tiny_curve.png").stat().st_size > 0 and (tmp_path / "tiny.md").read_text() == text
+    doc = tmp_path / "docs" / "learning.md"
+    doc.parent.mkdir()
+    doc.write_text("# Learned\n\n<!-- ladder:tiny -->\nold\n<!-- /ladder:tiny -->\n\nafter\n")
+    ladder.to_doc("tiny", text, tmp_path, doc)
+    body = doc.read_text()
+    assert "old" not in body and text in body and body.endswith("after\n")
+    assert (tmp_path / "docs" / "figures" / "ladder_tiny.png").exists()
