@@ -164,6 +164,11 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"marine-formation {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except Exception:  # a bug: its traceback follows, after where the finished work is
+        if args.command == "benchmark" and (Path(args.out) / "results.jsonl").exists():
+            print(f"marine-formation benchmark: failed; the finished cells are kept in "
+                  f"{Path(args.out) / 'results.jsonl'} (--resume continues once the cause is fixed)", file=sys.stderr)
+        raise
     except KeyboardInterrupt:
         kept = ""
         if args.command == "benchmark":

@@ -145,3 +145,20 @@ def test_a_fresh_run_replaces_every_output_of_the_last_one(tmp_path):
     os.utime(stale, (0, 0))
     assert cli(["benchmark", *FAST, "--controllers", "pd", "--seed-start", "20000", "--out", str(out)]) == 0
     assert stale.stat().st_mtime > 0 and not list(out.glob(".writing-*"))
+
+
+def test_a_controller_failing_mid_run_keeps_the_finished_cells(capsys, tmp_path, monkeypatch):
+    real, calls = run_module.run_cell, []
+
+    def failing(cell, config):
+        calls.append(cell)
+        if len(calls) == 2:
+            raise RuntimeError("a controller failed on the last scenario")
+        return real(cell, config)
+
+    monkeypatch.setattr(run_module, "run_cell", failing)
+    out = tmp_path / "o"
+    with pytest.raises(RuntimeError, match="last scenario"):  # a bug keeps its traceback ...
+        cli(["benchmark", *FAST, "--controllers", "pd", "--out", str(out)])
+    assert "--resume" in capsys.readouterr().err  # ... after saying where the finished work is
+    assert len((out / "results.jsonl").read_text().splitlines()) == 2

@@ -283,6 +283,9 @@ class FormationConfig:
         idle = built.idle_options(explicit)
         if idle:
             raise ValueError(f"option(s) with no effect here: {idle}")
+        if "settle_after" in explicit and built.settle_after >= built.episode_seconds:
+            raise ValueError(f"settle_after ({built.settle_after:g} s) must fall inside the episode "
+                             f"({built.episode_seconds:g} s), or no settled sample is ever taken")
         return built
 
     def idle_options(self, given) -> dict[str, str]:
