@@ -63,8 +63,9 @@ RUNGS: dict[str, Rung] = {
                             env={"n_vessels": 1}),
     "nominal": Rung("3 vessels in line abreast, the nominal scenario", "nominal", 3_000_000),
     "rtk": Rung("3 vessels, RTK sensors (noise, bias, 10 Hz, 0.1 s latency)", "rtk", 3_000_000),
-    # 3 M steps reached 1.9 m (3 seeds; docs/learning.md): still falling as the learning rate ran out
-    "hard": Rung("3 vessels: rtk + slow thrusters + mismatch + rough sea", "hard", 8_000_000),
+    "hard": Rung("3 vessels: rtk + slow thrusters + mismatch + rough sea", "hard", 3_000_000),
+    # the same, longer: 3 M steps were still improving as the learning rate ran out (docs/learning.md)
+    "hard_8m": Rung("the hard rung with 8 M steps", "hard", 8_000_000),
 }
 
 
@@ -123,7 +124,7 @@ def curve(path: Path, runs: dict[int, Path], rung: str, reference: float) -> Non
     plt.close(fig)
 
 
-def score(rung: str, seeds: list[int], root: Path, n_seeds: int, workers: int, mpc: bool) -> str:
+def score(rung: str, seeds: list[int], root: Path, n_seeds: int, workers: int, mpc: bool, contention: str = "") -> str:
     from marine_formation.benchmark import BenchmarkConfig, run
     from marine_formation.benchmark.report import interval
 
@@ -164,8 +165,8 @@ def score(rung: str, seeds: list[int], root: Path, n_seeds: int, workers: int, m
         f"### {rung}: {spec.summary}", "",
         f"Recipe: `{command}` = per seed `python baselines/train.py {shlex.join(spec.train_args(0, Path('OUT')))}` "
         f"(seed 0 shown). {spec.timesteps:,} timesteps per seed; wall time per seed "
-        + ", ".join(f"{w / 60:.1f} min" for w in walls.values()) + " (one core each, two seeds at a time on this "
-        "2-core machine).", "",
+        + ", ".join(f"{w / 60:.1f} min" for w in walls.values()) + " (each run on one thread; the wall time "
+        "counts whatever shared the machine's 2 cores with it)" + (f"; {contention}" if contention else "") + ".", "",
         f"Scored by `python baselines/ladder.py score {rung}`: {n_seeds} held-out seeds from {config.seed_start}, "
         f"{spec.episode_seconds:g} s episodes at a {spec.decision_dt:g} s decision step, env options "
         f"`{ {'scenario': spec.scenario, **spec.env} }`; {time.perf_counter() - start:.0f} s.", "", *lines, ""])
@@ -224,6 +225,7 @@ def main(argv=None) -> None:
     p.add_argument("--workers", type=int, default=2, help="benchmark worker processes")
     p.add_argument("--mpc", action="store_true", help="score the MPC too (the mpc extra; slow)")
     p.add_argument("--root", default="runs/ladder", help="folder of the runs and the scores")
+    p.add_argument("--contention", default="", help="score: a note on what else ran beside the training runs")
     p.add_argument("--doc", default=None, help="score: also put the table and curve in this Markdown file "
                    "(docs/learning.md) between <!-- ladder:RUNG --> markers")
     args = p.parse_args(argv)
@@ -242,7 +244,7 @@ def main(argv=None) -> None:
         for folder in ship(args.rung, args.seeds, root):
             print(f"shipped {folder}")
     else:
-        text = score(args.rung, args.seeds, root, args.score_seeds, args.workers, args.mpc)
+        text = score(args.rung, args.seeds, root, args.score_seeds, args.workers, args.mpc, args.contention)
         print(text)
         if args.doc:
             to_doc(args.rung, text, root, Path(args.doc))
