@@ -139,7 +139,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``safety_distance`` / ``max_position_error`` | 0 m of hull clearance (``-inf``: no collisions) / 1000 m | episode ends |
     | ``reward_weights`` / ``team_reward`` | see Rewards / False | reward |
     | ``max_episode_steps`` | 1200 | episode length in decision steps; ``gym.make(ID, max_episode_steps=N)`` sets it too |
-    | ``n_neighbours`` | 2 | neighbours observed |
+    | ``n_neighbours`` | min(2, n_vessels - 1) | neighbours observed (at most n_vessels - 1) |
     | ``base_controller`` | ``"eso_dsc"`` | residual mode's base: ``eso_dsc``, ``eso_dsc_robust`` (docs/tuning.md), ``dsc_no_eso`` or ``pd`` |
     | ``expert_gains`` | None (the base's own) | gains of an ESO + DSC base (``default``, ``paper``, ``robust`` or ``ESODSCGains``) |
     | ``expert_model`` | None (the plant's) | the base controller's vessel model: a preset, a ``VesselModel`` or ``{"mass": f, "damping": f}`` factors on the plant's (model mismatch) |
@@ -182,7 +182,8 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
 
     * v3: rewards ``decision_dt (1 - c / c_max)`` in ``[0, decision_dt]`` and no termination penalty (the same
       ordering of episodes as v2, scaled for standard algorithms); the effort term counts up to full thrust;
-      stepping the Gymnasium env after its episode ended raises.
+      stepping the Gymnasium env after its episode ended raises; every option held to a documented range, and
+      options with no effect in the chosen mode refused (see Arguments).
     * v2: collisions, near misses and starts from the clearance between hull footprints (length and
       beam) instead of centre distances (``safety_distance`` is now a clearance, default contact;
       ``near_miss_distance`` default L/2 of clearance); eq. 35's period Froude-scaled on model ships;
