@@ -45,7 +45,7 @@ RUN_TORCHRL = $(TORCHRL_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/torc
 MKDOCS      = NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(DOCS_VENV)/bin/mkdocs
 BUILD_DOCS  = $(MKDOCS) build --strict
 
-# CI's command: the main suite while the other venvs install (measured: 9 min 19 s in all, 2 cores), then
+# CI's command: the main suite while the other venvs install (measured: 11 min 19 s in all, 2 cores), then
 # the RLlib and TorchRL suites in their venvs (on the kernels the main suite compiled), the strict docs
 # build, and one closing line over the three suites
 test: setup-test
