@@ -77,14 +77,12 @@ def _flags(args: argparse.Namespace) -> tuple[BenchmarkConfig, str | None]:
         raise UsageError(f"--controllers: an empty name in {args.controllers!r}")
     flags_at_least(seeds=(args.seeds, 1), seed_start=(args.seed_start, 0), workers=(args.workers, 1))
     episode_flags(args.seconds, args.decision_dt)
-    if not isinstance(args.env_options, dict):
-        raise UsageError(f"--env-options must be a JSON object, got {args.env_options!r}")
     try:
         config = BenchmarkConfig(scenarios, controllers, args.seeds, args.seed_start, args.seconds, args.decision_dt,
                                  args.env_options, args.trust_policy_files)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    names = [resolve(s, config.trust_policy_files).name for s in controllers]
+    names = list(config.names)
     if args.reference is None:  # the default: eso_dsc_robust where it runs
         return config, DEFAULT_REFERENCE if DEFAULT_REFERENCE in names else None
     if args.reference in ("none", ""):

@@ -58,6 +58,7 @@ class BenchmarkConfig:
         owned = sorted({"scenario", "decision_dt", "max_episode_steps", "action_mode"} & set(self.env_options))
         if owned:
             raise ValueError(f"env_options cannot set {owned}: the benchmark and each controller set them")
+        names = []
         for spec in self.controllers:
             c = resolve(spec, self.trust_policy_files)  # a bad spec fails here, before any cell runs
             clash = {k: (v, c.env_options[k]) for k, v in self.env_options.items()
@@ -65,7 +66,7 @@ class BenchmarkConfig:
             if clash:
                 raise ValueError(f"controller {spec!r} was made for env options {clash} (benchmark's, its own): "
                                  "every controller must meet the same env")
-        names = [resolve(spec, self.trust_policy_files).name for spec in self.controllers]
+            names.append(c.name)
         shared = {n: [s for s, m in zip(self.controllers, names) if m == n] for n in names if names.count(n) > 1}
         if shared:
             raise ValueError(f"controllers must have distinct names in the results; {shared} share them (a spec "
@@ -74,6 +75,7 @@ class BenchmarkConfig:
             raise ValueError(f"seeds must be a positive integer, got {self.seeds!r}")
         if not (math.isfinite(self.seconds) and self.seconds >= self.decision_dt > 0):
             raise ValueError(f"seconds ({self.seconds!r}) must be at least decision_dt ({self.decision_dt!r}) > 0")
+        object.__setattr__(self, "names", tuple(names))  # derived: each controller's name in the results
 
     @property
     def steps(self) -> int:
@@ -288,7 +290,7 @@ def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = Non
     finally:
         bar.close()
     results = [done[cell] for cell in cells]
-    order = {name: k for k, name in enumerate(resolve(s, config.trust_policy_files).name for s in config.controllers)}
+    order = {name: k for k, name in enumerate(config.names)}
     records = sorted((r for res in results for r in res["records"]),
                      key=lambda r: (config.scenarios.index(r["scenario"]), order[r["controller"]], r["seed"]))
     paths = {cell[0]: res["paths"] for cell, res in zip(cells, results) if res["paths"]}
