@@ -25,6 +25,7 @@ import warnings
 from pathlib import Path
 
 import numba
+import numpy as np
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -102,11 +103,33 @@ CACHE, CACHE_DIR = _choose_cache()
 
 #: Options of every kernel. ``error_model="numpy"``: a division by zero gives inf/NaN (caught by the guard)
 #: instead of raising inside compiled code.
-JIT = dict(cache=CACHE, nogil=True, error_model="numpy")
+JIT = dict(cache=CACHE, nogil=True, error_model="numpy", _nrt=False, no_cfunc_wrapper=True)
 
 # Reassociation, contraction and approximate functions in the dynamics: +33 % RK4 throughput (bench). NaN and
 # inf keep their IEEE meaning ("nnan"/"ninf" are left out) so the divergence guard sees them.
 FAST_JIT = dict(JIT, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
+
+#: Options of the kernels that only compiled code calls: no Python wrapper (it would unbox every array of their
+#: tuple arguments, compiled for nothing: measured in docs/architecture.md, "Compile time").
+INNER = dict(JIT, no_cpython_wrapper=True)
+FAST_INNER = dict(FAST_JIT, no_cpython_wrapper=True)
+
+
+def kernel_record(record):
+    """``record`` (an array, or a tuple or NamedTuple of them, nested) with every array C-contiguous and writable.
+
+    A kernel is compiled once per argument *type*, and numba's array type includes the layout and the
+    read-only flag: a read-only model matrix, or a strided view, would compile a second specialization
+    the first time a copy, a pickle or an autoreset hands the kernel a writable or contiguous one (and two
+    specializations of one kernel may round differently in the last bit). Every record is normalised here,
+    once, where it is built; an array already in that form is returned as it is (shared, not copied).
+    """
+    if isinstance(record, np.ndarray):
+        return np.require(record, requirements=("C", "W"))
+    if isinstance(record, tuple):
+        items = [kernel_record(x) for x in record]
+        return type(record)._make(items) if hasattr(record, "_fields") else tuple(items)
+    return record
 
 
 def announce_cold_cache(dispatcher, seconds: str = "30-50 s") -> None:

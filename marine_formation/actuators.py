@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 from . import _checks
-from ._jit import JIT
+from ._jit import JIT, INNER
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,7 +51,7 @@ class Actuator:
         return np.stack([limit, step, keep]).astype(np.float64)
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def actuate(x, previous, j, actuator):
     """Channel ``j``'s delivered thrust for command ``x``, given the previous period's ``previous``."""
     limit, step, keep = actuator[0, j], actuator[1, j], actuator[2, j]

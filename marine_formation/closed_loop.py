@@ -31,7 +31,7 @@ import numba
 import numpy as np
 from numba import njit
 
-from ._jit import FAST_JIT, JIT, announce_cold_cache
+from ._jit import FAST_JIT, JIT, announce_cold_cache, INNER
 from .actuators import Actuator, actuate
 from .control.base import Controller
 from .control.stage import NoControlParams, control_env
@@ -55,7 +55,7 @@ R_ETA, R_NU, R_TAU, R_CMD, R_TAU_D, R_CURRENT, R_CTRL = 0, 3, 6, 9, 12, 15, 17
 # Not inlined: inlined into the loop, numba 0.68 dropped this function's last writes (clock, t, diverged), found by
 # tests/test_reliability.py; inlining the task outputs into the task's step likewise lost the episode-end flags
 # (tests/test_envs.py). Plain calls are correct; inlining is kept for small leaf functions only.
-@njit(**JIT)
+@njit(**INNER)
 def _restore(r0, n, e, state, io, ctrl_state, guard):
     eta, nu, t, clock = state
     snap, snap_ctrl, snap_t, snap_clock, diverged = guard[2], guard[3], guard[4], guard[5], guard[1]
@@ -74,7 +74,7 @@ def _restore(r0, n, e, state, io, ctrl_state, guard):
     diverged[e] = True
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def _finite_rows(a, r0, n):
     for i in range(r0, r0 + n):
         for j in range(3):
@@ -83,7 +83,7 @@ def _finite_rows(a, r0, n):
     return True
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def _control(e, r0, n, state, ctrl_params, ctrl_state, io, ref):
     """The controller stage at env ``e``'s current instant: ``tau_base`` for the next period."""
     eta, nu, t, clock = state
@@ -93,7 +93,7 @@ def _control(e, r0, n, state, ctrl_params, ctrl_state, io, ref):
     return _finite_rows(base, r0, n)
 
 
-@njit(**JIT)
+@njit(**INNER)
 def start_env(e, n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_state, io, ref, guard):
     """After a reset: the first measurement and the controller's first command."""
     eta, nu = state[0], state[1]
@@ -171,7 +171,7 @@ def run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads,
             advance_loads_env(e, n_vessels, n_periods * control_dt, load_normals, gm, field)
 
 
-@njit(**JIT)
+@njit(**INNER)
 def _record(q, e, r0, n, state, field, io, ctrl_state, rec):
     eta, nu, t = state[0], state[1], state[2]
     fb, fa, fw, fp, fbias, fcur = field

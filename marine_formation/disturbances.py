@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 
 from . import _checks
-from ._jit import JIT
+from ._jit import JIT, INNER
 from .dynamics import LoadField
 from .params import VesselModel
 
@@ -58,7 +58,7 @@ class GaussMarkov(NamedTuple):
     kinds: np.ndarray
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def write_field_env(e, n_vessels, gm, field):
     """Write the Gauss-Markov channels of env ``e`` into the field's ``ned_bias`` and ``current``."""
     value, kinds = gm[0], gm[4]
@@ -82,7 +82,7 @@ def write_field_env(e, n_vessels, gm, field):
         current[i, 0], current[i, 1] = cn, ce
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def advance_loads_env(e, n_vessels, dt, normals, gm, field):
     """The loads stage of env ``e`` over ``dt`` seconds: every Gauss-Markov channel takes its exact step with
     ``normals[e] (n_vessels, G)``, then the field is rewritten. A speed channel stays >= 0 (reflected)."""

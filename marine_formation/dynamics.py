@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ._jit import FAST_JIT as _JIT
+from ._jit import FAST_JIT as _JIT, FAST_INNER as _INNER
 from .frames import body_to_ned, ned_to_body, rotate, rotation_matrix, unrotate, wrap_angle
 from .params import VesselModel
 
@@ -127,7 +127,7 @@ def body_acceleration(c, s, u, v, r, X, Y, N, vcn, vce, M, M_inv, Dk):
     return du, dv, dr
 
 
-@njit(inline="always", **_JIT)
+@njit(**_INNER)
 def _derivative(i, psi, u, v, r, lx, ly, ln, tau, M, M_inv, Dk, fbias, fcur):
     """State derivative, given the time-only load ``(lx, ly, ln)`` at this stage's time."""
     c, s = math.cos(psi), math.sin(psi)
@@ -143,7 +143,7 @@ def _derivative(i, psi, u, v, r, lx, ly, ln, tau, M, M_inv, Dk, fbias, fcur):
 # ----------------------------------------------------------------------------- kernels
 
 
-@njit(inline="always", **_JIT)
+@njit(**_INNER)  # one compiled function every caller links (its own terms inlined): compiled once, not per caller
 def rk4_row(i, eta, nu, tau, t0, dt, n_steps, plant, field):
     """Advance row ``i`` of ``eta, nu`` (N, 3) in place by ``n_steps`` RK4 steps of ``dt`` from time ``t0``,
     with ``tau[i]`` held; ``plant = (M, M_inv, D_stack)`` (see :func:`plant_params`), ``field`` a :class:`LoadField`.

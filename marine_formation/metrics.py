@@ -11,7 +11,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._jit import JIT
+from ._jit import JIT, INNER
 from .frames import wrap_angle
 
 
@@ -64,7 +64,7 @@ def reset_accumulator(acc: np.ndarray) -> None:
     acc[:, FIRST_T] = np.nan  # set by the first sample
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def accumulate(acc, t, pos, head, effort, saturated, separation, near, collided, force, moment, settle_after,
                settle_threshold):
     """Add one sample at time ``t`` [s] to a vessel's accumulator row ``acc (ACC_DIM,)``: position error

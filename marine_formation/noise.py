@@ -20,7 +20,9 @@ class NoiseBlocks:
         self.shape = tuple(int(s) for s in shape)
         size = int(np.prod(self.shape, dtype=np.int64))
         self.block = max(1, _BLOCK_NUMBERS // max(size, 1))
-        self._buf = np.zeros((n_envs, self.block) + self.shape)
+        # (block, n_envs, ...): the numbers of one draw for every env are contiguous, so the in-step take is a
+        # C-contiguous view and the kernels see one array layout whatever the path (no second compile)
+        self._buf = np.zeros((self.block, n_envs) + self.shape)
         self._pos = np.full(n_envs, self.block)
         self._rows = np.arange(n_envs)
         self._zeros = np.zeros((n_envs,) + self.shape)
@@ -36,7 +38,7 @@ class NoiseBlocks:
     def take(self, rngs: Sequence[np.random.Generator], envs: np.ndarray | None = None) -> np.ndarray:
         """The next normals of each env in ``envs`` (default all); other rows are zero and keep their place."""
         if envs is None and self._common is not None and self._common < self.block:
-            out = self._buf[:, self._common]  # every env at the same place: a view, no gather
+            out = self._buf[self._common]  # every env at the same place: a view, no gather
             self._common += 1
             return out
         pos = self._pos
@@ -45,13 +47,13 @@ class NoiseBlocks:
         self._common = None
         rows = self._rows if envs is None else np.asarray(envs, dtype=np.int64)
         for i in rows[pos[rows] >= self.block]:
-            self._buf[i] = rngs[i].standard_normal((self.block,) + self.shape)
+            self._buf[:, i] = rngs[i].standard_normal((self.block,) + self.shape)
             pos[i] = 0
         if envs is None:
-            out = self._buf[rows, pos]
+            out = self._buf[pos, rows]
         else:
             out = self._zeros.copy()
-            out[rows] = self._buf[rows, pos[rows]]
+            out[rows] = self._buf[pos[rows], rows]
         pos[rows] += 1
         if envs is None and pos.min() == pos.max():
             self._common = int(pos[0])

@@ -16,10 +16,10 @@ import math
 import numpy as np
 from numba import njit
 
-from ._jit import JIT
+from ._jit import JIT, INNER
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _point_segment2(px, py, ax, ay, bx, by):
     dx, dy = bx - ax, by - ay
     d2 = dx * dx + dy * dy
@@ -28,12 +28,12 @@ def _point_segment2(px, py, ax, ay, bx, by):
     return x * x + y * y
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _cross(ax, ay, bx, by, cx, cy):
     return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def hull_clearance(n1, e1, psi1, n2, e2, psi2, length, beam):
     """Clearance [m] between two capsule hulls of ``length`` and ``beam`` at ``(n, e, psi)``."""
     half = 0.5 * max(length - beam, 0.0)

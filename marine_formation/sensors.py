@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from . import _checks
-from ._jit import JIT
+from ._jit import JIT, INNER
 
 CHANNEL_GROUP = (0, 0, 1, 2, 2, 3)  # the settings group of each of the 6 measured channels
 #: Normals per vessel and period: 6 white, 6 bias, 4 dropout draws (one per group).
@@ -160,7 +160,7 @@ def sensor_preset(spec, froude_scale: float = 1.0) -> Sensor:
 SENSOR_FIELDS = tuple(f.name for f in fields(Sensor))
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def sense(i, w, q, eta, nu, sensor, eta_m, nu_m):
     """Row ``i``'s measurement at control instant ``q`` from the true state and its normals ``w``."""
     p = sensor[0]
@@ -173,7 +173,7 @@ def sense(i, w, q, eta, nu, sensor, eta_m, nu_m):
 
 
 # A plain call, not inlined: it writes the stage's state (see closed_loop._restore on numba's inliner).
-@njit(**JIT)
+@njit(**INNER)
 def _sense_held(i, w, q, eta, nu, sensor, eta_m, nu_m):
     p, state = sensor
     slots = int(p[_FLAGS, 1])
@@ -196,7 +196,7 @@ def _sense_held(i, w, q, eta, nu, sensor, eta_m, nu_m):
             nu_m[i, j - 3] = y
 
 
-@njit(**JIT)
+@njit(**INNER)
 def start_sensor(i, w, eta, nu, sensor, eta_m, nu_m):
     """Row ``i`` after a reset: the bias drawn from its stationary law, then the first measurement (never
     dropped)."""

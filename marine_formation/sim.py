@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from . import _checks
-from ._jit import FAST_JIT, JIT
+from ._jit import FAST_JIT, JIT, INNER
 from .disturbances import DisturbanceProcess
 from .dynamics import evaluate_load, plant_params, rk4_row
 from .noise import NoiseBlocks
@@ -36,7 +36,7 @@ class PlantState(NamedTuple):
     t: np.ndarray
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def state_ok(r0, n, eta, nu, max_speed2):
     """Whether rows ``r0 .. r0 + n - 1`` are finite and no faster than ``sqrt(max_speed2)``."""
     for i in range(r0, r0 + n):

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from . import _checks
-from ._jit import JIT
+from ._jit import JIT, INNER
 from .frames import rotate_arrays, wrap_angle
 
 
@@ -312,7 +312,7 @@ class Mission:
 # --------------------------------------------------------------------------- tabulated slots
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def slot_at(table, e, k):
     """Env ``e``'s slots ``(eta_d, eta_d_dot, eta_d_ddot)``, each ``(n_vessels, 3)``, at control instant ``k``;
     ``table = (shared (L, 3, V, 3), windows (E, W, 3, V, 3), window starts (E,))``."""

@@ -27,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import _checks
+from .._jit import kernel_record
 from ..params import VesselModel, get_vessel_model
 from ..trajectories import Mission, Reference
 from .stage import act_envs
@@ -58,8 +59,17 @@ class Controller:
 
     #: Whether ``act`` reads the measured velocity ``nu``.
     needs_velocity = True
-    params: NamedTuple
     state: np.ndarray
+
+    @property
+    def params(self) -> NamedTuple:
+        """The stage's parameters, every array C-contiguous and writable (:func:`~marine_formation._jit.kernel_record`:
+        one compiled specialization whether the controller is new, copied or unpickled)."""
+        return self._params
+
+    @params.setter
+    def params(self, value: NamedTuple) -> None:
+        self._params = kernel_record(value)
 
     def __init__(self, model: str | VesselModel, mission: Mission, n_envs: int = 1, action_scale=None):
         self.model = get_vessel_model(model)

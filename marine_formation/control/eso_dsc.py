@@ -51,7 +51,7 @@ class ESODSCParams(NamedTuple):
     K_D: np.ndarray
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def eso_dsc_step(p, state, r0, n, t, eta_m, nu_m, tau_applied, ref, ref_dot, ref_ddot, tau_out):
     """ESO update from the measurement at ``t`` and the thrust applied since the last one, then eq. 27.
 

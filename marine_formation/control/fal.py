@@ -21,7 +21,7 @@ from numba import njit
 from .._jit import JIT as _JIT
 
 
-@njit(inline="always", **_JIT)
+@njit(**_JIT)
 def fal(z, alpha, delta, paper_inner):
     """Han's fal: ``|z|^alpha sign(z)`` outside ``delta``, linear inside."""
     az = abs(z)
@@ -32,7 +32,7 @@ def fal(z, alpha, delta, paper_inner):
     return z / delta ** (1.0 - alpha)
 
 
-@njit(inline="always", **_JIT)
+@njit(**_JIT)
 def solve_injection(w, c, alpha, delta, paper_inner):
     """The ``z`` with ``z + c fal(z) = w`` (``c >= 0``)."""
     if c == 0.0:

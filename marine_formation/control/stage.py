@@ -22,7 +22,7 @@ from numba import njit
 from numba.core.errors import TypingError
 from numba.extending import overload
 
-from .._jit import JIT
+from .._jit import JIT, INNER
 
 STEPS: dict[type, object] = {}
 
@@ -37,7 +37,7 @@ def control_env(params, state, r0, n, t, eta_m, nu_m, tau_applied, ref, ref_dot,
     raise TypeError("control_env is called from compiled code; use Controller.act from Python")
 
 
-@overload(control_env, jit_options=JIT, inline="always")
+@overload(control_env, jit_options=JIT)
 def _control_env(params, state, r0, n, t, eta_m, nu_m, tau_applied, ref, ref_dot, ref_ddot, tau_out):
     cls = getattr(params, "instance_class", None)
     step = STEPS.get(cls)
@@ -59,7 +59,7 @@ class NoControlParams(NamedTuple):
 
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def no_control_step(params, state, r0, n, t, eta_m, nu_m, tau_applied, ref, ref_dot, ref_ddot, tau_out):
     for i in range(r0, r0 + n):
         tau_out[i, 0] = tau_out[i, 1] = tau_out[i, 2] = 0.0

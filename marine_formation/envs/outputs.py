@@ -10,7 +10,7 @@ import math
 
 from numba import njit
 
-from .._jit import JIT
+from .._jit import JIT, INNER
 from ..closed_loop import BASE, ETA_M, NU_M, TAU, run_envs
 from ..frames import unrotate, wrap
 from ..metrics import accumulate
@@ -18,14 +18,14 @@ from ..safety import hull_clearance
 from ..trajectories import slot_at
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def _clip(x, bound):
     if not x == x:  # NaN cannot come from a finite state; never let one through
         return 0.0
     return min(max(x, -bound), bound)
 
 
-@njit(**JIT)
+@njit(**INNER)
 def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, extras, obs):
     """Observation of each vessel of env ``e`` from its measurement (see the env's Observation Space table):
 
@@ -76,7 +76,7 @@ def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, ex
             o[k] = _clip(t[e] * inv_episode, bound)
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER)
 def cost_rate(e_pos, e_head, effort, params):
     """The per-second cost of one vessel, ``>= 0`` and at most ``FormationTask.max_cost_rate``:
     ``w_pos ln(1 + min(e_p, E_max) / p0) + w_head ln(1 + |e_psi| / psi0) + w_effort min(mean((tau / tau_max)^2), 1)``
@@ -86,7 +86,7 @@ def cost_rate(e_pos, e_head, effort, params):
             + w_effort * min(effort, 1.0))
 
 
-@njit(**JIT)
+@njit(**INNER)
 def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided, separation, rew):
     """Errors, hull clearances (:mod:`marine_formation.safety`), collisions and rewards of env ``e`` from the true
     state (see the env's Rewards section): ``r_i = decision_dt * (1 - cost_rate_i / c_max)``, in
@@ -121,7 +121,7 @@ def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided
             rew[e, v] = mean
 
 
-@njit(**JIT)
+@njit(**INNER)
 def end_env(e, n_vessels, steps, params, pos_err, collided, diverged, lost, terminated, truncated):
     """Episode end of env ``e``: terminated by divergence, a vessel farther than ``max_position_error`` from
     its slot (``lost``) or a collision; truncated after ``max_steps`` decision steps otherwise. A terminated
