@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 from . import _checks
-from ._jit import JIT, INNER
+from ._jit import INNER
 
 
 @dataclass(frozen=True, eq=False)

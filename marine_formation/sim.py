@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from . import _checks
-from ._jit import FAST_JIT, JIT, INNER
+from ._jit import FAST_JIT, INNER
 from .disturbances import DisturbanceProcess
 from .dynamics import evaluate_load, plant_params, rk4_row
 from .noise import NoiseBlocks

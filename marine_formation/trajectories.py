@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from . import _checks
-from ._jit import JIT, INNER
+from ._jit import INNER
 from .frames import rotate_arrays, wrap_angle
 
 
