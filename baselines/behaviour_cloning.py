@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from marine_formation.defaults import DECISION_DT
+
 
 def load_episodes(npz: str | None = None, dataset_id: str | None = None, episodes: int | None = None):
     """Episodes (dicts of ``observations (T + 1, D)``, ``actions (T, A)``) and metadata, from an npz of
@@ -109,7 +111,7 @@ def save(network, out: Path, history: int, obs_dim: int, env: dict, config: dict
 
 
 def score(path: Path, scenario: str, controller: str, meta: dict, seeds: int = 10, seconds: float = 600.0,
-          decision_dt: float = 0.5) -> dict:
+          decision_dt: float = DECISION_DT) -> dict:
     """The clone and its expert on ``seeds`` held-out seeds through the benchmark: late RMS of both and the
     clone's normalised score ``(R - ref_min) / (ref_max - ref_min)`` with the dataset's reference scores."""
     from marine_formation.benchmark import BenchmarkConfig, run

@@ -74,7 +74,7 @@ def run(episodes: int = 3, seed: int = SEED_START, env_kwargs: dict | None = Non
     results = {}
     for name in ("eso_dsc", "dsc_no_eso", "pd"):
         env = MeasurementObservation(gym.make("MarineFormation-v3", **kwargs))
-        cfg = env.unwrapped.config
+        cfg = env.unwrapped.config.resolved
         policy = make_controller(name, cfg.model, cfg.mission, action_scale=cfg.action_scale)
         results[name] = episodes_of(policy, env, seeds)
     env = gym.make("MarineFormationResidual-v3", **kwargs)

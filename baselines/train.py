@@ -31,6 +31,7 @@ import numpy as np
 
 from marine_formation.benchmark.policies import ObservationNormalizer, PerVessel, ZeroAction
 from marine_formation.benchmark.run import BenchmarkConfig, make_env, play
+from marine_formation.defaults import DECISION_DT
 
 ALGOS = ("ppo", "sac", "td3")
 BASES = ("eso_dsc_robust", "eso_dsc", "dsc_no_eso", "pd")
@@ -243,7 +244,7 @@ def parse(argv=None):
     p.add_argument("--fleets", type=int, default=None, help="fleets of the training VecEnv (default 8 for PPO, 2 "
                    "otherwise)")
     p.add_argument("--kappa", type=float, default=0.2, help="residual gain")
-    p.add_argument("--decision-dt", type=float, default=0.5)
+    p.add_argument("--decision-dt", type=float, default=DECISION_DT)
     p.add_argument("--episode-seconds", type=float, default=600.0)
     p.add_argument("--log-std-init", type=float, default=-2.0, help="PPO's initial log standard deviation")
     p.add_argument("--gamma", type=float, default=None, help="discount per decision step (default 0.99: a 50 s "

@@ -14,11 +14,12 @@ from __future__ import annotations
 import numpy as np
 
 import marine_formation
+from marine_formation.defaults import DECISION_DT
 
 EPISODE = 600.0
 
 
-def episode(policy, mode: str = "force", decision_dt: float = 0.5, seed: int = 0):
+def episode(policy, mode: str = "force", decision_dt: float = DECISION_DT, seed: int = 0):
     env = marine_formation.parallel_env(action_mode=mode, decision_dt=decision_dt,
                                         max_episode_steps=int(round(EPISODE / decision_dt)))
     env.reset(seed=seed)
@@ -31,7 +32,7 @@ def episode(policy, mode: str = "force", decision_dt: float = 0.5, seed: int = 0
         rewards.extend(r.values())
         early += mean if t <= 100.0 + 1e-9 else 0.0
         if mode == "residual" and t > 200.0:
-            base.append(np.abs(env.task.tau_base_used[0]) / env.config.action_scale)
+            base.append(np.abs(env.task.tau_base_used[0]) / env.config.resolved.action_scale)
     return total, early, t, np.array(base), np.array(rewards)
 
 

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # every module but the private ones (_*.py), in reading order; tests/test_docs.py checks none is missing
 PUBLIC_MODULES = [
-    "marine_formation", "marine_formation.envs", "marine_formation.envs.config", "marine_formation.envs.parallel",
+    "marine_formation", "marine_formation.defaults", "marine_formation.envs", "marine_formation.envs.config", "marine_formation.envs.parallel",
     "marine_formation.envs.gym_env", "marine_formation.envs.vector", "marine_formation.envs.sb3",
     "marine_formation.envs.wrappers", "marine_formation.envs.task", "marine_formation.envs.outputs",
     "marine_formation.envs.rendering", "marine_formation.scenarios", "marine_formation.params",
@@ -79,7 +79,7 @@ def env_pages() -> None:
         for _ in range(120):  # a minute at the default decision step
             env.step(np.zeros(env.action_space.shape, np.float32))
         frame = env.render()
-        cfg = env.unwrapped.config
+        cfg = env.unwrapped.config.resolved
         spaces = gym.make(env_id)
         slug = env_id.lower()
         with mkdocs_gen_files.open(f"envs/{slug}.png", "wb") as f:

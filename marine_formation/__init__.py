@@ -15,11 +15,12 @@ from .envs import FormationConfig, MarineFormationEnv, MarineFormationParallelEn
 from .params import VESSEL_MODELS, VesselModel, cybership2, fss_supply_vessel, get_vessel_model, northern_clipper
 from .scenarios import SUITE, get_scenario, scenario_names
 from .sim import Simulator
+from .defaults import DECISION_DT, EPISODE_STEPS
 from .trajectories import Mission
 
 __version__ = "0.2.0"
 
-MAX_EPISODE_STEPS = 1200
+MAX_EPISODE_STEPS = EPISODE_STEPS  # of every registered id
 
 ENV_IDS = {
     "MarineFormation-v3": {},
@@ -54,5 +55,5 @@ __all__ = [
     "parallel_env", "env", "ENV_IDS", "FormationConfig", "MarineFormationEnv", "MarineFormationParallelEnv",
     "MarineFormationVectorEnv", "ESODSC", "DSCWithoutESO", "NonlinearPD", "VesselModel", "VESSEL_MODELS",
     "northern_clipper", "fss_supply_vessel", "cybership2", "get_vessel_model", "Simulator", "Mission",
-    "scenario_names", "get_scenario", "SUITE",
+    "scenario_names", "get_scenario", "SUITE", "DECISION_DT", "EPISODE_STEPS",
 ]

@@ -132,6 +132,23 @@ def kernel_record(record):
     return record
 
 
+def signature_counts() -> dict[str, int]:
+    """``{module.function: compiled specializations}`` of every kernel of the package loaded so far (compiled in
+    this process or loaded from the cache): what ``tests/test_compile.py`` counts."""
+    import sys
+
+    from numba.core.registry import CPUDispatcher
+
+    counts = {}
+    for name, module in list(sys.modules.items()):
+        if name.split(".")[0] != "marine_formation" or module is None:
+            continue
+        for attr, value in vars(module).items():
+            if isinstance(value, CPUDispatcher) and value.__module__ == name:
+                counts[f"{name}.{attr}"] = len(value.signatures)
+    return counts
+
+
 def announce_cold_cache(dispatcher, seconds: str = "30-50 s") -> None:
     """One line on standard error when ``dispatcher``'s cache index does not exist yet: the first use compiles."""
     cache = getattr(dispatcher, "_cache", None)

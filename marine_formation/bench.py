@@ -95,7 +95,7 @@ def step_breakdown(min_seconds: float, **config) -> dict[str, float]:
             step()
         return run
 
-    loop, n_ctrl = task.loop, env.config.n_control_per_decision
+    loop, n_ctrl = task.loop, env.config.resolved.n_control_per_decision
     flat = a.reshape(-1, 3)
 
     def decision_only():

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from ._checks import UsageError, episode_flags, flags_at_least, writable_folder
 from ._optional import MissingExtra
+from .defaults import DECISION_DT
 
 #: Minari's ``(namespace/)name-vN``, with namespaces of plain names only: nothing can escape the datasets root
 DATASET_ID = re.compile(r"(?:[A-Za-z0-9_][A-Za-z0-9_.\-]*/)*[A-Za-z0-9_][A-Za-z0-9_.\-]*-v\d+")
@@ -46,7 +47,7 @@ def _parser() -> argparse.ArgumentParser:
                       "e.g. marine_formation/nominal-eso_dsc_robust-v0")
     data.add_argument("--overwrite", action="store_true", help="replace an existing Minari dataset of that id")
     data.add_argument("--npz", default=None, help="write the dataset to this file (.npz is added if missing)")
-    data.add_argument("--decision-dt", type=float, default=0.5)
+    data.add_argument("--decision-dt", type=float, default=DECISION_DT)
     data.add_argument("--seconds", type=float, default=600.0, help="episode length [s]")
     data.add_argument("--reference-episodes", type=int, default=100, help="episodes behind each reference score")
     data.add_argument("--envs", type=int, default=64, help="episodes collected at once on the vector env")

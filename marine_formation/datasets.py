@@ -33,6 +33,7 @@ from typing import Callable
 
 import numpy as np
 
+from .defaults import DECISION_DT
 from .metrics import EPISODE_METRICS
 
 ENV_ID = "MarineFormation-v3"
@@ -50,7 +51,7 @@ def code_permalink() -> str:
     return f"marine_formation/datasets.py, marine-formation {release} (the collecting code: `collect`)"
 
 
-def env_options(scenario: str, controller: str, decision_dt: float = 0.5, seconds: float = 600.0) -> dict:
+def env_options(scenario: str, controller: str, decision_dt: float = DECISION_DT, seconds: float = 600.0) -> dict:
     """The options of the env a dataset is collected in and recovered as."""
     from ._checks import positive
 
@@ -137,7 +138,7 @@ def noisy_expert(sigma: float, seed: int) -> Callable:
     return policy
 
 
-def collect(scenario: str, controller: str, episodes: int, seed: int = 0, decision_dt: float = 0.5,
+def collect(scenario: str, controller: str, episodes: int, seed: int = 0, decision_dt: float = DECISION_DT,
             seconds: float = 600.0, reference_episodes: int = 100, n_envs: int = 64,
             action_noise: float = 0.0) -> dict:
     """The dataset's episodes, its metadata and the collection rate (fleet transitions per second);

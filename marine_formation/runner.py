@@ -17,6 +17,7 @@ from .actuators import Actuator
 from .closed_loop import R_CMD, R_CTRL, R_CURRENT, R_ETA, R_NU, R_TAU, R_TAU_D, ClosedLoop
 from .control.base import Controller
 from .control.eso_dsc import ESODSC, STATE_SLICES
+from .defaults import DECISION_DT
 from .dynamics import nu_dot
 from .frames import body_to_ned
 from .sensors import Sensor
@@ -73,8 +74,8 @@ def rollout(sim: Simulator, controller: Controller, mission: Mission, duration: 
         raise ValueError("give either tau_limit or an actuator, not both")
     n_steps = int(round(duration / control_dt))
     if decision_dt is None:
-        ratio = 0.5 / control_dt
-        decision_dt = 0.5 if abs(ratio - round(ratio)) < 1e-9 and ratio >= 1 else control_dt
+        ratio = DECISION_DT / control_dt
+        decision_dt = DECISION_DT if abs(ratio - round(ratio)) < 1e-9 and ratio >= 1 else control_dt
     per_update = _checks.rate_ratio("decision_dt", decision_dt, "control_dt", control_dt)
     # one call per load update when the loads are stochastic; otherwise 100 s of periods per call
     chunk = per_update if sim.disturbance.stochastic else per_update * max(1, int(1000 // per_update))

@@ -41,7 +41,7 @@ def test_records_equal_metrics_py_on_the_same_rollout():
         ref.append(task.slots().eta[0])
         tau.append(task.tau_applied[0].copy())
     m = fleet_summary(formation_metrics(np.array(t), np.array(eta), np.array(ref), np.array(tau),
-                                        task.config.action_scale, settle_after=100.0))
+                                        task.resolved.action_scale, settle_after=100.0))
     assert record["formation_rms_settled"] == pytest.approx(m["pos_rms"], rel=1e-9)
     assert record["formation_max_settled"] == pytest.approx(m["pos_max"], rel=1e-9)
     assert record["heading_rms"] == pytest.approx(m["head_rms_all"], rel=1e-9)
@@ -158,7 +158,7 @@ def test_env_options_reach_every_controller_and_may_not_be_contradicted(tmp_path
     out = run_cell(("nominal", config.seed_start), config)
     assert {name: path.shape for name, path in out["paths"].items()} == {"eso_dsc": (11, 1, 2), "pd": (11, 1, 2)}
     env = make_env("nominal", resolve("eso_dsc").env_options, config)
-    assert env.unwrapped.config.model.name == "cybership2"
+    assert env.unwrapped.config.resolved.model.name == "cybership2"
     sidecar = tmp_path / "m.json"
     sidecar.write_text(json.dumps({"env": {"action_mode": "force", "n_vessels": 3}}))
     (tmp_path / "m.zip").write_bytes(b"")

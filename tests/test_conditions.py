@@ -163,7 +163,7 @@ def test_model_mismatch_changes_the_controller_model_only():
     assert np.allclose(task.base.params.M, 1.25 * plant.M)
     assert np.array_equal(task.sim.plant[0][0], plant.M) and np.array_equal(task.sim.plant[2][0],
                                                                              plant.damping_stack)
-    assert task.config.model.name == plant.name
+    assert task.resolved.model.name == plant.name
 
 
 def test_plant_variation_draws_each_vessel_a_scaled_plant_that_integrates_like_the_scaled_model():
@@ -196,19 +196,19 @@ def test_scenarios_are_listed_versioned_and_overridable():
             "fleet10"} <= set(names)
     assert all(marine_formation.get_scenario(n).version >= 1 for n in names)
     env = marine_formation.parallel_env(scenario="hard", sensor="perfect")  # an explicit option wins
-    assert env.config.sensor.ideal and env.config.thrust_time_constant is not None
+    assert env.config.resolved.sensor.ideal and env.config.resolved.thrust_time_constant is not None
     assert env.config.scenario == "hard"
     with pytest.raises(ValueError, match="unknown scenario 'stormy'.*nominal"):
         marine_formation.parallel_env(scenario="stormy")
     assert gym.make("MarineFormation-v3", scenario="fleet10").unwrapped.config.n_vessels == 10
     venv = gym.make_vec("MarineFormation-v3", num_envs=2, vectorization_mode="vector_entry_point", scenario="rtk")
-    assert venv.unwrapped.task.config.sensor is SENSOR_PRESETS["rtk"]
+    assert venv.unwrapped.task.resolved.sensor is SENSOR_PRESETS["rtk"]
     from marine_formation.envs.sb3 import SharedPolicyVecEnv
 
     sb3 = SharedPolicyVecEnv(n_fleets=1, scenario="slow_thrusters")
-    assert sb3.task.config.thrust_rate_limit is not None
+    assert sb3.task.resolved.thrust_rate_limit is not None
     aec = marine_formation.env(scenario="dgps")
-    assert aec.unwrapped.config.sensor is SENSOR_PRESETS["dgps"]
+    assert aec.unwrapped.config.resolved.sensor is SENSOR_PRESETS["dgps"]
 
 
 @pytest.mark.parametrize("name", marine_formation.scenario_names())

@@ -66,7 +66,7 @@ def test_the_minari_dataset_round_trips_and_recovers_its_env(tiny, tmp_path, mon
     scores = minari.get_normalized_score(dataset, np.array([meta["ref_min_score"], meta["ref_max_score"]]))
     np.testing.assert_allclose(scores, [0.0, 1.0])
     env = dataset.recover_environment()
-    cfg = env.unwrapped.config
+    cfg = env.unwrapped.config.resolved
     assert (cfg.scenario, cfg.action_mode, cfg.expert_labels, cfg.base_controller) == ("rtk", "force", True,
                                                                                       "eso_dsc_robust")
     assert cfg.max_episode_steps == env.spec.max_episode_steps == 60 and cfg.sensor.noise_std[0] > 0

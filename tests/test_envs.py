@@ -82,7 +82,7 @@ def test_bad_actions_are_reported_clearly():
         env.step({**zero, "vessel_1": np.array([0.0, np.nan, 0.0])})
     _, _, _, _, infos = env.step({**zero, "vessel_1": np.array([3.0, 0.0, -0.5])})
     assert infos["vessel_1"]["action_clipped"] and not infos["vessel_0"]["action_clipped"]
-    assert infos["vessel_1"]["tau_applied"][0] == pytest.approx(env.config.thrust_limit[0])
+    assert infos["vessel_1"]["tau_applied"][0] == pytest.approx(env.config.resolved.thrust_limit[0])
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -166,8 +166,8 @@ def test_residual_with_zero_action_is_the_expert():
     for _ in range(400):  # 200 s
         _, _, term, trunc, info = env.step(np.zeros(9))
         assert not term
-        assert np.allclose(info["tau_applied"], np.clip(info["tau_expert"], -env.config.thrust_limit,
-                                                        env.config.thrust_limit))
+        assert np.allclose(info["tau_applied"], np.clip(info["tau_expert"], -env.config.resolved.thrust_limit,
+                                                        env.config.resolved.thrust_limit))
     assert info["position_error"].max() < 1.0  # measured: ~0.03 m after 200 s under the default disturbance
 
 
@@ -210,7 +210,7 @@ def test_long_episodes_read_the_reference_beyond_the_shared_table():
         env.step({a: np.zeros(3) for a in env.agents})
     assert env.task.loop.clock[0] > table.length
     slot = env.task.slots().eta[0]
-    assert np.allclose(slot, env.config.mission.reference(env.task.sim.t[0]).eta)
+    assert np.allclose(slot, env.config.resolved.mission.reference(env.task.sim.t[0]).eta)
     obs, _ = env.reset(seed=0)  # the observation reads the same slot the mission gives
     assert np.isfinite(obs["vessel_0"]).all()
 

@@ -45,7 +45,7 @@ def test_the_shadow_does_not_act_and_its_label_is_its_command():
     assert np.array_equal(plain.task.sim.eta, shadowed.task.sim.eta)  # the same thrust, to the bit
     assert "expert_action" not in plain.step(_zeros(plain))[4][plain.agents[0]]
     tau_base = shadowed.task.loop.tau_base.reshape(1, -1, 3)[0]
-    scale = shadowed.task.config.action_scale
+    scale = shadowed.task.resolved.action_scale
     for i, a in enumerate(shadowed.agents):
         np.testing.assert_array_equal(info[a]["expert_action"], np.clip(tau_base[i] / scale, -1, 1).astype(np.float32))
         assert np.abs(info[a]["expert_action"]).max() > 0.0

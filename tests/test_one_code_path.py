@@ -19,7 +19,7 @@ def test_expert_through_the_env_reproduces_the_paper_run():
         disturbance="paper", physics_dt=0.1, control_dt=0.1, decision_dt=0.1, thrust_limit=limit,
         max_episode_steps=int(duration / 0.1), safety_distance=-np.inf, max_position_error=1e4,
     )
-    expert = ESODSC(env.config.model, env.config.mission, action_scale=limit)
+    expert = ESODSC(env.config.resolved.model, env.config.resolved.mission, action_scale=limit)
     _, infos = env.reset(seed=0, options={"eta": s.eta0, "nu": np.zeros((3, 3))})
     etas = []
     while env.agents:

@@ -165,7 +165,7 @@ def test_memory_is_bounded_in_simulated_time():
     assert task.sim.state.t[0] == pytest.approx(1e6)
     assert grown_kib < 20_000  # the first release grew to 3.4 GB here
     slot = task.slots().eta[0]
-    assert np.allclose(slot, config.mission.reference(task.sim.state.t[0]).eta, atol=1e-6)
+    assert np.allclose(slot, config.resolved.mission.reference(task.sim.state.t[0]).eta, atol=1e-6)
 
 
 def _run_python(code: str, env: dict, isolated: bool = False) -> subprocess.CompletedProcess:

@@ -88,7 +88,7 @@ def _task(**kwargs):
 
 def test_observation_table_by_hand():
     task = _task(n_vessels=3, n_neighbours=2, disturbance="none")
-    c, obs = task.config, task.observations()[0]
+    c, obs = task.resolved, task.observations()[0]
     eta, nu = task.sim.eta[0], task.sim.nu[0]
     slot = task.slots()
     P, U, W = c.scales["position"], c.scales["speed"], c.scales["yaw_rate"]
@@ -112,7 +112,7 @@ def test_reward_and_episode_end_by_hand():
                  reward_weights={"position": 1.0, "heading": 0.5, "effort": 2.0, "position_floor": 0.01})
     a = np.array([[[0.5, -0.2, 0.1], [1.0, 1.0, -1.0]]])
     task.step(a)
-    c, r = task.config, task.rewards()[0]
+    c, r = task.resolved, task.rewards()[0]
     pos, head = task.errors()
     eta, slot = task.sim.eta[0], task.slots().eta[0]
     assert np.allclose(pos[0], np.hypot(*(eta[:, :2] - slot[:, :2]).T))
@@ -136,7 +136,7 @@ def test_residual_acts_on_the_saturated_base_command():
     assert np.any(np.abs(base) > limit)  # far from the slots the expert saturates
     inward = -np.sign(base) * 0.5  # push back from the limit
     task.step(inward)
-    expected = np.clip(np.clip(base, -limit, limit) + 0.5 * task.config.residual_gain * limit * -np.sign(base),
+    expected = np.clip(np.clip(base, -limit, limit) + 0.5 * task.resolved.residual_gain * limit * -np.sign(base),
                        -limit, limit)
     assert np.allclose(task.tau_applied, expected)
     saturated = np.abs(base) > limit
@@ -150,7 +150,7 @@ def test_residual_with_zero_action_is_its_base_controller_alone(base):
     kw = dict(disturbance="paper", decision_dt=0.1, thrust_limit=limit, max_episode_steps=300, safety_distance=0.0)
     res = marine_formation.parallel_env(action_mode="residual", base_controller=base, **kw)
     force = marine_formation.parallel_env(**kw)
-    cfg = force.config
+    cfg = force.config.resolved
     ctl = (NonlinearPD(cfg.model, cfg.mission, action_scale=limit) if base == "pd" else
            ESODSC(cfg.model, cfg.mission, observer=base == "eso_dsc", action_scale=limit))
     res.reset(seed=1)
@@ -236,7 +236,7 @@ def test_random_starts_never_overlap():
     # 12 slots on a 150 m circle (neighbours 78 m apart) with offsets up to +-30 m and +-0.3 rad: some draws
     # overlap and are drawn again
     env = marine_formation.parallel_env(n_vessels=12, formation="circle", spacing=150.0)
-    model = env.config.model
+    model = env.config.resolved.model
     for seed in range(20):
         env.reset(seed=seed)
         eta = np.array(env.task.sim.eta[0])

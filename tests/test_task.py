@@ -72,7 +72,7 @@ def test_rewards_are_the_survival_form_of_the_cost_and_bounded():
         for i, a in enumerate(env.possible_agents):
             pos, head = env.task.errors()
             cost = (np.log1p(pos[0, i] / 0.005) + 0.5 * np.log1p(abs(head[0, i]) / 1e-3)
-                    + np.mean((env.task.tau_applied[0, i] / env.config.action_scale) ** 2))
+                    + np.mean((env.task.tau_applied[0, i] / env.config.resolved.action_scale) ** 2))
             assert rewards[a] == pytest.approx(dt * (1.0 - cost / rate), rel=1e-9, abs=1e-12)
             assert 0.0 <= rewards[a] <= dt
 
@@ -171,7 +171,7 @@ def test_episode_metrics_in_info_equal_metrics_py_on_the_same_rollout():
     info = infos["vessel_0"]
     assert set(EPISODE_METRICS) <= set(info) and info["episode_seconds"] == pytest.approx(200.0)
     m = fleet_summary(formation_metrics(np.array(t), np.array(eta), np.array(ref), np.array(tau),
-                                        env.config.action_scale, settle_after=100.0))
+                                        env.config.resolved.action_scale, settle_after=100.0))
     assert info["formation_rms_settled"] == pytest.approx(m["pos_rms"], rel=1e-9)
     assert info["formation_max_settled"] == pytest.approx(m["pos_max"], rel=1e-9)
     assert info["formation_rms"] == pytest.approx(m["pos_rms_all"], rel=1e-9)
@@ -181,7 +181,7 @@ def test_episode_metrics_in_info_equal_metrics_py_on_the_same_rollout():
     assert info["saturation"] == pytest.approx(m["saturated"])
     # independent check of the separation: the closest pair over the recorded states
     eta = np.array(eta)
-    model = env.config.model
+    model = env.config.resolved.model
     d = min(_sampled_clearance(e, model.length, model.beam) for e in eta)  # brute force on the hulls
     assert info["min_separation"] == pytest.approx(d, abs=0.05)
     assert info["collisions"] == 0 and all(np.isfinite(v) for v in info.values() if isinstance(v, float))
@@ -225,7 +225,7 @@ def test_a_learner_can_observe_the_base_observer_and_the_time():
     for _ in range(20):
         obs, *_ = env.step({a: np.zeros(3) for a in env.agents})
         ref, *_ = plain.step({a: np.zeros(3) for a in plain.agents})
-    c, task = env.config, env.task
+    c, task = env.config.resolved, env.task
     state = task.loop.ctrl_state
     eta_m = task.loop.eta_m
     for i, a in enumerate(env.possible_agents):

@@ -104,7 +104,7 @@ def test_the_gym_and_vector_envs_refuse_non_real_actions(action):
 
 def test_reset_states_far_beyond_the_task_are_refused():
     env = marine_formation.parallel_env()
-    slots = env.config.mission.reference(0.0).eta
+    slots = env.config.resolved.mission.reference(0.0).eta
     with pytest.raises(ValueError, match="beyond max_position_error"):
         env.reset(seed=0, options={"eta": slots + 1e300})
     with pytest.raises(ValueError, match="runaway speed"):

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .._checks import UsageError, episode_flags, flags_at_least, writable_folder
+from ..defaults import DECISION_DT
 from ..scenarios import scenario_names
 from .policies import BUILTIN, MPC, resolve
 from .report import clear, machine, summarize, write
@@ -46,7 +47,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--seed-start", type=int, default=SEED_START, help="first seed (default: the held-out range)")
     p.add_argument("--seconds", type=float, default=600.0, help="episode length [s]")
-    p.add_argument("--decision-dt", type=float, default=0.5, help="decision step [s] of every controller")
+    p.add_argument("--decision-dt", type=float, default=DECISION_DT, help="decision step [s] of every controller")
     p.add_argument("--env-options", type=_json_object, default={}, help="env options every controller's env gets, "
                    "as a JSON object, e.g. '{\"n_vessels\": 1, \"model\": \"cybership2\"}'")
     p.add_argument("--trust-policy-files", action="store_true", help="load policy files that can run code when "

@@ -219,7 +219,7 @@ def _torch_spec(spec: str) -> ControllerSpec:
     def build(gym_env):
         from ..imitation import load_policy
 
-        cfg = gym_env.unwrapped.config
+        cfg = gym_env.unwrapped.config.resolved
         if gym_env.observation_space.shape[0] != cfg.n_vessels * int(meta["obs_dim"]):
             raise ValueError(f"{path}: the policy observes {meta['obs_dim']} per vessel, the env with options {env} "
                              f"gives {gym_env.observation_space.shape[0] // cfg.n_vessels}")
@@ -324,7 +324,7 @@ def _module_spec(spec: str) -> ControllerSpec:
 def _mpc_build(env):
     from ..control.mpc import FormationMPC
 
-    cfg = env.unwrapped.config
+    cfg = env.unwrapped.config.resolved
     return FormationMPC(cfg.expert_model, cfg.mission, action_scale=cfg.action_scale, tau_max=cfg.thrust_limit,
                         rate_limit=cfg.thrust_rate_limit, time_constant=cfg.thrust_time_constant)
 

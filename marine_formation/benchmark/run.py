@@ -23,6 +23,7 @@ import gymnasium as gym
 import numpy as np
 
 from ..metrics import EPISODE_METRICS
+from ..defaults import DECISION_DT
 from ..scenarios import get_scenario, scenario_names
 from .policies import BUILTIN, MPC, ZeroAction, mpc_available, resolve
 
@@ -43,7 +44,7 @@ class BenchmarkConfig:
     seeds: int = 10
     seed_start: int = SEED_START
     seconds: float = 600.0
-    decision_dt: float = 0.5
+    decision_dt: float = DECISION_DT
     env_options: dict = field(default_factory=dict)
     trust_policy_files: bool = False  # load policy files that can run code (policies.TRUST_FLAG)
 

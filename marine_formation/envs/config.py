@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
+from types import SimpleNamespace
 
 import numpy as np
 
 from .. import _checks
 from ..control.gains import get_gains
+from ..defaults import CONTROL_DT, DECISION_DT, EPISODE_STEPS, PHYSICS_DT
 from ..disturbances import as_components
 from ..params import VesselModel, get_vessel_model
 from ..actuators import thruster_preset
@@ -59,7 +61,11 @@ class RewardWeights:
 
 @dataclass(frozen=True, eq=False)
 class FormationConfig:
-    """Every option of the formation environments (see the env class docstring for the table).
+    """Every option of the formation environments as the user gave them (see the env class docstring for the
+    table): a frozen spec, never rewritten. Construction validates it and derives everything the env runs on
+    once, :attr:`resolved` (:class:`ResolvedConfig`); so ``parallel_env(config=env.config)``,
+    ``dataclasses.replace(env.config, ...)`` and pickling round-trip, and a replaced option re-derives the
+    defaults that depend on it (``spacing`` moves ``init_position_range``, ``model`` moves ``thrust_limit``).
 
     Lengths and speeds given as None default to full-scale values scaled to the
     vessel model (Froude similarity), so the same config fits CyberShip II.
@@ -71,10 +77,10 @@ class FormationConfig:
     path: object = "paper"
     model: object = "northern_clipper"
     disturbance: object = "default"
-    physics_dt: float = 0.1  # s
-    control_dt: float = 0.1  # s
-    decision_dt: float = 0.5  # s
-    max_episode_steps: int = 1200
+    physics_dt: float = PHYSICS_DT  # s
+    control_dt: float = CONTROL_DT  # s
+    decision_dt: float = DECISION_DT  # s
+    max_episode_steps: int = EPISODE_STEPS
     action_mode: str = "force"
     residual_gain: float = 0.2  # kappa
     thrust_limit: object = "model"  # "model", [X, Y, N] or None (no saturation)
@@ -104,161 +110,20 @@ class FormationConfig:
     render_mode: str | None = None
 
     def __post_init__(self):
-        set_ = lambda k, v: object.__setattr__(self, k, v)
-        set_("n_vessels", _checks.integer("n_vessels", self.n_vessels, 1, MAX_VESSELS))
-        set_("model", get_vessel_model(self.model))
-        model: VesselModel = self.model
-        length_scale = 1.0 / model.froude_scale
-        time_scale = math.sqrt(length_scale)
-        max_distance = MAX_DISTANCE * length_scale
-        set_("spacing", _checks.positive("spacing", 100.0 * length_scale if self.spacing is None else self.spacing,
-                                         maximum=max_distance))
-        if isinstance(self.formation, str):
-            offsets = formation_offsets(self.formation, self.n_vessels, self.spacing)
-        else:
-            offsets = check_offsets(self.formation, self.n_vessels)
-        set_("mission", Mission(make_path(self.path, length_scale), offsets))
-        set_("disturbance", as_components(self.disturbance))
-        for name, top in MAX_DT.items():
-            _checks.positive(name, getattr(self, name), maximum=top * time_scale)
-        set_("n_physics_per_control", _checks.rate_ratio("control_dt", self.control_dt, "physics_dt", self.physics_dt))
-        set_("n_control_per_decision", _checks.rate_ratio("decision_dt", self.decision_dt, "control_dt", self.control_dt))
-        set_("max_episode_steps", _checks.integer("max_episode_steps", self.max_episode_steps, 1, MAX_EPISODE_STEPS))
-        _checks.choice("action_mode", self.action_mode, ACTION_MODES)
-        _checks.choice("base_controller", self.base_controller, BASE_CONTROLLERS)
-        set_("residual_gain", _checks.positive("residual_gain", self.residual_gain, maximum=1.0))
-        if isinstance(self.thrust_limit, str):
-            if self.thrust_limit != "model":
-                raise ValueError(f"thrust_limit must be 'model', None or 3 positive numbers, got {self.thrust_limit!r}")
-            set_("thrust_limit", model.tau_max.copy())
-        elif self.thrust_limit is not None:
-            set_("thrust_limit", _checks.vector("thrust_limit", self.thrust_limit, 3, 0.0, strict=True, unit="[N, N, N m]",
-                                                maximum=MAX_THRUST_FACTOR * model.tau_max))
-        if self.thrust_rate_limit is not None:
-            set_("thrust_rate_limit", _checks.vector("thrust_rate_limit", self.thrust_rate_limit, 3, 0.0, strict=True,
-                                                     unit="[N/s, N/s, N m/s]"))
-        if self.thrust_time_constant is not None:
-            set_("thrust_time_constant", _checks.vector("thrust_time_constant", self.thrust_time_constant, 3, 0.0,
-                                                        unit="[s]", maximum=MAX_TIME_CONSTANT * time_scale))
-        if self.thrusters is not None:
-            rate, lag = thruster_preset(self.thrusters, model.tau_max if self.thrust_limit is None else
-                                        self.thrust_limit, model.froude_scale)
-            if self.thrust_rate_limit is None:
-                set_("thrust_rate_limit", rate)
-            if self.thrust_time_constant is None:
-                set_("thrust_time_constant", lag)
-        noise_top = np.array(MAX_NOISE) * [length_scale, 1.0, model.speed_scale, 1.0 / time_scale]
-        set_("measurement_noise", _checks.vector("measurement_noise", self.measurement_noise, 4, 0.0,
-                                                 unit="[m, rad, m/s, rad/s]", maximum=noise_top))
-        set_("sensor", self._sensor(model))
-        horizon = self.max_episode_steps * self.decision_dt
-        slowest = float(max(self.sensor.latency.max(), self.sensor.update_period.max()))
-        if slowest >= horizon:
-            raise ValueError(f"the sensor's latency or update period ({slowest:g} s) must be shorter than the episode "
-                             f"({self.max_episode_steps} steps of {self.decision_dt:g} s = {horizon:g} s): no "
-                             "measurement would arrive")
-        set_("plant_variation", PlantVariation.of(self.plant_variation))
-        set_("max_position_error", _checks.positive(
-            "max_position_error", 1000.0 * length_scale if self.max_position_error is None else self.max_position_error,
-            maximum=MAX_POSITION_ERROR * length_scale))
-        set_("init_position_range", _checks.number(
-            "init_position_range", 0.2 * self.spacing if self.init_position_range is None else self.init_position_range,
-            0.0, maximum=min(max_distance, self.max_position_error)))
-        set_("init_heading_range", _checks.number("init_heading_range", self.init_heading_range, 0.0, maximum=math.pi))
-        set_("init_speed_range", _checks.number(
-            "init_speed_range", 0.2 * model.speed_scale if self.init_speed_range is None else self.init_speed_range, 0.0,
-            maximum=MAX_START_SPEED * model.speed_scale))
-        if not (self.safety_distance == -math.inf or isinstance(self.safety_distance, (int, float, np.floating))
-                and not isinstance(self.safety_distance, bool) and math.isfinite(self.safety_distance)
-                and abs(self.safety_distance) <= max_distance):
-            raise ValueError(f"safety_distance must be metres of hull clearance in [-{max_distance:g}, {max_distance:g}] "
-                             f"or -inf (no collisions), got {self.safety_distance!r}")
-        set_("safety_distance", float(self.safety_distance))
-        if self.n_vessels > 1:
-            closest = nearest_clearance(offsets, model.length, model.beam)
-            if closest <= max(self.safety_distance, 0.0):
-                raise ValueError(
-                    f"the formation puts two slots' hulls {closest:.3g} m apart (clearance of {model.length:g} m x "
-                    f"{model.beam:g} m hulls), not more than safety_distance ({max(self.safety_distance, 0.0):.3g} m): "
-                    "every episode would start in a collision; increase spacing or use fewer vessels or another "
-                    "shape")
-        if not isinstance(self.reward_weights, RewardWeights):
-            if not isinstance(self.reward_weights, dict):
-                raise ValueError(f"reward_weights must be a RewardWeights or a dict, got {self.reward_weights!r}")
-            unknown = sorted(set(self.reward_weights) - {f.name for f in fields(RewardWeights)})
-            if unknown:
-                raise ValueError(f"unknown reward_weights {unknown}; known: {[f.name for f in fields(RewardWeights)]}")
-            set_("reward_weights", RewardWeights(**self.reward_weights))
-        set_("team_reward", _checks.boolean("team_reward", self.team_reward))
-        _checks.boolean("observe_time", self.observe_time)
-        _checks.boolean("expert_labels", self.expert_labels)
-        if _checks.boolean("observe_base_estimates", self.observe_base_estimates) and (
-                self.action_mode != "residual" or self.base_controller not in ("eso_dsc", "eso_dsc_robust")):
-            raise ValueError("observe_base_estimates=True needs action_mode='residual' and an observer to read "
-                             "(base_controller 'eso_dsc' or 'eso_dsc_robust'), got "
-                             f"{self.action_mode!r} and {self.base_controller!r}")
-        set_("settle_after", _checks.number(
-            "settle_after", 100.0 * time_scale if self.settle_after is None else self.settle_after, 0.0))
-        set_("near_miss_distance", _checks.number(
-            "near_miss_distance", 0.5 * model.length if self.near_miss_distance is None else self.near_miss_distance,
-            0.0, maximum=max_distance))
-        if self.n_neighbours is None:
-            set_("n_neighbours", min(2, self.n_vessels - 1))
-        else:
-            set_("n_neighbours", _checks.integer("n_neighbours", self.n_neighbours, 0, self.n_vessels - 1))
-        set_("expert_gains", get_gains(self.expert_gains if self.expert_gains is not None else
-                                       "robust" if self.base_controller == "eso_dsc_robust" else "default"))
-        set_("expert_model", self._expert_model(model))
-        if self.render_mode not in (None, "human", "rgb_array"):
-            raise ValueError(f"render_mode must be None, 'human' or 'rgb_array', got {self.render_mode!r}")
-        if self.action_mode == "force" and self.thrust_limit is None:
-            raise ValueError("action_mode='force' scales actions by thrust_limit; it cannot be None")
-
-    def _sensor(self, model: VesselModel) -> Sensor:
-        if self.sensor is None:
-            return Sensor(noise_std=self.measurement_noise)
-        if np.any(self.measurement_noise > 0):
-            raise ValueError("give either measurement_noise or sensor, not both (sensor's noise_std is the "
-                             f"measurement noise), got measurement_noise={self.measurement_noise.tolist()} and "
-                             f"sensor={self.sensor!r}")
-        if isinstance(self.sensor, dict):
-            unknown = sorted(set(self.sensor) - set(SENSOR_FIELDS))
-            if unknown:
-                raise ValueError(f"unknown sensor field(s) {unknown}; known: {list(SENSOR_FIELDS)}")
-            return Sensor(**self.sensor)
-        if not isinstance(self.sensor, (str, Sensor)):
-            raise ValueError(f"sensor must be None, a preset name ({sorted(SENSOR_PRESETS)}), a Sensor or a dict, "
-                             f"got {self.sensor!r}")
-        return sensor_preset(self.sensor, model.froude_scale)
-
-    def _expert_model(self, model: VesselModel) -> VesselModel:
-        spec = self.expert_model
-        if spec is None:
-            return model
-        if isinstance(spec, dict):
-            unknown = sorted(set(spec) - {"mass", "damping"})
-            if unknown:
-                raise ValueError(f"expert_model as a dict takes factors 'mass' and 'damping' on the plant's model, "
-                                 f"got {unknown}")
-            low, high = MODEL_FACTOR
-            return model.scaled(**{k: _checks.number(f"expert_model[{k!r}] (a factor on the plant's)", v, low,
-                                                     maximum=high) for k, v in spec.items()})
-        return get_vessel_model(spec)
+        object.__setattr__(self, "_resolved", resolve(self))  # invalid options fail here, at construction
 
     @property
-    def action_scale(self) -> np.ndarray:
-        """``tau = action_scale * a`` in force mode (the thrust limit)."""
-        return self.thrust_limit if self.thrust_limit is not None else self.model.tau_max
+    def resolved(self) -> "ResolvedConfig":
+        """Every quantity the env runs on, derived from these options once (:func:`resolve`)."""
+        return self._resolved
 
-    @property
-    def episode_seconds(self) -> float:
-        return self.max_episode_steps * self.decision_dt
+    def __getstate__(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}  # the options only: resolved again on load
 
-    @property
-    def scales(self) -> dict[str, float]:
-        """Observation scales: position [m], speed [m/s], yaw rate [rad/s]."""
-        lam = self.model.froude_scale
-        return {"position": 10.0 / lam, "speed": 2.0 * self.model.speed_scale, "yaw_rate": 0.05 * math.sqrt(lam)}
+    def __setstate__(self, state: dict) -> None:
+        for name, value in state.items():
+            object.__setattr__(self, name, value)
+        self.__post_init__()
 
     @staticmethod
     def build(config: "FormationConfig | None" = None, **kwargs) -> "FormationConfig":
@@ -283,9 +148,10 @@ class FormationConfig:
         idle = built.idle_options(explicit)
         if idle:
             raise ValueError(f"option(s) with no effect here: {idle}")
-        if "settle_after" in explicit and built.settle_after >= built.episode_seconds:
-            raise ValueError(f"settle_after ({built.settle_after:g} s) must fall inside the episode "
-                             f"({built.episode_seconds:g} s), or no settled sample is ever taken")
+        r = built.resolved
+        if "settle_after" in explicit and r.settle_after >= r.episode_seconds:
+            raise ValueError(f"settle_after ({r.settle_after:g} s) must fall inside the episode "
+                             f"({r.episode_seconds:g} s), or no settled sample is ever taken")
         return built
 
     def idle_options(self, given) -> dict[str, str]:
@@ -302,3 +168,209 @@ class FormationConfig:
         if self.action_mode == "residual":
             why["expert_labels"] = "residual mode labels every step already (info['expert_action'])"
         return {k: v for k, v in why.items() if k in set(given)}
+
+
+@dataclass(frozen=True, eq=False)
+class ResolvedConfig:
+    """What a :class:`FormationConfig` resolves to: every default filled (Froude-scaled to the model), presets
+    expanded, one name per quantity. Built by :func:`resolve` only; the env reads it as ``env.config.resolved``."""
+
+    n_vessels: int
+    model: VesselModel
+    mission: Mission  # the leader path and the formation's offsets
+    spacing: float  # m
+    disturbance: tuple  # the load components (marine_formation.disturbances)
+    physics_dt: float  # s
+    control_dt: float  # s
+    decision_dt: float  # s
+    n_physics_per_control: int
+    n_control_per_decision: int
+    max_episode_steps: int
+    action_mode: str
+    residual_gain: float
+    thrust_limit: np.ndarray | None  # [N, N, N m]; None: no saturation
+    thrust_rate_limit: np.ndarray | None  # [N/s, N/s, N m/s]
+    thrust_time_constant: np.ndarray | None  # s
+    sensor: Sensor  # noise, bias, update period, latency, dropouts (measurement_noise included)
+    plant_variation: PlantVariation | None
+    init_position_range: float  # m
+    init_heading_range: float  # rad
+    init_speed_range: float  # m/s
+    safety_distance: float  # m of hull clearance
+    max_position_error: float  # m
+    reward_weights: RewardWeights
+    team_reward: bool
+    settle_after: float  # s
+    near_miss_distance: float  # m
+    n_neighbours: int
+    expert_gains: object  # ESO + DSC gains of the base controller
+    base_controller: str
+    observe_base_estimates: bool
+    observe_time: bool
+    expert_labels: bool
+    expert_model: VesselModel
+    scenario: str | None
+    render_mode: str | None
+
+    @property
+    def action_scale(self) -> np.ndarray:
+        """``tau = action_scale * a`` in force mode (the thrust limit)."""
+        return self.thrust_limit if self.thrust_limit is not None else self.model.tau_max
+
+    @property
+    def episode_seconds(self) -> float:
+        return self.max_episode_steps * self.decision_dt
+
+    @property
+    def scales(self) -> dict[str, float]:
+        """Observation scales: position [m], speed [m/s], yaw rate [rad/s]."""
+        lam = self.model.froude_scale
+        return {"position": 10.0 / lam, "speed": 2.0 * self.model.speed_scale, "yaw_rate": 0.05 * math.sqrt(lam)}
+
+
+def resolve(spec: "FormationConfig") -> "ResolvedConfig":
+    """Every quantity of ``spec``, validated and derived once (defaults filled, presets expanded); raises
+    ``ValueError`` naming the bad value and the range allowed."""
+    r = SimpleNamespace(**{f.name: getattr(spec, f.name) for f in fields(spec)})
+    r.n_vessels = _checks.integer("n_vessels", r.n_vessels, 1, MAX_VESSELS)
+    r.model = get_vessel_model(r.model)
+    model: VesselModel = r.model
+    length_scale = 1.0 / model.froude_scale
+    time_scale = math.sqrt(length_scale)
+    max_distance = MAX_DISTANCE * length_scale
+    r.spacing = _checks.positive("spacing", 100.0 * length_scale if r.spacing is None else r.spacing,
+                                     maximum=max_distance)
+    if isinstance(r.formation, str):
+        offsets = formation_offsets(r.formation, r.n_vessels, r.spacing)
+    else:
+        offsets = check_offsets(r.formation, r.n_vessels)
+    r.mission = Mission(make_path(r.path, length_scale), offsets)
+    r.disturbance = as_components(r.disturbance)
+    for name, top in MAX_DT.items():
+        _checks.positive(name, getattr(r, name), maximum=top * time_scale)
+    r.n_physics_per_control = _checks.rate_ratio("control_dt", r.control_dt, "physics_dt", r.physics_dt)
+    r.n_control_per_decision = _checks.rate_ratio("decision_dt", r.decision_dt, "control_dt", r.control_dt)
+    r.max_episode_steps = _checks.integer("max_episode_steps", r.max_episode_steps, 1, MAX_EPISODE_STEPS)
+    _checks.choice("action_mode", r.action_mode, ACTION_MODES)
+    _checks.choice("base_controller", r.base_controller, BASE_CONTROLLERS)
+    r.residual_gain = _checks.positive("residual_gain", r.residual_gain, maximum=1.0)
+    if isinstance(r.thrust_limit, str):
+        if r.thrust_limit != "model":
+            raise ValueError(f"thrust_limit must be 'model', None or 3 positive numbers, got {r.thrust_limit!r}")
+        r.thrust_limit = model.tau_max.copy()
+    elif r.thrust_limit is not None:
+        r.thrust_limit = _checks.vector("thrust_limit", r.thrust_limit, 3, 0.0, strict=True, unit="[N, N, N m]",
+                                            maximum=MAX_THRUST_FACTOR * model.tau_max)
+    if r.thrust_rate_limit is not None:
+        r.thrust_rate_limit = _checks.vector("thrust_rate_limit", r.thrust_rate_limit, 3, 0.0, strict=True,
+                                                 unit="[N/s, N/s, N m/s]")
+    if r.thrust_time_constant is not None:
+        r.thrust_time_constant = _checks.vector("thrust_time_constant", r.thrust_time_constant, 3, 0.0,
+                                                    unit="[s]", maximum=MAX_TIME_CONSTANT * time_scale)
+    if r.thrusters is not None:
+        rate, lag = thruster_preset(r.thrusters, model.tau_max if r.thrust_limit is None else
+                                    r.thrust_limit, model.froude_scale)
+        if r.thrust_rate_limit is None:
+            r.thrust_rate_limit = rate
+        if r.thrust_time_constant is None:
+            r.thrust_time_constant = lag
+    noise_top = np.array(MAX_NOISE) * [length_scale, 1.0, model.speed_scale, 1.0 / time_scale]
+    r.measurement_noise = _checks.vector("measurement_noise", r.measurement_noise, 4, 0.0,
+                                             unit="[m, rad, m/s, rad/s]", maximum=noise_top)
+    r.sensor = _sensor(r, model)
+    horizon = r.max_episode_steps * r.decision_dt
+    slowest = float(max(r.sensor.latency.max(), r.sensor.update_period.max()))
+    if slowest >= horizon:
+        raise ValueError(f"the sensor's latency or update period ({slowest:g} s) must be shorter than the episode "
+                         f"({r.max_episode_steps} steps of {r.decision_dt:g} s = {horizon:g} s): no "
+                         "measurement would arrive")
+    r.plant_variation = PlantVariation.of(r.plant_variation)
+    r.max_position_error = _checks.positive(
+        "max_position_error", 1000.0 * length_scale if r.max_position_error is None else r.max_position_error,
+        maximum=MAX_POSITION_ERROR * length_scale)
+    r.init_position_range = _checks.number(
+        "init_position_range", 0.2 * r.spacing if r.init_position_range is None else r.init_position_range,
+        0.0, maximum=min(max_distance, r.max_position_error))
+    r.init_heading_range = _checks.number("init_heading_range", r.init_heading_range, 0.0, maximum=math.pi)
+    r.init_speed_range = _checks.number(
+        "init_speed_range", 0.2 * model.speed_scale if r.init_speed_range is None else r.init_speed_range, 0.0,
+        maximum=MAX_START_SPEED * model.speed_scale)
+    if not (r.safety_distance == -math.inf or isinstance(r.safety_distance, (int, float, np.floating))
+            and not isinstance(r.safety_distance, bool) and math.isfinite(r.safety_distance)
+            and abs(r.safety_distance) <= max_distance):
+        raise ValueError(f"safety_distance must be metres of hull clearance in [-{max_distance:g}, {max_distance:g}] "
+                         f"or -inf (no collisions), got {r.safety_distance!r}")
+    r.safety_distance = float(r.safety_distance)
+    if r.n_vessels > 1:
+        closest = nearest_clearance(offsets, model.length, model.beam)
+        if closest <= max(r.safety_distance, 0.0):
+            raise ValueError(
+                f"the formation puts two slots' hulls {closest:.3g} m apart (clearance of {model.length:g} m x "
+                f"{model.beam:g} m hulls), not more than safety_distance ({max(r.safety_distance, 0.0):.3g} m): "
+                "every episode would start in a collision; increase spacing or use fewer vessels or another "
+                "shape")
+    if not isinstance(r.reward_weights, RewardWeights):
+        if not isinstance(r.reward_weights, dict):
+            raise ValueError(f"reward_weights must be a RewardWeights or a dict, got {r.reward_weights!r}")
+        unknown = sorted(set(r.reward_weights) - {f.name for f in fields(RewardWeights)})
+        if unknown:
+            raise ValueError(f"unknown reward_weights {unknown}; known: {[f.name for f in fields(RewardWeights)]}")
+        r.reward_weights = RewardWeights(**r.reward_weights)
+    r.team_reward = _checks.boolean("team_reward", r.team_reward)
+    _checks.boolean("observe_time", r.observe_time)
+    _checks.boolean("expert_labels", r.expert_labels)
+    if _checks.boolean("observe_base_estimates", r.observe_base_estimates) and (
+            r.action_mode != "residual" or r.base_controller not in ("eso_dsc", "eso_dsc_robust")):
+        raise ValueError("observe_base_estimates=True needs action_mode='residual' and an observer to read "
+                         "(base_controller 'eso_dsc' or 'eso_dsc_robust'), got "
+                         f"{r.action_mode!r} and {r.base_controller!r}")
+    r.settle_after = _checks.number(
+        "settle_after", 100.0 * time_scale if r.settle_after is None else r.settle_after, 0.0)
+    r.near_miss_distance = _checks.number(
+        "near_miss_distance", 0.5 * model.length if r.near_miss_distance is None else r.near_miss_distance,
+        0.0, maximum=max_distance)
+    if r.n_neighbours is None:
+        r.n_neighbours = min(2, r.n_vessels - 1)
+    else:
+        r.n_neighbours = _checks.integer("n_neighbours", r.n_neighbours, 0, r.n_vessels - 1)
+    r.expert_gains = get_gains(r.expert_gains if r.expert_gains is not None else
+                                   "robust" if r.base_controller == "eso_dsc_robust" else "default")
+    r.expert_model = _expert_model(r, model)
+    if r.render_mode not in (None, "human", "rgb_array"):
+        raise ValueError(f"render_mode must be None, 'human' or 'rgb_array', got {r.render_mode!r}")
+    if r.action_mode == "force" and r.thrust_limit is None:
+        raise ValueError("action_mode='force' scales actions by thrust_limit; it cannot be None")
+    return ResolvedConfig(**{f.name: getattr(r, f.name) for f in fields(ResolvedConfig)})
+
+
+def _sensor(r, model: VesselModel) -> Sensor:
+    if r.sensor is None:
+        return Sensor(noise_std=r.measurement_noise)
+    if np.any(r.measurement_noise > 0):
+        raise ValueError("give either measurement_noise or sensor, not both (sensor's noise_std is the "
+                         f"measurement noise), got measurement_noise={r.measurement_noise.tolist()} and "
+                         f"sensor={r.sensor!r}")
+    if isinstance(r.sensor, dict):
+        unknown = sorted(set(r.sensor) - set(SENSOR_FIELDS))
+        if unknown:
+            raise ValueError(f"unknown sensor field(s) {unknown}; known: {list(SENSOR_FIELDS)}")
+        return Sensor(**r.sensor)
+    if not isinstance(r.sensor, (str, Sensor)):
+        raise ValueError(f"sensor must be None, a preset name ({sorted(SENSOR_PRESETS)}), a Sensor or a dict, "
+                         f"got {r.sensor!r}")
+    return sensor_preset(r.sensor, model.froude_scale)
+
+
+def _expert_model(r, model: VesselModel) -> VesselModel:
+    spec = r.expert_model
+    if spec is None:
+        return model
+    if isinstance(spec, dict):
+        unknown = sorted(set(spec) - {"mass", "damping"})
+        if unknown:
+            raise ValueError(f"expert_model as a dict takes factors 'mass' and 'damping' on the plant's model, "
+                             f"got {unknown}")
+        low, high = MODEL_FACTOR
+        return model.scaled(**{k: _checks.number(f"expert_model[{k!r}] (a factor on the plant's)", v, low,
+                                                 maximum=high) for k, v in spec.items()})
+    return get_vessel_model(spec)

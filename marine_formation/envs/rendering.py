@@ -55,7 +55,7 @@ class Renderer:
         self.task, self.mode, self.i = task, mode, env_index
         self.fig, self.ax = self.plt.subplots(figsize=(6, 6), dpi=80)
         self.trail: list[np.ndarray] = []
-        horizon = np.linspace(0.0, task.config.episode_seconds, 400)
+        horizon = np.linspace(0.0, task.resolved.episode_seconds, 400)
         self.leader_path = task.mission.path.leader(horizon).eta
 
     def reset(self) -> None:
@@ -77,7 +77,7 @@ class Renderer:
             ax.fill(*hull_outline(slots[k], m.length, m.beam).T, facecolor="none", edgecolor=colour, ls=":")
             ax.fill(*hull_outline(eta[k], m.length, m.beam).T, color=colour, alpha=0.8)
         centre = eta[:, :2].mean(axis=0)
-        span = max(3 * task.config.spacing, 4 * m.length,
+        span = max(3 * task.resolved.spacing, 4 * m.length,
                    1.2 * np.abs(eta[:, :2] - centre).max() + 2 * m.length)
         ax.set_xlim(centre[1] - span, centre[1] + span)
         ax.set_ylim(centre[0] - span, centre[0] + span)

@@ -23,7 +23,7 @@ from ..metrics import episode_summary, new_accumulator, reset_accumulator
 from ..safety import nearest_clearance
 from ..sim import Simulator
 from ..trajectories import Reference
-from .config import FormationConfig
+from .config import FormationConfig, ResolvedConfig
 from .outputs import task_outputs, task_step
 
 OBS_CLIP = 10.0
@@ -35,7 +35,7 @@ def neighbour_indices(n_vessels: int, n_neighbours: int) -> np.ndarray:
     return (np.arange(n_vessels)[:, None] + np.array(steps, dtype=np.int64)[None, :]) % n_vessels
 
 
-def base_controller(config: FormationConfig, n_envs: int):
+def base_controller(config: ResolvedConfig, n_envs: int):
     """The residual-mode base controller named by ``config.base_controller``, built from ``config.expert_model``."""
     kwargs = {} if config.base_controller == "pd" else {"gains": config.expert_gains}
     return make_controller(config.base_controller, config.expert_model, config.mission, n_envs, **kwargs)
@@ -45,7 +45,8 @@ class FormationTask:
     """Batched leader-follower formation task (see :class:`MarineFormationParallelEnv` for the tables)."""
 
     def __init__(self, config: FormationConfig, n_envs: int = 1, threads: bool | None = None):
-        self.config = c = config
+        self.config = config  # the user's options; everything below reads what they resolve to
+        self.resolved = c = config.resolved
         self.n_envs, self.n_vessels = _checks.integer("n_envs", n_envs, 1), c.n_vessels
         E, V = self.n_envs, self.n_vessels
         self.model, self.mission = c.model, c.mission
@@ -123,7 +124,7 @@ class FormationTask:
         given state instead of the randomised one. Other keys are ignored, as
         PettingZoo's API test requires.
         """
-        c = self.config
+        c = self.resolved
         envs = self._all if envs is None else np.asarray(envs, dtype=np.int64)
         V = self.n_vessels
         ref0 = self.mission.reference(0.0)
@@ -162,14 +163,14 @@ class FormationTask:
     def _start_poses(self, slots: np.ndarray, box: np.ndarray, rng: np.random.Generator, tries: int = 100):
         """Slots plus uniform offsets in ``±box``, redrawn until every two hulls start more than
         ``safety_distance`` apart (and never overlap)."""
-        V, safety, model = self.n_vessels, max(self.config.safety_distance, 0.0), self.model
+        V, safety, model = self.n_vessels, max(self.resolved.safety_distance, 0.0), self.model
         for _ in range(tries):
             eta = slots + rng.uniform(-1.0, 1.0, size=(V, 3)) * box
             if V == 1 or nearest_clearance(eta, model.length, model.beam) > safety:
                 return eta
         raise ValueError(f"no start with every two hulls more than safety_distance ({safety:.3g} m) apart in {tries} "
                          "draws: "
-                         f"init_position_range ({self.config.init_position_range:.3g} m) is too large for the "
+                         f"init_position_range ({self.resolved.init_position_range:.3g} m) is too large for the "
                          "formation's spacing")
 
     # ----------------------------------------------------------------------- step
@@ -225,7 +226,7 @@ class FormationTask:
         """``(n_envs, n_vessels, 3)``: the base controller's command for the next period as a force-mode action,
         ``clip(tau_base / tau_max, -1, 1)`` (residual mode, or force mode with ``expert_labels``); a new array."""
         tau_base = self.loop.tau_base.reshape(self.n_envs, self.n_vessels, 3)
-        return np.clip(tau_base / self.config.action_scale, -1.0, 1.0).astype(np.float32)
+        return np.clip(tau_base / self.resolved.action_scale, -1.0, 1.0).astype(np.float32)
 
     @property
     def action_clipped(self) -> np.ndarray:
@@ -235,7 +236,7 @@ class FormationTask:
         """The episode metrics of env ``env`` so far (``marine_formation.metrics.EPISODE_METRICS``), all finite."""
         V = self.n_vessels
         return episode_summary(self.episode_acc[env * V:(env + 1) * V], float(self.sim.state.t[env]),
-                               self.config.decision_dt)
+                               self.resolved.decision_dt)
 
     def errors(self):
         """True position error norm [m] and wrapped heading error [rad] ``(n_envs, n_vessels)``."""
@@ -269,16 +270,16 @@ class FormationTask:
         """Global state for a centralised critic, from the true state, scaled like the observations:
         per vessel the NED slot error ``eta - eta_d`` (heading wrapped), ``nu`` and
         ``tau_applied / tau_max``, then the episode's elapsed fraction; ``(n_envs, 9 n_vessels + 1)``."""
-        sc = self.config.scales
+        sc = self.resolved.scales
         E = self.n_envs
         e = self.sim.eta - self.slots().eta
         nu = self.sim.nu
         parts = [
             e[..., :2] / sc["position"], wrap_angle(e[..., 2:3]) / np.pi,
             nu[..., :2] / sc["speed"], nu[..., 2:3] / sc["yaw_rate"],
-            self.tau_applied / self.config.action_scale,
+            self.tau_applied / self.resolved.action_scale,
         ]
         s = np.concatenate(parts, axis=-1).reshape(E, -1)
-        t = (self.sim.state.t / self.config.episode_seconds)[:, None]
+        t = (self.sim.state.t / self.resolved.episode_seconds)[:, None]
         out = np.clip(np.concatenate([s, t], axis=1), -OBS_CLIP, OBS_CLIP)
         return np.nan_to_num(out, nan=0.0).astype(np.float32)

@@ -13,7 +13,7 @@ class MeasurementObservation(gym.ObservationWrapper):
     """Replace the learning observation by the fleet's raw measurement, flattened
     ``(n_vessels * 10,)`` float64: per vessel ``[t, eta, nu, tau_applied]`` (see
     ``marine_formation.control.base``). A controller built with
-    ``action_scale=env.unwrapped.config.action_scale`` then scores with SB3's
+    ``action_scale=env.unwrapped.config.resolved.action_scale`` then scores with SB3's
     ``evaluate_policy`` like a learned policy::
 
         env = MeasurementObservation(gymnasium.make("MarineFormation-v3"))

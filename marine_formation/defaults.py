@@ -1,0 +1,9 @@
+"""The defaults several layers share, defined once: the env's config, the datasets, the benchmark, the
+reproduction runner and the training scripts import them from here."""
+
+PHYSICS_DT = 0.1  # s: RK4 step of the plant
+CONTROL_DT = 0.1  # s: the controller's period (the paper's)
+DECISION_DT = 0.5  # s: the agent's decision step
+EPISODE_STEPS = 1200  # decision steps of an episode: 600 s at DECISION_DT
+
+__all__ = ["PHYSICS_DT", "CONTROL_DT", "DECISION_DT", "EPISODE_STEPS"]

@@ -1,0 +1,88 @@
+"""The compiled core compiles once: copies, pickles, autoresets and every view reuse the specializations already
+compiled (counted on numba's dispatchers), and results do not depend on whether a kernel was compiled or loaded
+from the on-disk cache (two processes compared bit for bit)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+SIGNATURES = textwrap.dedent("""
+    import copy, json, pickle, sys
+    import numpy as np, gymnasium as gym
+    import marine_formation as mf
+    from marine_formation._jit import signature_counts
+    from marine_formation.envs.sb3 import SharedPolicyVecEnv
+
+    def steps(env, n=2):
+        env.reset(seed=0)
+        for _ in range(n):
+            env.step({a: np.full(3, 0.2, dtype=np.float32) for a in env.agents})
+
+    force, residual = mf.parallel_env(), mf.parallel_env(action_mode="residual")
+    steps(force); steps(residual)
+    first = signature_counts()
+    for env in (force, residual):
+        steps(copy.deepcopy(env)); steps(pickle.loads(pickle.dumps(env)))
+    steps(mf.parallel_env(expert_labels=True))  # force mode with the controller in shadow
+    g = gym.make("MarineFormation-v3"); g.reset(seed=0); g.step(g.action_space.sample())
+    g2 = copy.deepcopy(g); g2.step(g2.action_space.sample())
+    venv = mf.MarineFormationVectorEnv(4, action_mode="residual", max_episode_steps=2, sensor="rtk",
+                                       disturbance="rough")
+    venv.reset(seed=0)
+    for _ in range(5):  # episodes end at step 2: the next step autoresets them
+        venv.step(np.zeros(venv.action_space.shape, dtype=np.float32))
+    venv.task.step(np.zeros((4, 3, 3)), active=np.array([1, 3]))  # a subset steps, as an autoreset does
+    sb3 = SharedPolicyVecEnv(3, action_mode="residual"); sb3.reset()
+    sb3.step(np.zeros((sb3.num_envs, 3), dtype=np.float32))
+    aec = mf.env(); aec.reset(seed=0)
+    for agent in aec.agent_iter(6):
+        aec.step(np.zeros(3, dtype=np.float32))
+    json.dump({"first": first, "after": signature_counts()}, sys.stdout)
+""")
+
+
+def test_copies_pickles_autoresets_and_every_view_reuse_the_compiled_signatures():
+    out = subprocess.run([sys.executable, "-c", SIGNATURES], capture_output=True, text=True, check=True)
+    counts = json.loads(out.stdout)
+    grown = {k: (counts["first"].get(k, 0), n) for k, n in counts["after"].items() if n > counts["first"].get(k, 0)}
+    assert not grown, f"new specializations compiled: {grown}"
+    # one specialization per controller type (force: none; residual: ESO + DSC)
+    assert counts["first"]["marine_formation.envs.outputs.task_step"] == 2
+    assert max(counts["after"].values()) <= 2, counts["after"]
+
+
+EPISODES = textwrap.dedent("""
+    import hashlib, json, sys
+    import numpy as np
+    import marine_formation as mf
+    from marine_formation._jit import signature_counts
+    from marine_formation.envs import outputs
+
+    digest = hashlib.sha256()
+    for mode, scenario in (("residual", "hard"), ("force", "rtk")):
+        env = mf.parallel_env(action_mode=mode, scenario=scenario, max_episode_steps=40)
+        obs, _ = env.reset(seed=11)
+        rng = np.random.default_rng(0)
+        while env.agents:
+            obs, rew, *_ = env.step({a: rng.uniform(-1, 1, 3).astype(np.float32) for a in env.agents})
+            for a in sorted(obs):
+                digest.update(obs[a].tobytes()); digest.update(np.float64(rew[a]).tobytes())
+        digest.update(env.task.sim.state.eta.tobytes())
+    stats = outputs.task_step.stats
+    json.dump({"digest": digest.hexdigest(), "hits": sum(stats.cache_hits.values()),
+               "misses": sum(stats.cache_misses.values())}, sys.stdout)
+""")
+
+
+def test_results_are_bit_identical_whether_kernels_were_compiled_or_loaded_from_the_cache(tmp_path):
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    runs = [json.loads(subprocess.run([sys.executable, "-c", EPISODES], capture_output=True, text=True, env=env,
+                                      check=True).stdout) for _ in range(2)]
+    compiled, loaded = runs
+    assert compiled["misses"] == 2 and compiled["hits"] == 0  # the first process compiled both variants
+    assert loaded["hits"] == 2 and loaded["misses"] == 0  # the second loaded them
+    assert compiled["digest"] == loaded["digest"]
