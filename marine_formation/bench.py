@@ -8,8 +8,11 @@ expert in the loop, as a real-time factor.
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
+import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -30,18 +33,67 @@ def _rate(fn, min_seconds: float) -> float:
             return n / elapsed
 
 
+#: What a new user builds first, in this order, each as ``make + reset + first step`` (a view of a kernel
+#: already compiled costs nothing: the vector env and the Gymnasium env share the parallel env's).
+COLD_VARIANTS = {
+    "force (gym.make MarineFormation-v3)": "e = gym.make('MarineFormation-v3'); e.reset(seed=0); "
+                                           "e.step(e.action_space.sample())",
+    "residual over eso_dsc (parallel env)": "e = mf.parallel_env(action_mode='residual'); e.reset(seed=0); "
+                                            "e.step({a: np.zeros(3) for a in e.agents})",
+    "residual over pd": "e = mf.parallel_env(action_mode='residual', base_controller='pd'); e.reset(seed=0); "
+                        "e.step({a: np.zeros(3) for a in e.agents})",
+    "residual over dsc_no_eso": "e = mf.parallel_env(action_mode='residual', base_controller='dsc_no_eso'); "
+                                "e.reset(seed=0); e.step({a: np.zeros(3) for a in e.agents})",
+    "vector env, 64 envs, residual": "v = mf.MarineFormationVectorEnv(64, action_mode='residual'); v.reset(seed=0); "
+                                     "v.step(np.zeros(v.action_space.shape, dtype=np.float32))",
+    "the paper's scenario (runner, 10 s)": "from marine_formation.reproduce import run_scenario; "
+                                           "from marine_formation.scenarios import paper_formation_test; "
+                                           "import dataclasses; run_scenario(dataclasses.replace("
+                                           "paper_formation_test(), duration=10.0), record=False)",
+}
+
+
 def compile_cost() -> dict[str, float]:
-    """Seconds for a fresh process to import and run one env step, with a cold and a warm kernel cache."""
-    code = ("import time; t=time.perf_counter(); import numpy as np, marine_formation as mf; "
-            "e=mf.parallel_env(action_mode='residual'); e.reset(seed=0); "
-            "e.step({a: np.zeros(3) for a in e.agents}); print(time.perf_counter()-t)")
+    """Seconds of each of :data:`COLD_VARIANTS` in one new process with an empty kernel cache (the import
+    first), then of the whole sequence in a second process that finds the cache."""
+    lines = ["import time, json; t = time.perf_counter()",
+             "import numpy as np, gymnasium as gym, marine_formation as mf", "out = {'import': time.perf_counter() - t}"]
+    for name, code in COLD_VARIANTS.items():
+        lines += ["t = time.perf_counter()", code, f"out[{name!r}] = time.perf_counter() - t"]
+    lines.append("print(json.dumps(out))")
     out = {}
     with tempfile.TemporaryDirectory() as cache:
         for label in ("cold", "warm"):
             env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-            res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
-            out[label] = float(res.stdout.strip().splitlines()[-1])
+            res = subprocess.run([sys.executable, "-c", "\n".join(lines)], capture_output=True, text=True, env=env,
+                                 check=True)
+            out[label] = json.loads(res.stdout.strip().splitlines()[-1])
     return out
+
+
+def mpe_module():
+    """``(module, name)`` of the newest ``simple_spread`` that MPE2 ships (``simple_spread_v4`` in MPE2 1.2), or
+    ``(None, reason)``."""
+    try:
+        import mpe2
+    except ImportError:
+        return None, "n/a (pip install mpe2, or marine_formation[bench])"
+    import pkgutil
+
+    versions = [m.name for m in pkgutil.iter_modules(mpe2.__path__) if re.fullmatch(r"simple_spread_v\d+", m.name)]
+    if not versions:
+        return None, f"n/a (mpe2 {getattr(mpe2, '__version__', '?')} has no simple_spread)"
+    name = max(versions, key=lambda n: int(n.rsplit("_v", 1)[1]))
+    return importlib.import_module(f"mpe2.{name}"), f"mpe2 {_version('mpe2')} {name}"
+
+
+def _version(dist: str) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(dist)
+    except PackageNotFoundError:
+        return "?"
 
 
 def bare_dynamics(min_seconds: float) -> list[tuple[str, float, float]]:
@@ -110,15 +162,15 @@ def step_breakdown(min_seconds: float, **config) -> dict[str, float]:
     }
 
 
-def mpe_rate(min_seconds: float) -> float | None:
-    try:
-        from mpe2 import simple_spread_v3
-    except ImportError:
-        return None
-    env = simple_spread_v3.parallel_env(N=3, continuous_actions=True, max_cycles=10**9)
+def mpe_rate(min_seconds: float) -> tuple[float | None, str]:
+    """Steps/s of the newest MPE2 ``simple_spread`` (3 agents, continuous actions) and its name."""
+    module, name = mpe_module()
+    if module is None:
+        return None, name
+    env = module.parallel_env(N=3, continuous_actions=True, max_cycles=10**9)
     env.reset(seed=0)
     actions = {a: env.action_space(a).sample() for a in env.agents}
-    return _rate(lambda: env.step(actions), min_seconds)
+    return _rate(lambda: env.step(actions), min_seconds), name
 
 
 def vector_rate(min_seconds: float, num_envs: int, **config) -> float:
@@ -145,11 +197,17 @@ def paper_real_time_factor() -> tuple[float, float]:
 def run_all(quick: bool = False, peers: bool = True) -> dict:
     t = 0.3 if quick else 1.5
     results: dict = {}
-    print("marine_formation benchmark (1 process, 1 thread; numbers vary with the machine)\n")
+    print("marine_formation benchmark (1 process; 1 thread except the large vector batches; numbers vary with the "
+          "machine)\n")
     cc = compile_cost()
     results["compile"] = cc
-    print(f"import + first residual-mode step in a new process: cold kernel cache {cc['cold']:.1f} s, "
-          f"warm cache {cc['warm']:.2f} s\n")
+    cold, warm = cc["cold"], cc["warm"]
+    print(f"Cold start, 2 cores: one new process with an empty numba cache builds, resets and steps each variant "
+          f"in turn (import {cold['import']:.1f} s first); a second process finds the cache")
+    print(f"{'variant':>40} | {'cold [s]':>8} | {'cached [s]':>10}")
+    for name in COLD_VARIANTS:
+        print(f"{name:>40} | {cold[name]:8.1f} | {warm[name]:10.2f}")
+    print(f"{'total':>40} | {sum(cold.values()):8.1f} | {sum(warm.values()):10.2f}\n")
 
     print("Bare dynamics (Simulator.step, RK4 of 0.1 s, eq. 35 load evaluated at every stage)")
     print(f"{'(n_envs, n_vessels)':>20} | {'calls/s, 1 substep':>19} | {'vessel-steps/s':>14} | "
@@ -159,17 +217,17 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
         print(f"{shape:>20} | {a:19,.0f} | {b:14,.0f} | {c:21,.0f} | {d:14,.0f}")
     results["dynamics"] = rows
 
-    print("\nPettingZoo parallel env, 3 vessels, default config (decision 0.5 s = 5 RK4 substeps of 0.1 s; "
-          "residual: 5 expert steps of 0.1 s)")
+    print("\nPettingZoo parallel env, 3 vessels, default config; one step = one decision step of 0.5 s = 5 RK4 "
+          "substeps of 0.1 s (residual: the ESO+DSC expert runs in the loop at 0.1 s, 5 controller steps)")
     force = parallel_env_rate(t)
     residual = parallel_env_rate(t, action_mode="residual")
-    mpe = mpe_rate(t) if peers else None
-    results.update(parallel_force=force, parallel_residual=residual, mpe=mpe)
+    mpe, mpe_name = mpe_rate(t) if peers else (None, "skipped (--skip-peers)")
+    results.update(parallel_force=force, parallel_residual=residual, mpe=mpe, mpe_name=mpe_name)
     print(f"{'env':>40} | {'steps/s':>10} | {'x MPE':>6}")
     for name, rate in (("marine_formation force", force), ("marine_formation residual", residual),
-                       ("MPE simple_spread_v3 (mpe2), continuous", mpe)):
+                       (f"{mpe_name}, continuous", mpe)):
         if rate is None:
-            print(f"{name:>40} | {'n/a (pip install mpe2)':>10}")
+            print(f"{name:>40} |")
             continue
         ratio = f"{rate / mpe:6.1f}" if mpe else "   n/a"
         print(f"{name:>40} | {rate:10,.0f} | {ratio}")
@@ -179,11 +237,14 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
         results[f"breakdown_{mode}"] = parts
         print(f"  {mode:8s} us/step: " + ", ".join(f"{k} {v:.1f}" for k, v in parts.items()))
 
-    print("\nVector env (MarineFormationVectorEnv, force mode, observations and rewards included)")
-    for n in (64, 1024):
+    from .closed_loop import THREADED_MIN_ENVS, n_threads
+
+    print(f"\nVector env (MarineFormationVectorEnv, force mode, observations and rewards included; batches of "
+          f"{THREADED_MIN_ENVS}+ envs on {n_threads()} threads, NUMBA_NUM_THREADS)")
+    for n in (64, 1024, 4096):
         rate = vector_rate(t, n)
         results[f"vector_{n}"] = rate
-        print(f"{n:5d} envs x 3 vessels: {rate:8,.0f} batch-steps/s = {rate * n * 3:12,.0f} vessel-steps/s "
+        print(f"{n:5d} envs x 3 vessels: {rate:8,.0f} batch-steps/s = {rate * n * 3:12,.0f} vessel decision-steps/s "
               f"({rate * n * 3 * 5:12,.0f} vessel RK4 substeps/s)")
 
     from .envs.sb3 import SharedPolicyVecEnv

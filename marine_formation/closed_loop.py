@@ -31,7 +31,7 @@ import numba
 import numpy as np
 from numba import njit
 
-from ._jit import FAST_JIT, JIT, announce_cold_cache, INNER
+from ._jit import FAST_INNER, FAST_JIT, INNER
 from .actuators import Actuator, actuate
 from .control.base import Controller
 from .control.stage import NoControlParams, control_env
@@ -107,7 +107,7 @@ def start_env(e, n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_sta
         guard[1][e] = True
 
 
-@njit(**FAST_JIT)  # the plant's RK4 is inlined here: it runs with the dynamics' fastmath flags (bench: +30 %)
+@njit(**FAST_INNER)
 def run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
              sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
     """``n_periods`` control periods of each env in ``envs`` (see the module doc), then the loads' update.
@@ -187,13 +187,27 @@ def _record(q, e, r0, n, state, field, io, ctrl_state, rec):
             row[R_CTRL + j] = ctrl_state[i, j]
 
 
-@njit(**JIT)
-def start_envs(envs, n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_state, io, ref, guard):
+@njit(**INNER)
+def start_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
+               sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
+    """:func:`start_env` of each env in ``envs`` (the arguments of :func:`run_envs`, most unused)."""
     for k in range(envs.shape[0]):
         start_env(envs[k], n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_state, io, ref, guard)
 
 
-announce_cold_cache(run_envs)
+@njit(**FAST_JIT)
+def loop_call(envs, start, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
+              sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
+    """The closed loop's one compiled entry point (the runner's; the envs' is ``envs.outputs.task_step``): start
+    ``envs`` after a reset, or run their periods. One entry per controller type compiles (and caches) one
+    module; separate entries would each compile and link the shared stages again."""
+    if start:
+        start_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
+                   sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
+    else:
+        run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
+                 sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
+
 
 #: Batches at least this large are split over threads (below it, handing work to threads costs more than it saves).
 THREADED_MIN_ENVS = 128  # measured: 64 envs ran 8 % slower on 2 threads, 256 envs 1.5x faster
@@ -335,9 +349,10 @@ class ClosedLoop:
         return self._zero_load_normals if normals is None else normals
 
     # -------------------------------------------------------------------- calls
-    def reset(self, envs: np.ndarray, rngs, eta0: np.ndarray, nu0: np.ndarray) -> None:
+    def reset(self, envs: np.ndarray, rngs, eta0: np.ndarray, nu0: np.ndarray, start: bool = True) -> None:
         """Reset ``envs`` to ``eta0, nu0 (len(envs), n_vessels, 3)``: loads drawn, controller and actuator
-        cleared, first measurement and first base command."""
+        cleared, then (``start``) the first measurement and first base command; without ``start`` the caller
+        makes that call itself with :meth:`start_arguments` (the task, whose entry point adds its outputs)."""
         envs = np.asarray(envs, dtype=np.int64)
         self.sim.reset(envs, rngs=list(rngs), eta=eta0, nu=nu0)
         for blocks in self.sensor_noise.values():
@@ -352,9 +367,26 @@ class ClosedLoop:
             mask = np.zeros(self.n_envs, dtype=bool)
             mask[envs] = True
             self.controller.reset(mask)
-        start_envs(envs, self.n_vessels, self.state_record, self.sensor_record,
-                   self._sensor_normals(1, None if len(envs) == self.n_envs else envs), self.ctrl_params,
-                   self.ctrl_state, self.io, self.reference.record, self.guard)
+        if start:
+            run_split(loop_call, envs, self.threaded(len(envs)), True, *self.start_arguments(envs))
+
+    def _fixed_arguments(self) -> list:
+        args = self._fixed
+        if args is None:  # the slots set per call are None here
+            args = self._fixed = [None, None, self.n_phys, self.sim.dt, self.n_vessels, self.sim.plant,
+                                  self.state_record, self.loads_record, None, self.actuator_record,
+                                  self.sensor_record, None, self.ctrl_params, self.ctrl_state, self.policy_record,
+                                  self.io, self.reference.record, self.guard, None]
+        return args
+
+    def start_arguments(self, envs: np.ndarray) -> list:
+        """The arguments after ``envs, start`` of the call that starts ``envs`` after a reset (draws their first
+        measurement noise, no load noise)."""
+        args = self._fixed_arguments()
+        args[0] = args[1] = 1
+        args[8], args[18] = self._zero_load_normals, self._no_record
+        args[11] = self._sensor_normals(1, None if len(envs) == self.n_envs else envs)
+        return args
 
     def arguments(self, n_periods: int, envs: np.ndarray | None = None, record: np.ndarray | None = None) -> list:
         """The arguments of :func:`run_envs` after ``envs`` for a call of ``n_periods`` periods over ``envs``
@@ -366,12 +398,7 @@ class ClosedLoop:
             if self.reference.ensure(self.clock[run], n_periods + 1):
                 self._fixed = None
             self._clock_bound = int(self.clock.max()) + n_periods
-        args = self._fixed
-        if args is None:  # the slots set per call are None here
-            args = self._fixed = [None, None, self.n_phys, self.sim.dt, self.n_vessels, self.sim.plant,
-                                  self.state_record, self.loads_record, None, self.actuator_record,
-                                  self.sensor_record, None, self.ctrl_params, self.ctrl_state, self.policy_record,
-                                  self.io, self.reference.record, self.guard, None]
+        args = self._fixed_arguments()
         args[0], args[1] = n_periods, n_periods if self._held and record is None else 1
         args[8], args[11] = self._load_normals(envs), self._sensor_normals(n_periods, envs)
         args[18] = self._no_record if record is None else record
@@ -382,7 +409,7 @@ class ClosedLoop:
         (clipped to [-1, 1] on the way in); ``record``: an array from :meth:`new_record`, filled at instants
         ``< len(record)`` (the runner)."""
         run = self._all if envs is None else envs
-        run_split(run_envs, run, self.threaded(len(run)), *self.arguments(n_periods, envs, record))
+        run_split(loop_call, run, self.threaded(len(run)), False, *self.arguments(n_periods, envs, record))
 
     def threaded(self, n_envs: int) -> bool:
         """Whether a call over ``n_envs`` envs is split over threads."""

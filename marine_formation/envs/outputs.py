@@ -10,8 +10,8 @@ import math
 
 from numba import njit
 
-from .._jit import JIT, INNER
-from ..closed_loop import BASE, ETA_M, NU_M, TAU, run_envs
+from .._jit import INNER, JIT, announce_cold_cache
+from ..closed_loop import BASE, ETA_M, NU_M, TAU, run_envs, start_envs
 from ..frames import unrotate, wrap
 from ..metrics import accumulate
 from ..safety import hull_clearance
@@ -136,16 +136,17 @@ def end_env(e, n_vessels, steps, params, pos_err, collided, diverged, lost, term
     truncated[e] = steps[e] >= max_steps and not terminated[e]
 
 
-@njit(**JIT)
-def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, episode, steps, out):
+@njit(**INNER)
+def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, episode, add, steps, out):
     """Observation, reward and episode end of each env in ``envs``; ``loop = (state, io, reference, diverged)``.
-    ``episode = (accumulators (N, ACC_DIM), metric parameters, add)``: with ``add``, the step's sample is added to
+    ``episode = (accumulators (N, ACC_DIM), metric parameters)``: with ``add``, the step's sample is added to
     the episode metrics (:func:`marine_formation.metrics.accumulate`)."""
     state, io, ref, diverged = loop
     eta, t, clock = state[0], state[2], state[3]
-    obs, rew, pos_err, head_err, collided, separation, lost, terminated, truncated, meas = out
-    acc, (limit, settle_after, settle_threshold, near_miss), add = episode
+    obs, rew, pos_err, head_err, collided, separation, lost, terminated, truncated, meas, label = out
+    acc, (limit, settle_after, settle_threshold, near_miss) = episode
     eta_m, nu_m, tau, base = io[ETA_M], io[NU_M], io[TAU], io[BASE]
+    action_scale = obs_params[0][6]
     for k in range(envs.shape[0]):
         e = envs[k]
         slot, slot_dot, _ = slot_at(ref, e, clock[e])
@@ -153,6 +154,7 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
             meas[i, 0] = t[e]
             for j in range(3):
                 meas[i, 1 + j], meas[i, 4 + j], meas[i, 7 + j] = eta_m[i, j], nu_m[i, j], tau[i, j]
+                label[i, j] = min(max(base[i, j] / action_scale[j], -1.0), 1.0)  # the expert's action label
         observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, obs_params[0], obs_params[1], obs)
         reward_env(e, n_vessels, eta, tau, slot, reward_params, pos_err, head_err, collided, separation, rew)
         end_env(e, n_vessels, steps, end_params, pos_err, collided, diverged, lost, terminated, truncated)
@@ -170,15 +172,23 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
 
 
 @njit(**JIT)
-def task_step(envs, outputs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
-              sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
-    """One decision step of each env in ``envs``: the closed loop's periods (:func:`run_envs`), the decision
-    step count, then the task's outputs and episode metrics.
+def task_step(envs, start, outputs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals,
+              actuator, sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
+    """The envs' one compiled entry point. One decision step of each env in ``envs``: the closed loop's periods
+    (:func:`run_envs`), the decision step count, the task's outputs and the episode metrics; or, with ``start``,
+    the first measurement and command after a reset (:func:`start_envs`) and the outputs, no metric sample.
     ``outputs = (obs_params, reward_params, end_params, episode, steps, out)``."""
     obs_params, reward_params, end_params, episode, steps, out = outputs
-    run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
-             sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
-    for k in range(envs.shape[0]):
-        steps[envs[k]] += 1
+    if start:
+        start_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
+                   sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
+    else:
+        run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
+                 sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
+        for k in range(envs.shape[0]):
+            steps[envs[k]] += 1
     task_outputs(envs, n_vessels, (state, io, ref, guard[1]), obs_params, reward_params, end_params, episode,
-                 steps, out)
+                 not start, steps, out)
+
+
+announce_cold_cache(task_step)

@@ -205,6 +205,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
         self.possible_agents = [f"vessel_{i}" for i in range(n)]
         self.agents: list[str] = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        self._actions = np.zeros((1, n, 3))
         self._obs_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.task.obs_dim,), np.float32)
         self._act_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         state_dim = self.task.state().shape[1]
@@ -238,20 +239,8 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     def step(self, actions: dict):
         if not self.agents:
             raise RuntimeError("step() called before reset() or on a finished episode; call reset() first")
-        if not isinstance(actions, Mapping):
-            raise ValueError(f"actions must be a dict {{agent: action (3,)}} over {self.agents}, got "
-                             f"{type(actions).__name__}")
-        missing = [ag for ag in self.agents if ag not in actions]
-        extra = [ag for ag in actions if ag not in self.agents]
-        if missing or extra:
-            raise ValueError(f"actions must have one entry per live agent; missing {missing}, unexpected {extra}")
-        per_agent = [_checks.real_array(f"actions[{ag!r}]", actions[ag]) for ag in self.possible_agents]
-        bad = {ag: act.shape for ag, act in zip(self.possible_agents, per_agent) if act.shape != (3,)}
-        if bad:
-            raise ValueError(f"each action must have shape (3,); got {bad}")
-        a = np.stack(per_agent)
         task = self.task
-        task.step_checked(a[None])
+        task.step_checked(self._action_array(actions))
         obs, infos = self._obs(), self._infos()
         rewards = dict(zip(self.possible_agents, task.rewards()[0].tolist()))
         term, trunc = bool(task.terminated[0]), bool(task.truncated[0])
@@ -266,25 +255,59 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
             self.render()
         return obs, rewards, terminations, truncations, infos
 
+    def _action_array(self, actions) -> np.ndarray:
+        """``(1, n_vessels, 3)`` from ``{agent: action (3,)}``: real-number arrays of shape (3,) for every live
+        agent and no other key (finiteness is checked by the task); anything else is refused by name."""
+        a = self._actions
+        if isinstance(actions, dict) and len(actions) == len(self.possible_agents):
+            try:  # the common case: an array of real numbers of shape (3,) per agent, copied without a check call
+                for i, agent in enumerate(self.possible_agents):
+                    x = actions[agent]
+                    if type(x) is not np.ndarray or x.shape != (3,) or x.dtype.kind not in "fiu":
+                        break
+                    a[0, i] = x
+                else:
+                    return a
+            except KeyError:
+                pass
+        if not isinstance(actions, Mapping):
+            raise ValueError(f"actions must be a dict {{agent: action (3,)}} over {self.agents}, got "
+                             f"{type(actions).__name__}")
+        missing = [ag for ag in self.agents if ag not in actions]
+        extra = [ag for ag in actions if ag not in self.agents]
+        if missing or extra:
+            raise ValueError(f"actions must have one entry per live agent; missing {missing}, unexpected {extra}")
+        per_agent = [_checks.real_array(f"actions[{ag!r}]", actions[ag]) for ag in self.possible_agents]
+        bad = {ag: act.shape for ag, act in zip(self.possible_agents, per_agent) if act.shape != (3,)}
+        if bad:
+            raise ValueError(f"each action must have shape (3,); got {bad}")
+        a[0] = np.stack(per_agent)
+        return a
+
     def _obs(self) -> dict:
         return dict(zip(self.possible_agents, self.task.observations()[0]))
 
     def _infos(self) -> dict:
         task = self.task
         meas = task.measurements()[0]  # a new array; tau_applied is its columns 7:10
-        pos, head = (x[0].tolist() for x in task.errors())
-        clipped = task.action_clipped[0].tolist()
-        shared = {"collision": bool(task.collided[0].any()), "diverged": bool(task.diverged[0]),
-                  "formation_lost": bool(task.lost[0])}
-        expert = task.tau_base_used[0].copy() if task.labelled else None
-        label = task.expert_actions()[0] if task.labelled else None
+        pos, head = task.errors()
+        pos, head, clipped = pos[0].tolist(), head[0].tolist(), task.action_clipped[0].tolist()
+        collision, diverged, lost = any(task.collided[0].tolist()), bool(task.diverged[0]), bool(task.lost[0])
         out = {}
-        for i, ag in enumerate(self.possible_agents):
-            d = {"tau_applied": meas[i, 7:10], "action_clipped": clipped[i], "measurement": meas[i],
-                 "position_error": pos[i], "heading_error": head[i], **shared}
-            if expert is not None:
-                d["tau_expert"], d["expert_action"] = expert[i], label[i]
-            out[ag] = d
+        if task.labelled:
+            expert, label = task.tau_base_used[0].copy(), task.expert_actions()[0]
+            for i, ag in enumerate(self.possible_agents):
+                m = meas[i]
+                out[ag] = {"tau_applied": m[7:10], "action_clipped": clipped[i], "measurement": m,
+                           "position_error": pos[i], "heading_error": head[i], "collision": collision,
+                           "diverged": diverged, "formation_lost": lost, "tau_expert": expert[i],
+                           "expert_action": label[i]}
+        else:
+            for i, ag in enumerate(self.possible_agents):
+                m = meas[i]
+                out[ag] = {"tau_applied": m[7:10], "action_clipped": clipped[i], "measurement": m,
+                           "position_error": pos[i], "heading_error": head[i], "collision": collision,
+                           "diverged": diverged, "formation_lost": lost}
         return out
 
     def state(self) -> np.ndarray:

@@ -8,6 +8,7 @@ and the sensor; and it adds starts, observations, rewards and episode ends
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
@@ -24,7 +25,7 @@ from ..safety import nearest_clearance
 from ..sim import Simulator
 from ..trajectories import Reference
 from .config import FormationConfig, ResolvedConfig
-from .outputs import task_outputs, task_step
+from .outputs import task_step
 
 OBS_CLIP = 10.0
 
@@ -92,15 +93,16 @@ class FormationTask:
         self.truncated = np.zeros(E, dtype=bool)
         self.separation = np.zeros((E, V))  # to the nearest other vessel [m]
         self._meas = np.zeros((E * V, MEASUREMENT_DIM))
+        self._label = np.zeros((E * V, 3), dtype=np.float32)  # the expert's next command as a force-mode action
         self._out = (self._obs, self._rew, self._pos_err, self._head_err, self.collided, self.separation, self.lost,
-                     self.terminated, self.truncated, self._meas)
+                     self.terminated, self.truncated, self._meas, self._label)
         self._all = np.arange(E, dtype=np.int64)
         # episode metrics: one accumulator row per vessel (metrics.accumulate), settling window and threshold
         self.episode_acc = new_accumulator(E * V)
         lam = c.model.froude_scale
         self._episode_params = (c.action_scale, c.settle_after, 1.0 / lam, c.near_miss_distance)
         self._outputs = (self._obs_params, self._reward_params, self._end_params,
-                         (self.episode_acc, self._episode_params, True), self.steps, self._out)
+                         (self.episode_acc, self._episode_params), self.steps, self._out)
         self._n_ctrl = c.n_control_per_decision
         self._threaded = self.loop.threaded(E)
         self.ready = np.zeros(E, dtype=bool)  # reset at least once
@@ -150,7 +152,7 @@ class FormationTask:
             if fast > self.sim.max_speed:
                 raise ValueError(f"reset option 'nu' gives a vessel {fast:.4g} m/s, above the simulator's runaway "
                                  f"speed ({self.sim.max_speed:g} m/s)")
-        self.loop.reset(envs, rngs, eta0, nu0)
+        self.loop.reset(envs, rngs, eta0, nu0, start=False)
         rows = (envs[:, None] * V + np.arange(V)).reshape(-1)
         acc_rows = self.episode_acc[rows]
         reset_accumulator(acc_rows)
@@ -179,7 +181,10 @@ class FormationTask:
 
     def step_checked(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
         """:meth:`step` for a view that has checked the shape: only finiteness is checked here."""
-        if not np.isfinite(actions).all():
+        # one sum (in Python for a few vessels: cheaper than a NumPy reduction); a sum of finite actions may
+        # still overflow, and is then checked in full
+        total = sum(actions.ravel().tolist()) if actions.size <= 64 else float(actions.sum())
+        if not math.isfinite(total):
             self.check_actions(actions)  # raises, naming the first bad entry
         self._step(actions, active)
 
@@ -197,18 +202,15 @@ class FormationTask:
         loop = self.loop
         np.copyto(loop.actions, actions.reshape(-1, 3))
         if active is None:
-            run_split(task_step, self._all, self._threaded, self._outputs, *loop.arguments(self._n_ctrl))
+            run_split(task_step, self._all, self._threaded, False, self._outputs, *loop.arguments(self._n_ctrl))
         else:
-            run_split(task_step, active, loop.threaded(len(active)), self._outputs,
+            run_split(task_step, active, loop.threaded(len(active)), False, self._outputs,
                       *loop.arguments(self._n_ctrl, active))
 
-    def _update_outputs(self, envs: np.ndarray | None) -> None:
-        envs = self._all if envs is None else envs
+    def _update_outputs(self, envs: np.ndarray) -> None:
+        """The first measurement and command of ``envs`` after a reset, and their outputs (one compiled call)."""
         loop = self.loop
-        run_split(task_outputs, envs, loop.threaded(len(envs)), self.n_vessels,
-                  (loop.state_record, loop.io, loop.reference.record, self.sim.diverged), self._obs_params,
-                  self._reward_params, self._end_params, (self.episode_acc, self._episode_params, False), self.steps,
-                  self._out)
+        run_split(task_step, envs, loop.threaded(len(envs)), True, self._outputs, *loop.start_arguments(envs))
 
     # ----------------------------------------------------------- views of state
     @property
@@ -225,8 +227,7 @@ class FormationTask:
     def expert_actions(self) -> np.ndarray:
         """``(n_envs, n_vessels, 3)``: the base controller's command for the next period as a force-mode action,
         ``clip(tau_base / tau_max, -1, 1)`` (residual mode, or force mode with ``expert_labels``); a new array."""
-        tau_base = self.loop.tau_base.reshape(self.n_envs, self.n_vessels, 3)
-        return np.clip(tau_base / self.resolved.action_scale, -1.0, 1.0).astype(np.float32)
+        return self._label.reshape(self.n_envs, self.n_vessels, 3).copy()  # written by the outputs kernel
 
     @property
     def action_clipped(self) -> np.ndarray:
