@@ -118,16 +118,25 @@ def body_acceleration(c, s, u, v, r, X, Y, N, vcn, vce, M, M_inv, Dk):
     f0 = X - c13 * r
     f1 = Y - c23 * r
     f2 = N + c13 * ur + c23 * vr
-    f0 -= damping_entry(0, 0, ur, vr, r, Dk) * ur + damping_entry(0, 1, ur, vr, r, Dk) * vr + damping_entry(0, 2, ur, vr, r, Dk) * r
-    f1 -= damping_entry(1, 0, ur, vr, r, Dk) * ur + damping_entry(1, 1, ur, vr, r, Dk) * vr + damping_entry(1, 2, ur, vr, r, Dk) * r
-    f2 -= damping_entry(2, 0, ur, vr, r, Dk) * ur + damping_entry(2, 1, ur, vr, r, Dk) * vr + damping_entry(2, 2, ur, vr, r, Dk) * r
+    # D(nu_r) nu_r row by row, as loops (unrolled by LLVM) so damping_entry is inlined, and typed, once;
+    # each row's sum in the order d_a0 u + d_a1 v + d_a2 r
+    for a in range(3):
+        row = 0.0
+        for b in range(3):
+            row += damping_entry(a, b, ur, vr, r, Dk) * (ur if b == 0 else (vr if b == 1 else r))
+        if a == 0:
+            f0 -= row
+        elif a == 1:
+            f1 -= row
+        else:
+            f2 -= row
     du = M_inv[0, 0] * f0 + M_inv[0, 1] * f1 + M_inv[0, 2] * f2 + r * vc
     dv = M_inv[1, 0] * f0 + M_inv[1, 1] * f1 + M_inv[1, 2] * f2 - r * uc
     dr = M_inv[2, 0] * f0 + M_inv[2, 1] * f1 + M_inv[2, 2] * f2
     return du, dv, dr
 
 
-@njit(**_INNER)
+@njit(inline="always", **_JIT)
 def _derivative(i, psi, u, v, r, lx, ly, ln, tau, M, M_inv, Dk, fbias, fcur):
     """State derivative, given the time-only load ``(lx, ly, ln)`` at this stage's time."""
     c, s = math.cos(psi), math.sin(psi)
@@ -163,19 +172,31 @@ def rk4_row(i, eta, nu, tau, t0, dt, n_steps, plant, field):
     for _ in range(n_steps):
         lhx, lhy, lhn = time_load(i, t + h2, fb, fa, fw, fp)
         l1x, l1y, l1n = time_load(i, t + dt, fb, fa, fw, fp)
-        a0, a1, a2, a3, a4, a5 = _derivative(i, p, u, v, r, l0x, l0y, l0n, tau, M, M_inv, Dk, fbias, fcur)
-        b0, b1, b2, b3, b4, b5 = _derivative(i, p + h2 * a2, u + h2 * a3, v + h2 * a4, r + h2 * a5,
-                                             lhx, lhy, lhn, tau, M, M_inv, Dk, fbias, fcur)
-        c0, c1, c2, c3, c4, c5 = _derivative(i, p + h2 * b2, u + h2 * b3, v + h2 * b4, r + h2 * b5,
-                                             lhx, lhy, lhn, tau, M, M_inv, Dk, fbias, fcur)
-        d0, d1, d2, d3, d4, d5 = _derivative(i, p + dt * c2, u + dt * c3, v + dt * c4, r + dt * c5,
-                                             l1x, l1y, l1n, tau, M, M_inv, Dk, fbias, fcur)
-        n += h6 * (a0 + 2.0 * (b0 + c0) + d0)
-        e += h6 * (a1 + 2.0 * (b1 + c1) + d1)
-        p += h6 * (a2 + 2.0 * (b2 + c2) + d2)
-        u += h6 * (a3 + 2.0 * (b3 + c3) + d3)
-        v += h6 * (a4 + 2.0 * (b4 + c4) + d4)
-        r += h6 * (a5 + 2.0 * (b5 + c5) + d5)
+        # The four stages as one loop (unrolled by LLVM), so the derivative is inlined, and typed, once: each
+        # stage starts from the state plus c_k times the last stage's derivative; the sums keep the textbook's
+        # order of operations, a + 2 (b + c) + d.
+        d2 = d3 = d4 = d5 = 0.0
+        s0 = s1 = s2 = s3 = s4 = s5 = 0.0  # a, the first stage
+        m0 = m1 = m2 = m3 = m4 = m5 = 0.0  # b + c, the middle stages
+        for k in range(4):
+            c = 0.0 if k == 0 else (h2 if k < 3 else dt)
+            lx, ly, ln = (l0x, l0y, l0n) if k == 0 else ((lhx, lhy, lhn) if k < 3 else (l1x, l1y, l1n))
+            x0, x1, x2, x3, x4, x5 = _derivative(i, p + c * d2, u + c * d3, v + c * d4, r + c * d5, lx, ly, ln, tau,
+                                                 M, M_inv, Dk, fbias, fcur)
+            if k == 0:
+                s0, s1, s2, s3, s4, s5 = x0, x1, x2, x3, x4, x5
+            elif k == 1:
+                m0, m1, m2, m3, m4, m5 = x0, x1, x2, x3, x4, x5
+            elif k == 2:
+                m0, m1, m2, m3, m4, m5 = m0 + x0, m1 + x1, m2 + x2, m3 + x3, m4 + x4, m5 + x5
+            else:
+                n += h6 * (s0 + 2.0 * m0 + x0)
+                e += h6 * (s1 + 2.0 * m1 + x1)
+                p += h6 * (s2 + 2.0 * m2 + x2)
+                u += h6 * (s3 + 2.0 * m3 + x3)
+                v += h6 * (s4 + 2.0 * m4 + x4)
+                r += h6 * (s5 + 2.0 * m5 + x5)
+            d2, d3, d4, d5 = x2, x3, x4, x5
         t += dt
         l0x, l0y, l0n = l1x, l1y, l1n
     eta[i, 0], eta[i, 1], eta[i, 2] = n, e, p
