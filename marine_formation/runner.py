@@ -16,7 +16,6 @@ from . import _checks
 from .actuators import Actuator
 from .closed_loop import R_CMD, R_CTRL, R_CURRENT, R_ETA, R_NU, R_TAU, R_TAU_D, ClosedLoop
 from .control.base import Controller
-from .control.eso_dsc import ESODSC, STATE_SLICES
 from .defaults import DECISION_DT
 from .dynamics import nu_dot
 from .frames import body_to_ned
@@ -116,7 +115,7 @@ def rollout(sim: Simulator, controller: Controller, mission: Mission, duration: 
     eta, nu, tau, tau_cmd, tau_d = (rec[..., k:k + 3] for k in (R_ETA, R_NU, R_TAU, R_CMD, R_TAU_D))
     current, ctrl = rec[..., R_CURRENT:R_CURRENT + 2], rec[..., R_CTRL:]
     K_true = lumped_disturbance(sim.model, eta, nu, tau, tau_d, current)
-    estimates = {k: ctrl[..., s].copy() for k, s in STATE_SLICES.items()} if isinstance(controller, ESODSC) else {}
+    estimates = {k: ctrl[..., s].copy() for k, s in controller.state_layout.items()}
     return Rollout(
         t=times[idx], eta=eta, nu=nu, tau=tau, tau_cmd=tau_cmd, eta_ref=ref.eta, eta_ref_dot=ref.eta_dot,
         tau_d=tau_d, K_true=K_true, estimates=estimates, tau_max=sim.model.tau_max.copy(), diverged=diverged,

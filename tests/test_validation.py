@@ -47,7 +47,7 @@ BAD_OPTIONS = [
     ({"expert_model": [1.0], "action_mode": "residual"}, "unknown vessel model"),
     ({"thrusters": ["dp"]}, "thrusters must be one of"),
     ({"observe_base_estimates": True, "action_mode": "residual", "base_controller": "pd"},
-     "'eso_dsc' or 'eso_dsc_robust'"),
+     r"one of \['eso_dsc', 'eso_dsc_robust'\]"),
 ]
 
 

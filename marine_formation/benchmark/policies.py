@@ -24,7 +24,9 @@ from typing import Callable
 
 import numpy as np
 
-BUILTIN = ("eso_dsc", "eso_dsc_robust", "dsc_no_eso", "pd")
+from ..control import CONTROLLERS
+
+BUILTIN = tuple(CONTROLLERS)  # the registry's controllers, run inside the loop as the residual env's base
 MPC = "mpc"
 SB3_ALGOS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
 

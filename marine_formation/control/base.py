@@ -59,6 +59,8 @@ class Controller:
 
     #: Whether ``act`` reads the measured velocity ``nu``.
     needs_velocity = True
+    #: The named columns of ``state`` (a documented layout: the runner records them, the task observes them).
+    state_layout: dict[str, slice] = {}
     state: np.ndarray
 
     @property

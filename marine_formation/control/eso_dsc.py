@@ -193,6 +193,8 @@ class ESODSC(Controller):
             the law's injection terms use the last sample's error (the robust tuning).
     """
 
+    state_layout = STATE_SLICES
+
     def __init__(self, model, mission: Mission, n_envs: int = 1, gains="default", use_velocity: bool = False,
                  observer: bool = True, action_scale=None, sample_aware: bool = False):
         super().__init__(model, mission, n_envs, action_scale)

@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from .. import _checks
+from ..control import CONTROLLERS
 from ..control.gains import get_gains
 from ..defaults import CONTROL_DT, DECISION_DT, EPISODE_STEPS, PHYSICS_DT
 from ..disturbances import as_components
@@ -20,7 +21,7 @@ from ..sim import PlantVariation
 from ..trajectories import Mission, check_offsets, formation_offsets, make_path
 
 ACTION_MODES = ("force", "residual")
-BASE_CONTROLLERS = ("eso_dsc", "eso_dsc_robust", "dsc_no_eso", "pd")
+BASE_CONTROLLERS = tuple(CONTROLLERS)
 
 # The ranges every option is held to (full scale; lengths, times and speeds are Froude-scaled to the model).
 # They are wide: what lies outside describes no vessel, sea or sensor the env models (docs/scenarios.md).
@@ -163,8 +164,8 @@ class FormationConfig:
                 why[name] = "force mode runs no base controller (action_mode='residual', or expert_labels=True)"
         if self.action_mode == "force":
             why["residual_gain"] = "force mode scales actions by thrust_limit, not residual_gain"
-        if self.base_controller == "pd" and "expert_gains" not in why:
-            why["expert_gains"] = "the 'pd' base has no ESO + DSC gains"
+        if CONTROLLERS[self.base_controller].gains is None and "expert_gains" not in why:
+            why["expert_gains"] = f"the {self.base_controller!r} base has no ESO + DSC gains"
         if self.action_mode == "residual":
             why["expert_labels"] = "residual mode labels every step already (info['expert_action'])"
         return {k: v for k, v in why.items() if k in set(given)}
@@ -319,11 +320,11 @@ def resolve(spec: "FormationConfig") -> "ResolvedConfig":
     r.team_reward = _checks.boolean("team_reward", r.team_reward)
     _checks.boolean("observe_time", r.observe_time)
     _checks.boolean("expert_labels", r.expert_labels)
+    observable = [name for name, entry in CONTROLLERS.items() if entry.observable]
     if _checks.boolean("observe_base_estimates", r.observe_base_estimates) and (
-            r.action_mode != "residual" or r.base_controller not in ("eso_dsc", "eso_dsc_robust")):
+            r.action_mode != "residual" or r.base_controller not in observable):
         raise ValueError("observe_base_estimates=True needs action_mode='residual' and an observer to read "
-                         "(base_controller 'eso_dsc' or 'eso_dsc_robust'), got "
-                         f"{r.action_mode!r} and {r.base_controller!r}")
+                         f"(base_controller one of {observable}), got {r.action_mode!r} and {r.base_controller!r}")
     r.settle_after = _checks.number(
         "settle_after", 100.0 * time_scale if r.settle_after is None else r.settle_after, 0.0)
     r.near_miss_distance = _checks.number(
@@ -334,7 +335,7 @@ def resolve(spec: "FormationConfig") -> "ResolvedConfig":
     else:
         r.n_neighbours = _checks.integer("n_neighbours", r.n_neighbours, 0, r.n_vessels - 1)
     r.expert_gains = get_gains(r.expert_gains if r.expert_gains is not None else
-                                   "robust" if r.base_controller == "eso_dsc_robust" else "default")
+                               CONTROLLERS[r.base_controller].gains or "default")
     r.expert_model = _expert_model(r, model)
     if r.render_mode not in (None, "human", "rgb_array"):
         raise ValueError(f"render_mode must be None, 'human' or 'rgb_array', got {r.render_mode!r}")

@@ -16,9 +16,8 @@ import numpy as np
 from .. import _checks
 from ..actuators import Actuator
 from ..closed_loop import ClosedLoop, run_split
-from ..control import make_controller
+from ..control import controller_entry, make_controller
 from ..control.base import MEASUREMENT_DIM
-from ..control.eso_dsc import K_HAT, V_HAT
 from ..frames import ned_to_body, wrap_angle
 from ..metrics import episode_summary, new_accumulator, reset_accumulator
 from ..safety import nearest_clearance
@@ -38,7 +37,7 @@ def neighbour_indices(n_vessels: int, n_neighbours: int) -> np.ndarray:
 
 def base_controller(config: ResolvedConfig, n_envs: int):
     """The residual-mode base controller named by ``config.base_controller``, built from ``config.expert_model``."""
-    kwargs = {} if config.base_controller == "pd" else {"gains": config.expert_gains}
+    kwargs = {} if controller_entry(config.base_controller).gains is None else {"gains": config.expert_gains}
     return make_controller(config.base_controller, config.expert_model, config.mission, n_envs, **kwargs)
 
 
@@ -67,7 +66,8 @@ class FormationTask:
             1 if c.observe_time else 0)
         sc = c.scales
         w = c.reward_weights
-        c_v, c_k = (V_HAT, K_HAT) if estimates else (-1, -1)
+        layout = self.base.state_layout if estimates else {}  # the observer's columns (config checked it has one)
+        c_v, c_k = (layout["v_hat"].start, layout["K_hat"].start) if estimates else (-1, -1)
         a_max = c.action_scale / np.diag(c.expert_model.M)  # the acceleration of full thrust [m/s^2, rad/s^2]
         extras = (self.loop.ctrl_state, c_v, c_k, a_max, self.sim.state.t,
                   1.0 / c.episode_seconds if c.observe_time else 0.0)
