@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import os
 from concurrent.futures import ThreadPoolExecutor
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -56,10 +57,9 @@ R_ETA, R_NU, R_TAU, R_CMD, R_TAU_D, R_CURRENT, R_CTRL = 0, 3, 6, 9, 12, 15, 17
 # tests/test_reliability.py; inlining the task outputs into the task's step likewise lost the episode-end flags
 # (tests/test_envs.py). Plain calls are correct; inlining is kept for small leaf functions only.
 @njit(**INNER)
-def _restore(r0, n, e, state, io, ctrl_state, guard):
+def _restore(r0, n, e, state, io, ctrl_state, sensor_state, guard):
     eta, nu, t, clock = state
-    snap, snap_ctrl, snap_t, snap_clock, diverged = guard[2], guard[3], guard[4], guard[5], guard[1]
-    sensor_state, snap_sensor = guard[6], guard[7]
+    _, diverged, snap, snap_ctrl, snap_t, snap_clock, snap_sensor = guard
     tau, base, base_used, eta_m, nu_m = io[TAU], io[BASE], io[BASE_USED], io[ETA_M], io[NU_M]
     for i in range(r0, r0 + n):
         for j in range(3):
@@ -84,45 +84,49 @@ def _finite_rows(a, r0, n):
 
 
 @njit(**INNER)
-def _control(e, r0, n, state, ctrl_params, ctrl_state, io, ref):
+def _control(e, r0, n, state, controller, io, reference):
     """The controller stage at env ``e``'s current instant: ``tau_base`` for the next period."""
     eta, nu, t, clock = state
+    ctrl_params, ctrl_state = controller
     tau, base, eta_m, nu_m = io[TAU], io[BASE], io[ETA_M], io[NU_M]
-    slot, slot_dot, slot_ddot = slot_at(ref, e, clock[e])
+    slot, slot_dot, slot_ddot = slot_at(reference, e, clock[e])
     control_env(ctrl_params, ctrl_state, r0, n, t[e], eta_m, nu_m, tau, slot, slot_dot, slot_ddot, base)
     return _finite_rows(base, r0, n)
 
 
 @njit(**INNER)
-def start_env(e, n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_state, io, ref, guard):
+def start_env(e, n_vessels, state, sensor, controller, io, reference, guard, sensor_normals):
     """After a reset: the first measurement and the controller's first command."""
     eta, nu = state[0], state[1]
     eta_m, nu_m = io[ETA_M], io[NU_M]
     r0 = e * n_vessels
     for v in range(n_vessels):
         start_sensor(r0 + v, sensor_normals[e, 0, v], eta, nu, sensor, eta_m, nu_m)
-    if not _control(e, r0, n_vessels, state, ctrl_params, ctrl_state, io, ref):
+    if not _control(e, r0, n_vessels, state, controller, io, reference):
         for i in range(r0, r0 + n_vessels):
             io[BASE, i, 0] = io[BASE, i, 1] = io[BASE, i, 2] = 0.0
-        guard[1][e] = True
+        guard[1][e] = True  # guard = (max speed^2, diverged, ...)
 
 
 @njit(**FAST_INNER)
-def run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
-             sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
-    """``n_periods`` control periods of each env in ``envs`` (see the module doc), then the loads' update.
+def run_envs(envs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
+             recording):
+    """``n_periods`` control periods of each env in ``envs`` (see the module doc), then the loads' update; the
+    records are :class:`LoopArgs`'.
 
     ``merge`` periods are integrated as one RK4 call when nothing can change between them
     (no base controller, no sensor noise, no lag or rate limit: ``ClosedLoop`` decides); 1 otherwise.
     The envs are the loop's innermost unit of work and are independent of one another.
     """
+    n_periods, merge, n_phys, dt, n_vessels = call
     eta, nu, t, clock = state
     field, gm = loads
+    load_normals, sensor_normals = noise
+    ctrl_state, sensor_state = controller[1], sensor[1]
     scale, actions, clipped, base_gain = policy
     g = base_gain[0]
     tau, base, base_used, eta_m, nu_m, cmd = io[TAU], io[BASE], io[BASE_USED], io[ETA_M], io[NU_M], io[CMD]
-    max_speed2, snap, snap_ctrl, snap_t, snap_clock = guard[0], guard[2], guard[3], guard[4], guard[5]
-    sensor_state, snap_sensor = guard[6], guard[7]
+    max_speed2, _, snap, snap_ctrl, snap_t, snap_clock, snap_sensor = guard
     control_dt = dt * n_phys
     for k in range(envs.shape[0]):
         e = envs[k]
@@ -153,8 +157,8 @@ def run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads,
                     tau[i, j] = actuate(cmd[i, j], tau[i, j], j, actuator)
                     base_used[i, j] = base[i, j]
             q = clock[e]
-            if q < rec.shape[0]:
-                _record(q, e, r0, n_vessels, state, field, io, ctrl_state, rec)
+            if q < recording.shape[0]:
+                _record(q, e, r0, n_vessels, state, field, io, ctrl_state, recording)
             for i in range(r0, r0 + n_vessels):
                 rk4_row(i, eta, nu, tau, t[e], dt, n_phys * merge, plant, field)
             clock[e] = q + merge
@@ -163,9 +167,9 @@ def run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads,
                 sense(r0 + v, sensor_normals[e, p, v], clock[e], eta, nu, sensor, eta_m, nu_m)
             ok = (state_ok(r0, n_vessels, eta, nu, max_speed2) and _finite_rows(eta_m, r0, n_vessels)
                   and _finite_rows(nu_m, r0, n_vessels)
-                  and _control(e, r0, n_vessels, state, ctrl_params, ctrl_state, io, ref))
+                  and _control(e, r0, n_vessels, state, controller, io, reference))
             if not ok:
-                _restore(r0, n_vessels, e, state, io, ctrl_state, guard)
+                _restore(r0, n_vessels, e, state, io, ctrl_state, sensor_state, guard)
                 break
         if ok and gm[4].shape[0] > 0:
             advance_loads_env(e, n_vessels, n_periods * control_dt, load_normals, gm, field)
@@ -188,25 +192,26 @@ def _record(q, e, r0, n, state, field, io, ctrl_state, rec):
 
 
 @njit(**INNER)
-def start_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
-               sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
-    """:func:`start_env` of each env in ``envs`` (the arguments of :func:`run_envs`, most unused)."""
+def start_envs(envs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
+               recording):
+    """:func:`start_env` of each env in ``envs`` (the records of :func:`run_envs`, most unused)."""
+    n_vessels = call[4]
     for k in range(envs.shape[0]):
-        start_env(envs[k], n_vessels, state, sensor, sensor_normals, ctrl_params, ctrl_state, io, ref, guard)
+        start_env(envs[k], n_vessels, state, sensor, controller, io, reference, guard, noise[1])
 
 
 @njit(**FAST_JIT)
-def loop_call(envs, start, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
-              sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
+def loop_call(envs, start, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard,
+              noise, recording):
     """The closed loop's one compiled entry point (the runner's; the envs' is ``envs.outputs.task_step``): start
     ``envs`` after a reset, or run their periods. One entry per controller type compiles (and caches) one
     module; separate entries would each compile and link the shared stages again."""
     if start:
-        start_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
-                   sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
+        start_envs(envs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
+                   recording)
     else:
-        run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator, sensor,
-                 sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
+        run_envs(envs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
+                 recording)
 
 
 #: Batches at least this large are split over threads (below it, handing work to threads costs more than it saves).
@@ -237,6 +242,25 @@ def run_split(kernel, envs: np.ndarray, threaded: bool, *args) -> None:
         _POOL = ThreadPoolExecutor(max_workers=n, thread_name_prefix="marine_formation")
     for f in [_POOL.submit(kernel, chunk, *args) for chunk in np.array_split(envs, n)]:
         f.result()
+
+
+class LoopArgs(NamedTuple):
+    """The records a call of the loop's kernels takes after ``envs`` (each a plain tuple of arrays, or an array:
+    numba types a plain tuple on its fast path). Built once and updated in place, except the per-call ones."""
+
+    call: tuple  # (n_periods, merge, n_phys, dt, n_vessels) of this call
+    plant: tuple  # (M, M_inv, D stack): dynamics.plant_params
+    state: tuple  # (eta, nu, t, clock)
+    loads: tuple  # (LoadField, Gauss-Markov channels): disturbances
+    actuator: np.ndarray  # Actuator.record
+    sensor: tuple  # (Sensor.record, sensor state)
+    controller: tuple  # (params, state) of the controller stage
+    policy: tuple  # (scale, actions, clipped, base_gain)
+    io: np.ndarray  # (6, N, 3): planes TAU, BASE, BASE_USED, ETA_M, NU_M, CMD
+    reference: tuple  # the slot table (trajectories.ReferenceTable.record)
+    guard: tuple  # (max speed^2, diverged, snapshots of rows, controller state, t, clock, sensor state)
+    noise: tuple  # (load normals (E, V, G), sensor normals (E, periods, V, D)) of this call
+    recording: np.ndarray  # (instants, N, R_CTRL + controller state), or empty
 
 
 class ClosedLoop:
@@ -282,8 +306,9 @@ class ClosedLoop:
         self.io = np.zeros((6, N, 3))  # planes TAU, BASE, BASE_USED, ETA_M, NU_M, CMD
         self.diverged = sim.diverged
         self.sensor_state = np.zeros((N, sensor.state_dim(self.control_dt)))
+        # (max speed^2, diverged, snapshots of the rows (columns _ETA ..), the controller, t, clock, the sensor)
         self.guard = (sim.max_speed ** 2, self.diverged, np.zeros((N, 7, 3)), np.zeros_like(self.ctrl_state),
-                      np.zeros(E), np.zeros(E, dtype=np.int64), self.sensor_state, np.zeros_like(self.sensor_state))
+                      np.zeros(E), np.zeros(E, dtype=np.int64), np.zeros_like(self.sensor_state))
         self.reference = ReferenceTable(mission, self.control_dt, E, horizon)
         self.sensor_noise: dict[int, NoiseBlocks] = {}
         self._no_record = self.new_record(0)
@@ -293,7 +318,6 @@ class ClosedLoop:
         self._zero_load_normals = np.zeros((E, V, sim.disturbance.noise_dim))
         self._all = np.arange(E, dtype=np.int64)
         self.threads = threads
-        self._fixed: list | None = None  # the kernel's arguments, built once; the per-call ones are set in place
         # nothing changes from period to period: the command is held, so a call's periods are one RK4 call
         self._held = controller is None and sensor.ideal and actuator.rate_limit is None and \
             actuator.time_constant is None
@@ -306,6 +330,7 @@ class ClosedLoop:
         self.loads_record = (tuple(sim.disturbance.field), tuple(sim.disturbance.gm))
         self.actuator_record = self.actuator.record(self.control_dt)
         self.sensor_record = (self.sensor.record(self.control_dt), self.sensor_state)
+        self.controller_record = (self.ctrl_params, self.ctrl_state)
         self.policy_record = (self.scale, self.actions, self.clipped, self.base_gain)
 
     # ------------------------------------------------------------------- views
@@ -370,39 +395,31 @@ class ClosedLoop:
         if start:
             run_split(loop_call, envs, self.threaded(len(envs)), True, *self.start_arguments(envs))
 
-    def _fixed_arguments(self) -> list:
-        args = self._fixed
-        if args is None:  # the slots set per call are None here
-            args = self._fixed = [None, None, self.n_phys, self.sim.dt, self.n_vessels, self.sim.plant,
-                                  self.state_record, self.loads_record, None, self.actuator_record,
-                                  self.sensor_record, None, self.ctrl_params, self.ctrl_state, self.policy_record,
-                                  self.io, self.reference.record, self.guard, None]
-        return args
+    def _arguments(self, call: tuple, noise: tuple, recording: np.ndarray) -> LoopArgs:
+        return LoopArgs(call, self.sim.plant, self.state_record, self.loads_record, self.actuator_record,
+                        self.sensor_record, self.controller_record, self.policy_record, self.io,
+                        self.reference.record, self.guard, noise, recording)
 
-    def start_arguments(self, envs: np.ndarray) -> list:
-        """The arguments after ``envs, start`` of the call that starts ``envs`` after a reset (draws their first
-        measurement noise, no load noise)."""
-        args = self._fixed_arguments()
-        args[0] = args[1] = 1
-        args[8], args[18] = self._zero_load_normals, self._no_record
-        args[11] = self._sensor_normals(1, None if len(envs) == self.n_envs else envs)
-        return args
+    def start_arguments(self, envs: np.ndarray) -> LoopArgs:
+        """The records of the call that starts ``envs`` after a reset (their first measurement noise drawn, no load
+        noise)."""
+        normals = self._sensor_normals(1, None if len(envs) == self.n_envs else envs)
+        return self._arguments((1, 1, self.n_phys, self.sim.dt, self.n_vessels), (self._zero_load_normals, normals),
+                               self._no_record)
 
-    def arguments(self, n_periods: int, envs: np.ndarray | None = None, record: np.ndarray | None = None) -> list:
-        """The arguments of :func:`run_envs` after ``envs`` for a call of ``n_periods`` periods over ``envs``
-        (default all): draws this call's normals and makes the slots it reads available."""
+    def arguments(self, n_periods: int, envs: np.ndarray | None = None, record: np.ndarray | None = None) -> LoopArgs:
+        """The records of a call of ``n_periods`` periods over ``envs`` (default all): draws this call's normals and
+        makes the slots it reads available."""
         run = self._all if envs is None else envs
         # the clocks only grow between resets: check the table only when their bound may pass its end
         self._clock_bound += n_periods
         if self._clock_bound + 1 >= self.reference.length:
-            if self.reference.ensure(self.clock[run], n_periods + 1):
-                self._fixed = None
+            self.reference.ensure(self.clock[run], n_periods + 1)
             self._clock_bound = int(self.clock.max()) + n_periods
-        args = self._fixed_arguments()
-        args[0], args[1] = n_periods, n_periods if self._held and record is None else 1
-        args[8], args[11] = self._load_normals(envs), self._sensor_normals(n_periods, envs)
-        args[18] = self._no_record if record is None else record
-        return args
+        merge = n_periods if self._held and record is None else 1
+        return self._arguments((n_periods, merge, self.n_phys, self.sim.dt, self.n_vessels),
+                               (self._load_normals(envs), self._sensor_normals(n_periods, envs)),
+                               self._no_record if record is None else record)
 
     def step(self, n_periods: int, envs: np.ndarray | None = None, record: np.ndarray | None = None) -> None:
         """Run ``n_periods`` control periods of ``envs`` (default all) with the actions in ``self.actions``

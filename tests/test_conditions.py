@@ -118,7 +118,6 @@ def test_thruster_presets_reach_full_thrust_in_the_stated_time(preset, ramp, lag
     loop = _drifting_loop(Sensor())
     loop.actuator = Actuator(model.tau_max, rate, T)
     loop._records()
-    loop._fixed = None
     loop.actions[:] = 1.0
     thrust = np.array([(loop.step(1), loop.tau_applied[0, 0])[1] for _ in range(int((ramp + 6 * lag) / 0.1))])
     t95 = 0.1 * (np.argmax(thrust >= 0.95 * model.tau_max[0]) + 1)

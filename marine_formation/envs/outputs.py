@@ -172,22 +172,22 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
 
 
 @njit(**JIT)
-def task_step(envs, start, outputs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals,
-              actuator, sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec):
+def task_step(envs, start, outputs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference,
+              guard, noise, recording):
     """The envs' one compiled entry point. One decision step of each env in ``envs``: the closed loop's periods
-    (:func:`run_envs`), the decision step count, the task's outputs and the episode metrics; or, with ``start``,
-    the first measurement and command after a reset (:func:`start_envs`) and the outputs, no metric sample.
-    ``outputs = (obs_params, reward_params, end_params, episode, steps, out)``."""
+    (:func:`run_envs`, its records after ``outputs``), the decision step count, the task's outputs and the episode
+    metrics; or, with ``start``, the first measurement and command after a reset (:func:`start_envs`) and the
+    outputs, no metric sample. ``outputs = (obs_params, reward_params, end_params, episode, steps, out)``."""
     obs_params, reward_params, end_params, episode, steps, out = outputs
     if start:
-        start_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
-                   sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
+        start_envs(envs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
+                   recording)
     else:
-        run_envs(envs, n_periods, merge, n_phys, dt, n_vessels, plant, state, loads, load_normals, actuator,
-                 sensor, sensor_normals, ctrl_params, ctrl_state, policy, io, ref, guard, rec)
+        run_envs(envs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
+                 recording)
         for k in range(envs.shape[0]):
             steps[envs[k]] += 1
-    task_outputs(envs, n_vessels, (state, io, ref, guard[1]), obs_params, reward_params, end_params, episode,
+    task_outputs(envs, call[4], (state, io, reference, guard[1]), obs_params, reward_params, end_params, episode,
                  not start, steps, out)
 
 
