@@ -23,30 +23,30 @@ from ._jit import INNER
 
 @dataclass(frozen=True, eq=False)
 class Actuator:
-    """Thruster model: ``limit`` [N, N, N m], ``rate_limit`` [N/s, N/s, N m/s] and ``time_constant`` [s]
-    per channel, each None for none."""
+    """Thruster model: ``thrust_limit`` [N, N, N m], ``thrust_rate_limit`` [N/s, N/s, N m/s] and
+    ``thrust_time_constant`` [s] per channel, each None for none (the env options of the same names)."""
 
-    limit: object = None
-    rate_limit: object = None
-    time_constant: object = None
+    thrust_limit: object = None
+    thrust_rate_limit: object = None
+    thrust_time_constant: object = None
 
     def __post_init__(self):
-        for name, unit in (("limit", "[N, N, N m]"), ("rate_limit", "[N/s, N/s, N m/s]")):
+        for name, unit in (("thrust_limit", "[N, N, N m]"), ("thrust_rate_limit", "[N/s, N/s, N m/s]")):
             value = getattr(self, name)
             if value is not None:
-                object.__setattr__(self, name, _checks.vector(f"thrust {name}", value, 3, 0.0, strict=True, unit=unit))
-        if self.time_constant is not None:
-            object.__setattr__(self, "time_constant",
-                               _checks.vector("thrust time_constant", self.time_constant, 3, 0.0, unit="[s]"))
+                object.__setattr__(self, name, _checks.vector(name, value, 3, 0.0, strict=True, unit=unit))
+        if self.thrust_time_constant is not None:
+            object.__setattr__(self, "thrust_time_constant",
+                               _checks.vector("thrust_time_constant", self.thrust_time_constant, 3, 0.0, unit="[s]"))
 
     def record(self, dt: float) -> np.ndarray:
         """The stage's record for control period ``dt``, ``(3, 3)``: rows ``limit``, ``rate * dt``, ``exp(-dt / T)``."""
         inf = np.full(3, np.inf)
-        limit = inf if self.limit is None else self.limit
-        step = inf if self.rate_limit is None else self.rate_limit * dt
+        limit = inf if self.thrust_limit is None else self.thrust_limit
+        step = inf if self.thrust_rate_limit is None else self.thrust_rate_limit * dt
         keep = np.zeros(3)
-        if self.time_constant is not None:
-            T = self.time_constant
+        if self.thrust_time_constant is not None:
+            T = self.thrust_time_constant
             keep = np.where(T > 0, np.exp(-dt / np.where(T > 0, T, 1.0)), 0.0)
         return np.stack([limit, step, keep]).astype(np.float64)
 

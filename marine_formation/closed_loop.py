@@ -319,8 +319,8 @@ class ClosedLoop:
         self._all = np.arange(E, dtype=np.int64)
         self.threads = threads
         # nothing changes from period to period: the command is held, so a call's periods are one RK4 call
-        self._held = controller is None and sensor.ideal and actuator.rate_limit is None and \
-            actuator.time_constant is None
+        self._held = controller is None and sensor.ideal and actuator.thrust_rate_limit is None and \
+            actuator.thrust_time_constant is None
         self._records()
 
     def _records(self) -> None:

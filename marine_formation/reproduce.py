@@ -29,7 +29,7 @@ def run_scenario(scenario: Scenario, controller: str = "eso_dsc", gains="default
     kwargs = {} if controller == "pd" else {"gains": get_gains(gains)}
     ctl = make_controller(controller, scenario.model, scenario.mission, **kwargs)
     return rollout(sim, ctl, scenario.mission, scenario.duration, scenario.control_dt, scenario.eta0,
-                   tau_limit=scenario.tau_limit, record=record, progress=progress)
+                   thrust_limit=scenario.thrust_limit, record=record, progress=progress)
 
 
 def _rows(scenario: Scenario, controller: str, r: Rollout) -> list[dict]:

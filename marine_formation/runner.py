@@ -56,21 +56,21 @@ def lumped_disturbance(model, eta, nu, tau, tau_d, current) -> np.ndarray:
 
 
 def rollout(sim: Simulator, controller: Controller, mission: Mission, duration: float, control_dt: float,
-            eta0, nu0=None, tau_limit=None, record: bool = True, record_every: int = 1,
+            eta0, nu0=None, thrust_limit=None, record: bool = True, record_every: int = 1,
             progress: bool = False, rng: np.random.Generator | None = None, decision_dt: float | None = None,
             actuator: Actuator | None = None, sensor: Sensor | None = None) -> Rollout | None:
     """Run one env (``sim.n_envs == 1``) for ``duration`` seconds and record it.
 
-    ``tau_limit``: saturation ``[X, Y, N]`` or None (no saturation, as in the paper); or an
-    ``actuator`` (then ``tau_limit`` must be None). ``sensor``: measurement noise (default perfect).
+    ``thrust_limit``: saturation ``[X, Y, N]`` or None (no saturation, as in the paper); or an
+    ``actuator`` (then ``thrust_limit`` must be None). ``sensor``: measurement noise (default perfect).
     ``decision_dt``: the loads' slowly varying parts are updated at this period, as in an env of that
     decision step (default 0.5 s, the envs' default, or ``control_dt`` where 0.5 s is not a multiple of it).
     Returns None when ``record`` is False (the speed benchmark).
     """
     if sim.n_envs != 1 or controller.n_envs != 1:
         raise ValueError("rollout runs one env; use the vector env for batches")
-    if actuator is not None and tau_limit is not None:
-        raise ValueError("give either tau_limit or an actuator, not both")
+    if actuator is not None and thrust_limit is not None:
+        raise ValueError("give either thrust_limit or an actuator, not both")
     n_steps = int(round(duration / control_dt))
     if decision_dt is None:
         ratio = DECISION_DT / control_dt
@@ -79,7 +79,7 @@ def rollout(sim: Simulator, controller: Controller, mission: Mission, duration: 
     # one call per load update when the loads are stochastic; otherwise 100 s of periods per call
     chunk = per_update if sim.disturbance.stochastic else per_update * max(1, int(1000 // per_update))
     V = mission.n_vessels
-    loop = ClosedLoop(sim, mission, controller, actuator or Actuator(limit=tau_limit), sensor or Sensor(),
+    loop = ClosedLoop(sim, mission, controller, actuator or Actuator(thrust_limit), sensor or Sensor(),
                       control_dt, sim.model.tau_max, horizon=n_steps + 2)
     eta0 = np.reshape(eta0, (1, V, 3))
     nu0 = np.zeros((1, V, 3)) if nu0 is None else np.reshape(nu0, (1, V, 3))

@@ -34,7 +34,7 @@ class Scenario:
     physics_dt: float = 0.1  # s, RK4 step
     control_dt: float = 0.1  # s, controller period
     disturbance: object = "paper"
-    tau_limit: np.ndarray | None = None
+    thrust_limit: np.ndarray | None = None  # [N, N, N m]; None: no saturation (the paper gives none)
     settle_after: float = 400.0  # s, start of the steady-state metrics window
     notes: dict = field(default_factory=dict)
 

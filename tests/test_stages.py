@@ -45,7 +45,7 @@ def _single_vessel_loop(actuator, sensor=Sensor(), controller=False, dt=0.1, n_p
 
 def test_thruster_lag_follows_the_first_order_step_response():
     T = np.array([20.0, 10.0, 5.0])
-    loop = _single_vessel_loop(Actuator(time_constant=T))
+    loop = _single_vessel_loop(Actuator(thrust_time_constant=T))
     loop.actions[:] = 1.0  # full demand in every channel from t = 0
     taus = []
     for _ in range(300):
@@ -59,7 +59,7 @@ def test_thruster_lag_follows_the_first_order_step_response():
 
 def test_rate_limit_ramps_at_exactly_the_rate_and_saturation_caps_it():
     rate = np.array([1e5, 2e4, 1e6])
-    loop = _single_vessel_loop(Actuator(limit=[5e5, 1e5, 2e6], rate_limit=rate))
+    loop = _single_vessel_loop(Actuator([5e5, 1e5, 2e6], rate))
     loop.actions[:] = 1.0
     for k in range(1, 40):
         loop.step(1)

@@ -327,8 +327,8 @@ def _mpc_build(env):
     from ..control.mpc import FormationMPC
 
     cfg = env.unwrapped.config.resolved
-    return FormationMPC(cfg.expert_model, cfg.mission, action_scale=cfg.action_scale, tau_max=cfg.thrust_limit,
-                        rate_limit=cfg.thrust_rate_limit, time_constant=cfg.thrust_time_constant)
+    return FormationMPC(cfg.expert_model, cfg.mission, action_scale=cfg.action_scale, thrust_limit=cfg.thrust_limit,
+                        thrust_rate_limit=cfg.thrust_rate_limit, thrust_time_constant=cfg.thrust_time_constant)
 
 
 def _read_json(path: Path) -> dict:

@@ -3,10 +3,10 @@
 Per vessel (the formation is slot tracking, as for ESO + DSC), at each call:
 
     min   sum_k  |p_k - p_d,k|^2 / P^2 + (psi_k - psi_d,k)^2 / H^2 + |(u, v)_k - (u, v)_d,k|^2 / V^2
-                 + (r_k - r_d,k)^2 / R^2 + |tau_k / tau_max|^2 w_u
-                 + |(tau_k - tau_k-1) / tau_max|^2 w_du   + terminal state terms (x w_terminal)
+                 + (r_k - r_d,k)^2 / R^2 + |tau_k / tau_lim|^2 w_u
+                 + |(tau_k - tau_k-1) / tau_lim|^2 w_du   + terminal state terms (x w_terminal)
     s.t.  x_k+1 = RK4(f(x_k, tau_k, d_hat), h)      Fossen's 3-DOF model of the controller's own vessel model
-          |tau_k| <= tau_max,  |tau_k - tau_k-1| <= rate h       (tau_-1: the thrust applied last)
+          |tau_k| <= tau_lim,  |tau_k - tau_k-1| <= rate h       (tau_-1: the thrust applied last)
 
 ``f`` is :func:`casadi_dynamics`: the same terms as :mod:`marine_formation.dynamics` (``C(nu)`` from
 ``M``, the damping stack), written in CasADi's symbols; ``tests/test_mpc.py`` pins it to the compiled
@@ -62,8 +62,8 @@ class FormationMPC(Controller):
     on the measurement (``MeasurementObservation``), in force mode.
 
     Arguments (besides :class:`Controller`'s):
-        tau_max: thrust limits [N, N, N m] (default the model's); rate_limit: [N/s, N/s, N m/s] or None;
-            time_constant: the thrusters' first-order lag [s] or None. With a lag the delivered thrust is a
+        thrust_limit: [N, N, N m] (default the model's ``tau_max``); thrust_rate_limit: [N/s, N/s, N m/s] or
+            None; thrust_time_constant: the thrusters' first-order lag [s] or None (the env options' names). With a lag the delivered thrust is a
             state of the prediction (started from the measured one) and the rate limit bounds its change.
         horizon, step: prediction steps and their length [s] (full scale; Froude-scaled).
         weights: ``(P [m], H [rad], V [m/s], R [rad/s], w_u, w_du, w_terminal)``: error scales (full scale) and
@@ -74,22 +74,23 @@ class FormationMPC(Controller):
 
     needs_velocity = True
 
-    def __init__(self, model, mission: Mission, n_envs: int = 1, action_scale=None, tau_max=None, rate_limit=None,
-                 time_constant=None, horizon: int = 15, step: float = 2.0, weights=(1.0, 0.02, 0.2, 0.01, 0.02, 0.2, 5.0),
-                 disturbance_gain: float = 0.1, max_iter: int = 30):
+    def __init__(self, model, mission: Mission, n_envs: int = 1, action_scale=None, thrust_limit=None,
+                 thrust_rate_limit=None, thrust_time_constant=None, horizon: int = 15, step: float = 2.0,
+                 weights=(1.0, 0.02, 0.2, 0.01, 0.02, 0.2, 5.0), disturbance_gain: float = 0.1, max_iter: int = 30):
         super().__init__(model, mission, n_envs, action_scale)
         ca = require("casadi", "mpc", "the MPC controller")
-        self.tau_max = self.model.tau_max.copy() if tau_max is None else _checks.vector(
-            "mpc tau_max", tau_max, 3, 0.0, strict=True)
-        self.rate_limit = None if rate_limit is None else _checks.vector("mpc rate_limit", rate_limit, 3, 0.0,
-                                                                         strict=True)
+        self.thrust_limit = self.model.tau_max.copy() if thrust_limit is None else _checks.vector(
+            "mpc thrust_limit", thrust_limit, 3, 0.0, strict=True)
+        self.thrust_rate_limit = None if thrust_rate_limit is None else _checks.vector(
+            "mpc thrust_rate_limit", thrust_rate_limit, 3, 0.0, strict=True)
         self.horizon = _checks.integer("mpc horizon", horizon, 1)
         lam = self.model.froude_scale
         self.step = _checks.positive("mpc step", step) / math.sqrt(lam)
         P, H, V, R, w_u, w_du, w_T = (float(w) for w in _checks.vector("mpc weights", weights, 7, 0.0, strict=True))
         P, V, R = P / lam, V / math.sqrt(lam), R * math.sqrt(lam)
         self.disturbance_gain = _checks.number("mpc disturbance_gain", disturbance_gain, 0.0)
-        lag = None if time_constant is None else _checks.vector("mpc time_constant", time_constant, 3, 0.0)
+        lag = None if thrust_time_constant is None else _checks.vector("mpc thrust_time_constant",
+                                                                        thrust_time_constant, 3, 0.0)
         self.lagged = lag is not None and bool(np.any(lag > 0))
         plant = casadi_dynamics(self.model)
         if self.lagged:  # x = [eta, nu, delivered tau]: the thrusters' lag in the prediction
@@ -103,10 +104,10 @@ class FormationMPC(Controller):
         N, h = self.horizon, self.step
         X, U = ca.SX.sym("X", nx, N + 1), ca.SX.sym("U", 3, N)
         x0, ref, u_prev, d = ca.SX.sym("x0", nx), ca.SX.sym("ref", 6, N + 1), ca.SX.sym("u_prev", 3), ca.SX.sym("d", 3)
-        scale = ca.DM(self.tau_max)
+        scale = ca.DM(self.thrust_limit)
         state_w = ca.DM([1 / P ** 2, 1 / P ** 2, 1 / H ** 2, 1 / V ** 2, 1 / V ** 2, 1 / R ** 2])
         cost, g, lbg, ubg = 0, [X[:, 0] - x0], [0.0] * nx, [0.0] * nx
-        rate_step = None if self.rate_limit is None else self.rate_limit * h
+        rate_step = None if self.thrust_rate_limit is None else self.thrust_rate_limit * h
         for k in range(N):
             e = X[:6, k + 1] - ref[:, k + 1]
             cost += ca.sum1(state_w * e ** 2) * (w_T if k == N - 1 else 1.0)
@@ -126,8 +127,8 @@ class FormationMPC(Controller):
                 "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-3, "ipopt.warm_start_init_point": "yes"}
         self._solver = ca.nlpsol("mpc", "ipopt", {"x": w, "f": cost, "g": ca.vertcat(*g), "p": p}, opts)
         inf = np.inf
-        self._lbw = np.concatenate([np.full(nx * (N + 1), -inf), np.tile(-self.tau_max, N)])
-        self._ubw = np.concatenate([np.full(nx * (N + 1), inf), np.tile(self.tau_max, N)])
+        self._lbw = np.concatenate([np.full(nx * (N + 1), -inf), np.tile(-self.thrust_limit, N)])
+        self._ubw = np.concatenate([np.full(nx * (N + 1), inf), np.tile(self.thrust_limit, N)])
         self._lbg, self._ubg = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
         dt_sym = ca.SX.sym("dt")
         xp = ca.SX.sym("xp", 6)
@@ -188,7 +189,7 @@ class FormationMPC(Controller):
             params = np.concatenate([x, ref.T.reshape(-1, order="F"), tau_applied[i], self._d_hat[i]])
             if self._warm[i] is None:
                 x_guess = np.tile(x, N + 1)
-                w0 = np.concatenate([x_guess, np.tile(np.clip(tau_applied[i], -self.tau_max, self.tau_max), N)])
+                w0 = np.concatenate([x_guess, np.tile(np.clip(tau_applied[i], -self.thrust_limit, self.thrust_limit), N)])
                 lam_g0 = None
             else:
                 w0, lam_g0 = self._warm[i]
@@ -201,7 +202,7 @@ class FormationMPC(Controller):
                 w = w0
             self._warm[i] = (w, np.asarray(sol["lam_g"]).reshape(-1))
             u0 = self._nx * (N + 1)
-            out[i] = np.clip(w[u0:u0 + 3], -self.tau_max, self.tau_max)
+            out[i] = np.clip(w[u0:u0 + 3], -self.thrust_limit, self.thrust_limit)
             self._last_x[i], self._last_t[i] = x[:6], t[e]
         return out.reshape(self.shape)
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from .._jit import INNER, JIT, announce_cold_cache
@@ -16,6 +17,10 @@ from ..frames import unrotate, wrap
 from ..metrics import accumulate
 from ..safety import hull_clearance
 from ..trajectories import slot_at
+
+
+#: Every observation entry is clipped to [-OBS_CLIP, OBS_CLIP] (the spaces' bounds).
+OBS_CLIP = 10.0
 
 
 @njit(**INNER)
@@ -74,6 +79,34 @@ def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, ex
             k += 6
         if inv_episode > 0.0:
             o[k] = _clip(t[e] * inv_episode, bound)
+
+
+def observation_params(c, neighbours: np.ndarray, residual: bool, ctrl_state: np.ndarray, layout: dict | None,
+                       t: np.ndarray) -> tuple[tuple, int]:
+    """``((params, extras), obs_dim)`` of :func:`observe_env` for a resolved config ``c``: the size is counted from
+    the blocks the kernel writes (9 own and slot terms, 3 per neighbour, 3 thrust, 3 base command in residual
+    mode, 6 estimates from the base's state ``layout`` if given, 1 time)."""
+    sc = c.scales
+    c_v, c_k = (layout["v_hat"].start, layout["K_hat"].start) if layout is not None else (-1, -1)
+    a_max = c.action_scale / np.diag(c.expert_model.M)  # the acceleration of full thrust [m/s^2, rad/s^2]
+    extras = (ctrl_state, c_v, c_k, a_max, t, 1.0 / c.episode_seconds if c.observe_time else 0.0)
+    params = (neighbours, sc["position"], sc["speed"], sc["yaw_rate"], c.spacing, OBS_CLIP, c.action_scale,
+              residual)
+    size = 9 + 3 * neighbours.shape[1] + 3 + (3 if residual else 0) + (6 if layout is not None else 0) + (
+        1 if c.observe_time else 0)
+    return (params, extras), size
+
+
+def reward_params(c) -> tuple[tuple, float]:
+    """``(params, c_max)`` of :func:`reward_env` for a resolved config ``c``; ``c_max`` is the largest per-second
+    cost of a vessel (:func:`cost_rate` at its caps): the reward is ``decision_dt (1 - c / c_max)``."""
+    w = c.reward_weights
+    weights = np.array([w.position, w.heading, w.effort, w.position_floor / c.model.froude_scale, w.heading_floor,
+                        c.max_position_error])
+    c_max = float(w.position * np.log1p(c.max_position_error / weights[3])
+                  + w.heading * np.log1p(np.pi / w.heading_floor) + w.effort)
+    return (weights, c.action_scale, c.team_reward, c.safety_distance, c.decision_dt, c.model.length, c.model.beam,
+            1.0 / c_max), c_max
 
 
 @njit(**INNER)

@@ -24,9 +24,8 @@ from ..safety import nearest_clearance
 from ..sim import Simulator
 from ..trajectories import Reference
 from .config import FormationConfig, ResolvedConfig
-from .outputs import task_step
+from .outputs import OBS_CLIP, observation_params, reward_params, task_step
 
-OBS_CLIP = 10.0
 
 
 def neighbour_indices(n_vessels: int, n_neighbours: int) -> np.ndarray:
@@ -61,26 +60,10 @@ class FormationTask:
                                c.thrust_time_constant), c.sensor, c.control_dt, scale, horizon,
                                threads, shadow=self.labelled and not self.residual)
         self.neighbours = neighbour_indices(V, c.n_neighbours)
-        estimates = c.observe_base_estimates
-        self.obs_dim = 12 + 3 * c.n_neighbours + (3 if self.residual else 0) + (6 if estimates else 0) + (
-            1 if c.observe_time else 0)
-        sc = c.scales
-        w = c.reward_weights
-        layout = self.base.state_layout if estimates else {}  # the observer's columns (config checked it has one)
-        c_v, c_k = (layout["v_hat"].start, layout["K_hat"].start) if estimates else (-1, -1)
-        a_max = c.action_scale / np.diag(c.expert_model.M)  # the acceleration of full thrust [m/s^2, rad/s^2]
-        extras = (self.loop.ctrl_state, c_v, c_k, a_max, self.sim.state.t,
-                  1.0 / c.episode_seconds if c.observe_time else 0.0)
-        self._obs_params = ((self.neighbours, sc["position"], sc["speed"], sc["yaw_rate"], c.spacing, OBS_CLIP,
-                             c.action_scale, self.residual), extras)
-        lam = c.model.froude_scale
-        weights = np.array([w.position, w.heading, w.effort, w.position_floor / lam, w.heading_floor,
-                            c.max_position_error])
-        #: the largest per-second cost of a vessel ``c_max``: the reward is ``decision_dt (1 - c / c_max)``
-        self.max_cost_rate = float(w.position * np.log1p(c.max_position_error / weights[3])
-                                   + w.heading * np.log1p(np.pi / w.heading_floor) + w.effort)
-        self._reward_params = (weights, c.action_scale, c.team_reward, c.safety_distance, c.decision_dt,
-                               c.model.length, c.model.beam, 1.0 / self.max_cost_rate)
+        layout = self.base.state_layout if c.observe_base_estimates else None  # the observer's columns
+        self._obs_params, self.obs_dim = observation_params(c, self.neighbours, self.residual, self.loop.ctrl_state,
+                                                            layout, self.sim.state.t)
+        self._reward_params, self.max_cost_rate = reward_params(c)
         self._end_params = (c.max_episode_steps, c.max_position_error)
         self.steps = np.zeros(E, dtype=np.int64)
         self._obs = np.zeros((E, V, self.obs_dim), dtype=np.float32)
