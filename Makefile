@@ -20,7 +20,7 @@ ENV_TESTS    := tests/test_envs.py tests/test_conditions.py tests/test_task.py t
 quoted = $(foreach p,$(1),'$(p)')
 
 .PHONY: setup setup-test setup-rllib setup-torchrl setup-docs reproduce test test-main test-rllib test-torchrl docs \
-        docs-serve notebooks bench clean main-suite other-venvs
+        docs-serve notebooks bench clean main-suite other-venvs rllib-suite torchrl-suite-and-docs
 
 %/bin/python:
 	$(PYTHON) -m venv $*
@@ -51,13 +51,21 @@ BUILD_DOCS  = $(MKDOCS) build --strict
 test: setup-test
 	@mkdir -p $(RESULTS)
 	$(MAKE) --no-print-directory -j2 --output-sync=target main-suite other-venvs
-	$(RUN_RLLIB)
-	$(RUN_TORCHRL)
-	$(BUILD_DOCS)
+	$(MAKE) --no-print-directory -j2 --output-sync=target rllib-suite torchrl-suite-and-docs
 	@$(PYTHON) .ci/summary.py $(RESULTS)/main.xml $(RESULTS)/rllib.xml $(RESULTS)/torchrl.xml
 
+# one process compiles every kernel variant first (the workers would each compile the ones they share), then
+# the suite's workers load them from the cache
 main-suite:
+	$(BIN)/marine-formation warmup
 	$(RUN_MAIN)
+
+rllib-suite:
+	$(RUN_RLLIB)
+
+torchrl-suite-and-docs:
+	$(RUN_TORCHRL)
+	$(BUILD_DOCS)
 
 # one after another: concurrent editable installs of the same tree would race on its egg-info
 other-venvs:

@@ -149,7 +149,11 @@ def signature_counts() -> dict[str, int]:
     return counts
 
 
-def announce_cold_cache(dispatcher, seconds: str = "30-50 s") -> None:
+#: The measured cost of an empty cache (``marine-formation bench``, 2 cores): what the one-line notice says.
+COLD_START = "about 20 s for the first env, 6-8 s for each further base controller, on 2 cores"
+
+
+def announce_cold_cache(dispatcher, seconds: str = COLD_START) -> None:
     """One line on standard error when ``dispatcher``'s cache index does not exist yet: the first use compiles."""
     cache = getattr(dispatcher, "_cache", None)
     cache_file = getattr(cache, "_cache_file", cache)  # numba >= 0.57 keeps the index path on the cache file
@@ -159,5 +163,5 @@ def announce_cold_cache(dispatcher, seconds: str = "30-50 s") -> None:
     where = "cached for later processes" if CACHE else "not cached (see the warning above)"
     import sys
 
-    print(f"marine_formation: compiling its numba kernels on first use ({seconds} on 2 cores, once; {where})",
+    print(f"marine_formation: compiling its numba kernels on first use ({seconds}; once, {where})",
           file=sys.stderr)

@@ -34,6 +34,8 @@ def _parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="print throughput figures")
     bench.add_argument("--quick", action="store_true", help="shorter timings (noisier)")
     bench.add_argument("--skip-peers", action="store_true", help="do not time PettingZoo MPE")
+    sub.add_parser("warmup", help="compile and cache every kernel variant now (for images: later processes start "
+                   "in under a second)")
     from .benchmark import add_arguments
 
     add_arguments(sub.add_parser("benchmark", help="controllers x scenarios x seeds with confidence intervals"))
@@ -139,7 +141,46 @@ def _reproduce(args) -> int:
     return 0
 
 
+def warmup() -> dict[str, float]:
+    """Compile (or load) every kernel variant: force mode, residual mode over each registered controller and the
+    runner, each built, reset and stepped once; ``{variant: seconds}``."""
+    import time
+
+    import numpy as np
+
+    from . import parallel_env
+    from .control import CONTROLLERS
+    from .reproduce import run_scenario
+    from .scenarios import paper_eso_test
+
+    seconds = {}
+
+    def timed(name: str, env_options: dict) -> None:
+        start = time.perf_counter()
+        env = parallel_env(**env_options)
+        env.reset(seed=0)
+        env.step({a: np.zeros(3, dtype=np.float32) for a in env.agents})
+        seconds[name] = time.perf_counter() - start
+
+    timed("force", {})
+    for name in CONTROLLERS:
+        timed(f"residual over {name}", {"action_mode": "residual", "base_controller": name})
+    start = time.perf_counter()
+    import dataclasses
+
+    run_scenario(dataclasses.replace(paper_eso_test(), duration=1.0), record=False)
+    seconds["runner (the paper's scenarios)"] = time.perf_counter() - start
+    return seconds
+
+
 def _run(args, argv) -> int:
+    if args.command == "warmup":
+        from ._jit import CACHE_DIR
+
+        for name, t in warmup().items():
+            print(f"{name:>32}: {t:6.2f} s")
+        print(f"kernels cached in {CACHE_DIR or 'numba default (__pycache__ beside the sources)'}")
+        return 0
     if args.command == "dataset":
         return _dataset(args)
     if args.command == "benchmark":

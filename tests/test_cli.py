@@ -162,3 +162,12 @@ def test_a_controller_failing_mid_run_keeps_the_finished_cells(capsys, tmp_path,
         cli(["benchmark", *FAST, "--controllers", "pd", "--out", str(out)])
     assert "--resume" in capsys.readouterr().err  # ... after saying where the finished work is
     assert len((out / "results.jsonl").read_text().splitlines()) == 2
+
+
+def test_warmup_compiles_every_registered_controller_and_the_runner(capsys):
+    from marine_formation.cli import main
+    from marine_formation.control import CONTROLLERS
+
+    assert main(["warmup"]) == 0
+    out = capsys.readouterr().out
+    assert all(f"residual over {name}:" in out for name in CONTROLLERS) and "force:" in out and "runner" in out

@@ -63,9 +63,12 @@ EPISODES = textwrap.dedent("""
     from marine_formation.envs import outputs
 
     digest = hashlib.sha256()
-    for mode, scenario in (("residual", "hard"), ("force", "rtk")):
-        env = mf.parallel_env(action_mode=mode, scenario=scenario, max_episode_steps=40)
-        obs, _ = env.reset(seed=11)
+    # the last case is the one where an earlier release measured a last-bit difference (docs/architecture.md)
+    # one variant (residual over the ESO + DSC family) compiled by the first process: every stage of the loop
+    for options, seed in (({"scenario": "hard"}, 11), ({"scenario": "rtk"}, 12),
+                          ({"scenario": "nominal", "base_controller": "dsc_no_eso"}, 10_000)):
+        env = mf.parallel_env(action_mode="residual", max_episode_steps=40, **options)
+        obs, _ = env.reset(seed=seed)
         rng = np.random.default_rng(0)
         while env.agents:
             obs, rew, *_ = env.step({a: rng.uniform(-1, 1, 3).astype(np.float32) for a in env.agents})
@@ -83,6 +86,6 @@ def test_results_are_bit_identical_whether_kernels_were_compiled_or_loaded_from_
     runs = [json.loads(subprocess.run([sys.executable, "-c", EPISODES], capture_output=True, text=True, env=env,
                                       check=True).stdout) for _ in range(2)]
     compiled, loaded = runs
-    assert compiled["misses"] == 2 and compiled["hits"] == 0  # the first process compiled both variants
-    assert loaded["hits"] == 2 and loaded["misses"] == 0  # the second loaded them
+    assert compiled["misses"] == 1 and compiled["hits"] == 0  # the first process compiled the variant
+    assert loaded["hits"] == 1 and loaded["misses"] == 0  # the second loaded it
     assert compiled["digest"] == loaded["digest"]

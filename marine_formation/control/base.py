@@ -65,7 +65,7 @@ class Controller:
 
     @property
     def params(self) -> NamedTuple:
-        """The stage's parameters, every array C-contiguous and writable (:func:`~marine_formation._jit.kernel_record`:
+        """The stage's parameters, every array C-contiguous and writable (``_jit.kernel_record``:
         one compiled specialization whether the controller is new, copied or unpickled)."""
         return self._params
 
