@@ -20,7 +20,7 @@ ENV_TESTS    := tests/test_envs.py tests/test_conditions.py tests/test_task.py t
 quoted = $(foreach p,$(1),'$(p)')
 
 .PHONY: setup setup-test setup-rllib setup-torchrl setup-docs reproduce test test-main test-rllib test-torchrl docs \
-        docs-serve notebooks bench clean main-suite other-venvs rllib-suite torchrl-suite-and-docs
+        docs-serve notebooks bench clean main-suite other-suites
 
 %/bin/python:
 	$(PYTHON) -m venv $*
@@ -50,8 +50,7 @@ BUILD_DOCS  = $(MKDOCS) build --strict
 # build, and one closing line over the three suites
 test: setup-test
 	@mkdir -p $(RESULTS)
-	$(MAKE) --no-print-directory -j2 --output-sync=target main-suite other-venvs
-	$(MAKE) --no-print-directory -j2 --output-sync=target rllib-suite torchrl-suite-and-docs
+	$(MAKE) --no-print-directory -j2 --output-sync=target main-suite other-suites
 	@$(PYTHON) .ci/summary.py $(RESULTS)/main.xml $(RESULTS)/rllib.xml $(RESULTS)/torchrl.xml
 
 # one process compiles every kernel variant first (the workers would each compile the ones they share), then
@@ -60,18 +59,16 @@ main-suite:
 	$(BIN)/marine-formation warmup
 	$(RUN_MAIN)
 
-rllib-suite:
-	$(RUN_RLLIB)
 
-torchrl-suite-and-docs:
-	$(RUN_TORCHRL)
-	$(BUILD_DOCS)
-
-# one after another: concurrent editable installs of the same tree would race on its egg-info
-other-venvs:
+# one after another: concurrent editable installs of the same tree would race on its egg-info; each suite
+# runs as soon as its venv is ready, beside the main suite (whose first step compiled the kernels they load)
+other-suites:
 	$(MAKE) --no-print-directory setup-rllib
+	$(RUN_RLLIB)
 	$(MAKE) --no-print-directory setup-torchrl
+	$(RUN_TORCHRL)
 	$(MAKE) --no-print-directory setup-docs
+	$(BUILD_DOCS)
 
 test-main: setup-test
 	@mkdir -p $(RESULTS)
