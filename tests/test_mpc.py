@@ -52,3 +52,29 @@ def test_the_mpc_is_not_a_loop_stage():
     mpc = FormationMPC("northern_clipper", Mission(StraightLine(), np.zeros((1, 3))))
     with pytest.raises(ValueError, match="not a compiled stage"):
         _ = mpc.stage
+
+
+def test_an_unconverged_solve_is_counted_and_replaced_by_the_shifted_plan_or_the_held_thrust():
+    """IPOPT stopped after one iteration (max_iter=1: 'Maximum_Iterations_Exceeded') is a real failed solve: its
+    iterate is never applied; the command is the last converged plan's thrust for the current step, or, before
+    any converged plan, the thrust applied, held."""
+    from marine_formation.trajectories import Mission, StraightLine
+
+    mission = Mission(StraightLine(speed=1.0), np.zeros((1, 3)))
+    good = FormationMPC("northern_clipper", mission)
+    crippled = FormationMPC("northern_clipper", mission, max_iter=1)
+    eta, nu = np.array([[[5.0, -3.0, 0.2]]]), np.array([[[0.5, 0.1, 0.0]]])
+    applied = np.array([[[1.0e5, -2.0e4, 3.0e5]]])
+    tau = crippled.act(np.zeros(1), eta, applied, nu=nu)
+    assert crippled.solver_failures == 1 and not crippled.converged()
+    assert np.array_equal(tau, applied)  # no plan yet: the thrust applied, held
+    first = good.act(np.zeros(1), eta, applied, nu=nu)
+    assert good.converged() and good.solver_failures == 0
+    plan = good._plans[0][1]
+    good._solver = crippled._solver  # the same problem, solved by the one-iteration IPOPT from now on
+    later = good.act(np.array([good.step * 1.5]), eta, applied, nu=nu)  # inside the plan's second step
+    assert good.solver_failures == 1
+    assert np.allclose(later[0, 0], np.clip(plan[1], -good.thrust_limit, good.thrust_limit))
+    assert np.allclose(first[0, 0], np.clip(plan[0], -good.thrust_limit, good.thrust_limit))
+    past = good.act(np.array([good.step * (good.horizon + 1)]), eta, applied, nu=nu)  # beyond the plan
+    assert np.array_equal(past, applied)

@@ -53,6 +53,7 @@ def summarize(records: list[dict], reference: str | None) -> list[dict]:
                "controller": controller, "seeds": len(mine),
                "terminated": int(sum(r["terminated"] for r in mine.values())),
                "collisions_total": int(sum(r["collisions"] for r in mine.values())),
+               "solver_failures": int(sum(r.get("solver_failures", 0) for r in mine.values())),
                "min_clearance": float(min(clearances)) if clearances else math.nan}
         for m in SUMMARY_METRICS:
             row[m] = interval([r[m] for r in mine.values()])
@@ -88,9 +89,11 @@ def markdown(rows: list[dict], reference: str | None, header: dict) -> str:
         lines += ["Wall time per controller (all cells): " + ", ".join(
             f"{k} {v:.0f} s" for k, v in header["controller_wall_s"].items()) + ".", ""]
     for name, s in header.get("solve_times", {}).items():
+        failed = sum(row.get("solver_failures", 0) for row in rows if row["controller"] == name)
         lines += [f"`{name}` solve time per step: mean {s['mean'] * 1e3:.1f} ms, median {s['median'] * 1e3:.1f} ms, "
                   f"95th percentile {s['p95'] * 1e3:.1f} ms over {s['solves']} solves (one per vessel and decision "
-                  "step).", ""]
+                  f"step); {failed} did not converge (their command: the last converged plan shifted to now, or the "
+                  "thrust held).", ""]
     cols = " | ".join(label for _, label, _ in TABLE)
     diff = f" | vs `{reference}`: RMS difference [m]" if reference else ""
     lines += [f"| scenario | controller | {cols} | collisions | min clearance [m] | terminated{diff} |",

@@ -30,7 +30,8 @@ from .policies import BUILTIN, MPC, ZeroAction, mpc_available, resolve
 #: Held-out seeds: no training script of this project draws seeds from here on (baselines/ uses 0-9999).
 SEED_START = 10_000
 METRICS = tuple(EPISODE_METRICS) + ("settled",)
-RECORD_FIELDS = ("scenario", "scenario_version", "controller", "seed", "return", "terminated") + METRICS
+RECORD_FIELDS = ("scenario", "scenario_version", "controller", "seed", "return", "terminated") + METRICS + (
+    "solver_failures",)
 
 
 @dataclass(frozen=True)
@@ -178,7 +179,9 @@ def run_cell(cell: tuple[str, int], config: BenchmarkConfig) -> dict:
         start = time.perf_counter()
         total, terminated, info, path = play(env, policy, seed, keep)
         record = {"scenario": scenario, "scenario_version": version, "controller": c.name, "seed": int(seed),
-                  "return": total, "terminated": terminated}
+                  "return": total, "terminated": terminated,
+                  # solves that did not converge (an optimising controller's; 0 for the others)
+                  "solver_failures": int(getattr(policy, "solver_failures", 0))}
         out["wall_s"][c.name] = time.perf_counter() - start
         record.update({k: float(info[k]) if k in info else float("nan") for k in METRICS})
         out["records"].append(record)

@@ -141,6 +141,10 @@ class FormationMPC(Controller):
         self._d_hat = np.zeros((n, 3))
         #: seconds of every solve so far (the benchmark prints their statistics)
         self.solve_times: list[float] = []
+        #: solves IPOPT did not report as converged (the benchmark records them); their command came from
+        #: the last converged plan, shifted to now, or held the thrust applied
+        self.solver_failures = 0
+        self._plans: list[tuple[float, np.ndarray] | None] = [None] * n  # (time, thrust sequence (N, 3))
 
     @property
     def stage(self):
@@ -151,6 +155,7 @@ class FormationMPC(Controller):
         rows = np.repeat(self._mask(mask), self.n_vessels)
         for i in np.flatnonzero(rows):
             self._warm[i] = None
+            self._plans[i] = None
         self._last_x[rows] = np.nan
         self._last_t[rows] = np.nan
         self._d_hat[rows] = 0.0
@@ -198,13 +203,31 @@ class FormationMPC(Controller):
             sol = self._solver(x0=w0, p=params, lbx=self._lbw, ubx=self._ubw, lbg=self._lbg, ubg=self._ubg, **kw)
             self.solve_times.append(time.perf_counter() - start)
             w = np.asarray(sol["x"]).reshape(-1)
-            if not np.all(np.isfinite(w)):
-                w = w0
-            self._warm[i] = (w, np.asarray(sol["lam_g"]).reshape(-1))
             u0 = self._nx * (N + 1)
-            out[i] = np.clip(w[u0:u0 + 3], -self.thrust_limit, self.thrust_limit)
+            if self.converged() and np.all(np.isfinite(w)):
+                self._warm[i] = (w, np.asarray(sol["lam_g"]).reshape(-1))
+                self._plans[i] = (float(t[e]), w[u0:].reshape(N, 3).copy())
+                out[i] = np.clip(w[u0:u0 + 3], -self.thrust_limit, self.thrust_limit)
+            else:  # never apply an unconverged iterate, nor warm-start from one
+                self.solver_failures += 1
+                out[i] = self._fallback(i, float(t[e]), tau_applied[i])
             self._last_x[i], self._last_t[i] = x[:6], t[e]
         return out.reshape(self.shape)
+
+    def converged(self) -> bool:
+        """Whether the last solve converged: IPOPT's ``Solve_Succeeded`` or ``Solved_To_Acceptable_Level``."""
+        stats = self._solver.stats()
+        return bool(stats.get("success")) or stats.get("return_status") == "Solved_To_Acceptable_Level"
+
+    def _fallback(self, i: int, t: float, tau_applied: np.ndarray) -> np.ndarray:
+        """The command when a solve failed: the last converged plan's thrust for the step ``t`` falls in (the plan
+        shifted to now), or, past its horizon or before any, the thrust applied, held (within the limits)."""
+        plan = self._plans[i]
+        if plan is not None:
+            k = int((t - plan[0]) // self.step)
+            if 0 <= k < self.horizon:
+                return np.clip(plan[1][k], -self.thrust_limit, self.thrust_limit)
+        return np.clip(tau_applied, -self.thrust_limit, self.thrust_limit)
 
     def _update_disturbance(self, i: int, t: float, x: np.ndarray, tau: np.ndarray) -> None:
         """The load estimate from the velocity the model predicted since the last call and the one measured."""
