@@ -192,11 +192,13 @@ def test_import_and_stepping_work_when_the_package_folder_and_home_are_read_only
     env.update(HOME=str(tmp_path / "home"), XDG_CACHE_HOME=str(tmp_path / "home" / ".cache"),
                PYTHONPATH=os.pathsep.join([str(site), sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]]),
                TMPDIR=str(tmp_path / "tmp"), PYTHONDONTWRITEBYTECODE="1")
+    # the simulator's kernel stands for all: one compiled and cached there is the behaviour under test (an env's
+    # whole loop would compile for 20 s more and show nothing else)
     code = """
         import numpy as np, marine_formation as mf
-        e = mf.parallel_env(); e.reset(seed=0)
-        o = e.step({a: np.zeros(3) for a in e.agents})[0]
-        print("ok", mf.__file__, float(o["vessel_0"][0]))
+        sim = mf.Simulator(n_envs=1, n_vessels=2, dt=0.1); sim.reset(rngs=[np.random.default_rng(0)])
+        sim.step(np.zeros((1, 2, 3)), 5)
+        print("ok", mf.__file__, float(sim.eta[0, 0, 0]))
     """
     res = _run_python(code, env, isolated=True)
     assert res.returncode == 0, res.stderr[-3000:]
