@@ -39,7 +39,7 @@ reproduce: setup
 # one worker per core, a test file per worker (its module fixtures built once); a cold run is mostly numba
 # compiling the kernels' variants, which the workers share through the on-disk cache
 RUN_MAIN    = $(BIN)/python -m pytest -q -n auto --dist loadfile --junitxml=$(RESULTS)/main.xml
-RUN_RLLIB   = $(RLLIB_VENV)/bin/python -m pytest -q -n 2 --dist loadfile --junitxml=$(RESULTS)/rllib.xml tests/compat/test_rllib.py $(ENV_TESTS)
+RUN_RLLIB   = $(RLLIB_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/rllib.xml tests/compat/test_rllib.py $(ENV_TESTS)
 RUN_TORCHRL = $(TORCHRL_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/torchrl.xml tests/compat/test_torchrl.py
 # MkDocs and Material print notices of their successors on every run; these variables turn them off
 MKDOCS      = NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(DOCS_VENV)/bin/mkdocs

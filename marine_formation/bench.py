@@ -269,4 +269,26 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
     results["paper_rtf"] = rtf
     print(f"\nPaper's formation scenario (3 vessels, 2000 s, ESO+DSC at 0.1 s, RK4 at 0.1 s): "
           f"{wall:.2f} s wall = {rtf:,.0f}x real time")
+    print_targets(results)
     return results
+
+
+def print_targets(results: dict) -> None:
+    """The project's throughput and start-up targets against this run (docs/architecture.md says why)."""
+    cold = {k: v for k, v in results["compile"]["cold"].items() if k != "import"}
+    first, *rest = cold.values()
+    first += results["compile"]["cold"]["import"]
+    mpe = results.get("mpe")
+    vector = results["vector_1024"] * 1024 * 3
+    rows = [("first env from an empty cache <= 10 s", f"{first:.1f} s", first <= 10.0),
+            ("each further variant <= 10 s", f"at most {max(rest):.1f} s", max(rest) <= 10.0)]
+    if mpe:
+        rows += [("parallel env, force >= 10x MPE", f"{results['parallel_force'] / mpe:.1f}x",
+                  results["parallel_force"] >= 10 * mpe),
+                 ("parallel env, residual >= 8x MPE", f"{results['parallel_residual'] / mpe:.1f}x",
+                  results["parallel_residual"] >= 8 * mpe)]
+    rows += [("vector env 1024 x 3 >= 2M vessel decision-steps/s", f"{vector / 1e6:.2f}M", vector >= 2e6),
+             ("paper's scenario >= 10,000x real time", f"{results['paper_rtf']:,.0f}x", results["paper_rtf"] >= 1e4)]
+    print("\nTargets (this run)")
+    for name, value, met in rows:
+        print(f"{name:>52} | {value:>12} | {'met' if met else 'MISSED'}")

@@ -13,7 +13,12 @@ Per vessel (the formation is slot tracking, as for ESO + DSC), at each call:
 plant. The load is a body-frame force ``d_hat`` estimated from the one-step prediction error of the
 measured velocity (offset-free MPC; a first-order update of gain ``disturbance_gain`` per call). The
 NLP is built once (multiple shooting, horizon ``horizon`` steps of ``step`` seconds) and solved with
-IPOPT, warm-started from the last solution. CasADi is the ``mpc`` extra, imported when an MPC is built.
+IPOPT, warm-started from the last converged solution. IPOPT's status is checked after every solve: an
+iterate it did not report as converged (``Solve_Succeeded`` or ``Solved_To_Acceptable_Level``), or one
+that is not finite, is never applied; the command is then the last converged plan's thrust for the current
+step (the plan shifted to now), or, before any plan or past its horizon, the thrust applied, held, and
+``solver_failures`` counts it (the benchmark records it per episode). CasADi is the ``mpc`` extra, imported
+when an MPC is built.
 """
 
 from __future__ import annotations
