@@ -71,20 +71,20 @@ def compile_cost() -> dict[str, float]:
     return out
 
 
-def mpe_module():
+def mpe_module(package: str = "mpe2"):
     """``(module, name)`` of the newest ``simple_spread`` that MPE2 ships (``simple_spread_v4`` in MPE2 1.2), or
     ``(None, reason)``."""
     try:
-        import mpe2
+        root = importlib.import_module(package)
     except ImportError:
-        return None, "n/a (pip install mpe2, or marine_formation[bench])"
+        return None, f"n/a (pip install {package}, or marine_formation[bench])"
     import pkgutil
 
-    versions = [m.name for m in pkgutil.iter_modules(mpe2.__path__) if re.fullmatch(r"simple_spread_v\d+", m.name)]
+    versions = [m.name for m in pkgutil.iter_modules(root.__path__) if re.fullmatch(r"simple_spread_v\d+", m.name)]
     if not versions:
-        return None, f"n/a (mpe2 {getattr(mpe2, '__version__', '?')} has no simple_spread)"
+        return None, f"n/a ({package} {_version(package)} has no simple_spread)"
     name = max(versions, key=lambda n: int(n.rsplit("_v", 1)[1]))
-    return importlib.import_module(f"mpe2.{name}"), f"mpe2 {_version('mpe2')} {name}"
+    return importlib.import_module(f"{package}.{name}"), f"{package} {_version(package)} {name}"
 
 
 def _version(dist: str) -> str:

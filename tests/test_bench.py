@@ -1,10 +1,6 @@
 """The throughput benchmark's plumbing (its numbers are printed, never asserted): the targets table reads the
 results it is given, and the MPE peer is the newest simple_spread that mpe2 ships."""
 
-import importlib.util
-
-import pytest
-
 from marine_formation import bench
 
 
@@ -19,13 +15,13 @@ def test_the_targets_table_reports_each_target_from_the_results(capsys):
     assert "1.23M | MISSED" in out
 
 
-@pytest.mark.skipif(importlib.util.find_spec("mpe2") is None, reason="mpe2 (the bench extra) not installed")
-def test_the_mpe_peer_is_the_newest_simple_spread():
-    import pkgutil
-
-    import mpe2
-
-    module, name = bench.mpe_module()
-    versions = [int(m.name.rsplit("_v", 1)[1]) for m in pkgutil.iter_modules(mpe2.__path__)
-                if m.name.startswith("simple_spread_v")]
-    assert module.__name__ == f"mpe2.simple_spread_v{max(versions)}" and name.endswith(f"simple_spread_v{max(versions)}")
+def test_the_mpe_peer_is_the_newest_simple_spread(tmp_path, monkeypatch):
+    """On a stand-in package laid out as mpe2 is (mpe2 itself is the bench extra, not installed for tests)."""
+    package = tmp_path / "fake_mpe"
+    package.mkdir()
+    for name in ("__init__", "simple_spread_v3", "simple_spread_v10", "simple_spread_v4", "simple_tag_v12"):
+        (package / f"{name}.py").write_text("")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    module, name = bench.mpe_module("fake_mpe")
+    assert module.__name__ == "fake_mpe.simple_spread_v10" and name.endswith("simple_spread_v10")  # 10 > 4, not "4" > "10"
+    assert bench.mpe_module("no_such_mpe_package")[0] is None
