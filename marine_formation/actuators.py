@@ -62,8 +62,9 @@ def actuate(x, previous, j, actuator):
 
 #: Thruster response presets: ``(seconds from zero to full thrust at the rate limit, lag time constant [s])``,
 #: full scale (Froude-scaled for a model ship). ``dp``: a DP vessel's controllable-pitch tunnel and azimuth
-#: thrusters, full thrust in about 15 s plus a 2 s lag (~17 s in all, inside the 10-30 s range of
-#: docs/scenarios.md); ``slow``: about 30 s plus a 5 s lag, the first release's failing case.
+#: thrusters, a 15 s ramp to full thrust and a 2 s lag on one state (95 % of full thrust at 15.0 s, inside the
+#: 10-30 s range of docs/scenarios.md); ``slow``: a 30 s ramp and a 5 s lag (95 % at 31.1 s), the first
+#: release's failing case (``benchmarks/thruster_response.py`` prints the times).
 THRUSTER_PRESETS: dict[str, tuple[float, float] | None] = {"ideal": None, "dp": (15.0, 2.0), "slow": (30.0, 5.0)}
 
 

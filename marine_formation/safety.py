@@ -5,7 +5,7 @@ heading through the vessel's position, widened by ``B / 2`` on every side, so it
 and its beam ``B``. Two vessels' clearance is the distance between their segments minus ``B``:
 zero when the hulls touch, negative when they overlap. The capsule covers a real hull's
 rectangle-with-bow everywhere except at the four corners of the stern, where it cuts them by at
-most ``(sqrt(2) - 1) B / 2`` (1.9 m for the Northern Clipper), which is why it is preferred to an
+most ``(sqrt(2) - 1) B / 2`` (3.89 m for the Northern Clipper's 18.8 m beam), which is why it is preferred to an
 ellipse (which cuts 0.3 B off the beam at a quarter length).
 """
 

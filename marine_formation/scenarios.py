@@ -86,7 +86,7 @@ SUITE: dict[str, SuiteScenario] = {s.name: s for s in (
                   {"sensor": "rtk"}),
     SuiteScenario("dgps", 1, "DGPS + gyro compass (0.3 m white + 0.5 m bias, 1 Hz, 0.2 s latency)",
                   {"sensor": "dgps"}),
-    SuiteScenario("slow_thrusters", 1, "thrusters reaching full thrust in ~35 s (30 s ramp + 5 s lag)",
+    SuiteScenario("slow_thrusters", 1, "thrusters reaching 95 % of full thrust in 31 s (a 30 s ramp and a 5 s lag)",
                   {"thrusters": "slow"}),
     SuiteScenario("mismatch", 1, "the controller's M 25 % too heavy and damping 25 % too light",
                   {"expert_model": dict(_MISMATCH)}),

@@ -132,7 +132,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``thrust_rate_limit`` | None | ``[N/s, N/s, N m/s]`` |
     | ``measurement_noise`` | 0 | white-noise std of ``(position m, heading rad, speed m/s, yaw rate rad/s)`` |
     | ``sensor`` | None | ``perfect``, ``rtk``, ``dgps`` (Froude-scaled), a ``Sensor`` or a dict of its fields: noise, Gauss-Markov bias, update period, latency, dropouts (docs/scenarios.md) |
-    | ``thrusters`` | None | response preset ``ideal``, ``dp`` (~17 s to full thrust) or ``slow`` (~35 s): fills ``thrust_rate_limit`` and ``thrust_time_constant`` when they are None |
+    | ``thrusters`` | None | response preset ``ideal``, ``dp`` (95 % of full thrust in 15 s) or ``slow`` (in 31 s): fills ``thrust_rate_limit`` and ``thrust_time_constant`` when they are None |
     | ``plant_variation`` | None | ``{"mass": (lo, hi), "damping": (lo, hi)}``: every vessel's ``M`` and damping scaled by factors drawn at each reset (domain randomisation) |
     | ``scenario`` | None | a name of ``marine_formation.scenario_names()``: its options, under any given explicitly |
     | ``init_position_range``, ``init_heading_range``, ``init_speed_range`` | 0.2 × spacing, 0.3 rad, 0.2 m/s | start randomisation |
