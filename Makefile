@@ -45,7 +45,7 @@ RUN_TORCHRL = $(TORCHRL_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/torc
 MKDOCS      = NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(DOCS_VENV)/bin/mkdocs
 BUILD_DOCS  = $(MKDOCS) build --strict
 
-# CI's command: the main suite while the other venvs install (measured: 6 min 55 s to 7 min 39 s in all on 2
+# CI's command: the main suite while the other venvs install (measured: 6 min 55 s to 7 min 54 s in all on 2
 # cores), then the RLlib suite beside the TorchRL suite and the strict docs build (on the kernels the main
 # suite compiled), and one closing line over the three suites
 test: setup-test
