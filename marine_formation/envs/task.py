@@ -27,7 +27,6 @@ from .config import FormationConfig, ResolvedConfig
 from .outputs import OBS_CLIP, observation_params, reward_params, task_step
 
 
-
 def neighbour_indices(n_vessels: int, n_neighbours: int) -> np.ndarray:
     """``(n_vessels, n_neighbours)``: vessel i's neighbours i+1, i-1, i+2, i-2, ... (mod n)."""
     steps = [s for k in range(1, n_vessels) for s in (k, -k)][:n_neighbours]
@@ -143,7 +142,7 @@ class FormationTask:
         self.steps[envs] = 0
         self.ready[envs] = True
         self._all_ready = bool(self.ready.all())
-        self._update_outputs(envs)
+        self._start(envs)
 
     def _start_poses(self, slots: np.ndarray, box: np.ndarray, rng: np.random.Generator, tries: int = 100):
         """Slots plus uniform offsets in ``±box``, redrawn until every two hulls start more than
@@ -190,7 +189,7 @@ class FormationTask:
             run_split(task_step, active, loop.threaded(len(active)), False, self._outputs,
                       *loop.arguments(self._n_ctrl, active))
 
-    def _update_outputs(self, envs: np.ndarray) -> None:
+    def _start(self, envs: np.ndarray) -> None:
         """The first measurement and command of ``envs`` after a reset, and their outputs (one compiled call)."""
         loop = self.loop
         run_split(task_step, envs, loop.threaded(len(envs)), True, self._outputs, *loop.start_arguments(envs))
