@@ -293,21 +293,17 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
         pos, head = task.errors()
         pos, head, clipped = pos[0].tolist(), head[0].tolist(), task.action_clipped[0].tolist()
         collision, diverged, lost = any(task.collided[0].tolist()), bool(task.diverged[0]), bool(task.lost[0])
-        out = {}
-        if task.labelled:
+        labelled = task.labelled
+        if labelled:
             expert, label = task.tau_base_used[0].copy(), task.expert_actions()[0]
-            for i, ag in enumerate(self.possible_agents):
-                m = meas[i]
-                out[ag] = {"tau_applied": m[7:10], "action_clipped": clipped[i], "measurement": m,
-                           "position_error": pos[i], "heading_error": head[i], "collision": collision,
-                           "diverged": diverged, "formation_lost": lost, "tau_expert": expert[i],
-                           "expert_action": label[i]}
-        else:
-            for i, ag in enumerate(self.possible_agents):
-                m = meas[i]
-                out[ag] = {"tau_applied": m[7:10], "action_clipped": clipped[i], "measurement": m,
+        out = {}
+        for i, ag in enumerate(self.possible_agents):
+            m = meas[i]
+            d = out[ag] = {"tau_applied": m[7:10], "action_clipped": clipped[i], "measurement": m,
                            "position_error": pos[i], "heading_error": head[i], "collision": collision,
                            "diverged": diverged, "formation_lost": lost}
+            if labelled:
+                d["tau_expert"], d["expert_action"] = expert[i], label[i]
         return out
 
     def state(self) -> np.ndarray:
