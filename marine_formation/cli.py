@@ -144,6 +144,7 @@ def _reproduce(args) -> int:
 def warmup() -> dict[str, float]:
     """Compile (or load) every kernel variant: force mode, residual mode over each registered controller and the
     runner, each built, reset and stepped once; ``{variant: seconds}``."""
+    import dataclasses
     import time
 
     import numpy as np
@@ -166,8 +167,6 @@ def warmup() -> dict[str, float]:
     for name in CONTROLLERS:
         timed(f"residual over {name}", {"action_mode": "residual", "base_controller": name})
     start = time.perf_counter()
-    import dataclasses
-
     run_scenario(dataclasses.replace(paper_eso_test(), duration=1.0), record=False)
     seconds["runner (the paper's scenarios)"] = time.perf_counter() - start
     return seconds
