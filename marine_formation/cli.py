@@ -1,5 +1,5 @@
 """Command line: ``marine-formation reproduce --out DIR``, ``marine-formation benchmark``,
-``marine-formation dataset`` and ``marine-formation bench``.
+``marine-formation report DIR``, ``marine-formation dataset`` and ``marine-formation bench``.
 
 A user error (a bad flag, a policy that cannot be loaded, an output folder that cannot be written) is found
 before any episode runs and printed as one line naming the flag, with exit status 2; a traceback means a bug
@@ -39,6 +39,10 @@ def _parser() -> argparse.ArgumentParser:
     from .benchmark import add_arguments
 
     add_arguments(sub.add_parser("benchmark", help="controllers x scenarios x seeds with confidence intervals"))
+    report = sub.add_parser("report", help="redraw a finished benchmark's summaries, figures and report.html from "
+                            "its results.json")
+    report.add_argument("folder", help="the benchmark's --out folder")
+    report.add_argument("--out", default=None, help="write there instead of the run's folder")
     data = sub.add_parser("dataset", help="an imitation-learning dataset from an in-loop expert (Minari, npz)")
     data.add_argument("--scenario", default="nominal")
     data.add_argument("--controller", default="eso_dsc_robust", help="the expert: eso_dsc_robust, eso_dsc, "
@@ -187,6 +191,11 @@ def _run(args, argv) -> int:
 
         words = sys.argv[1:] if argv is None else list(argv)
         benchmark(args, words[words.index("benchmark") + 1:])
+        return 0
+    if args.command == "report":
+        from .benchmark import redraw
+
+        redraw(args)
         return 0
     if args.command == "reproduce":
         return _reproduce(args)

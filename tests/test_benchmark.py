@@ -76,13 +76,17 @@ def _same_records(a, b):
 
 
 def test_two_workers_give_the_serial_records():
-    config = BenchmarkConfig(("nominal", "dgps"), ("eso_dsc_robust", "dsc_no_eso"), **TINY)
+    config = BenchmarkConfig(("nominal", "dgps"), ("eso_dsc_robust", "dsc_no_eso"), **TINY, series=True)
     serial, parallel = run(config, quiet=True), run(config, workers=2, quiet=True)
     assert len(serial["records"]) == 8
     _same_records(serial["records"], parallel["records"])
-    for s in serial["paths"]:
-        for c in serial["paths"][s]:
-            np.testing.assert_allclose(serial["paths"][s][c], parallel["paths"][s][c], rtol=1e-12, atol=1e-9)
+    assert set(serial["tracks"]) == {"nominal", "dgps"} and len(serial["series"]) == 8
+    for s in serial["tracks"]:
+        for c in serial["tracks"][s]:
+            np.testing.assert_allclose(serial["tracks"][s][c], parallel["tracks"][s][c], rtol=1e-6, atol=1e-6)
+    for key, values in serial["series"].items():
+        for name, x in values.items():
+            np.testing.assert_allclose(x, parallel["series"][key][name], rtol=1e-6, atol=1e-7)
 
 
 def test_a_ray_run_gives_the_serial_records():
@@ -108,9 +112,10 @@ def test_the_command_writes_every_output_and_scores_plugins_and_sb3_models(tmp_p
     cli(["benchmark", "--scenarios", "nominal,slow_thrusters", "--controllers",
          f"eso_dsc_robust,eso_dsc,benchmark_plugin:make_ahead,sb3:{tmp_path / 'tiny.zip'}", "--seeds", "2",
          "--seconds", "30", "--out", str(out), "--doc", str(tmp_path / "doc.md"), "--quiet"])
-    for name in ("results.csv", "results.json", "summary.md", "summary.json", "formation_rms.png",
-                 "trajectories.png"):
+    for name in ("results.csv", "results.json", "summary.md", "summary.json", "heatmap_rms.png", "heatmap_score.png",
+                 "heatmap_effort.png", "tracks.png", "aggregate.png"):
         assert (out / name).stat().st_size > 0, name
+    assert not (out / "report.html").exists() and not (out / "error_over_time.png").exists()  # --report, --series
     records = json.loads((out / "results.json").read_text())["records"]
     assert {r["controller"] for r in records} == {"eso_dsc_robust", "eso_dsc", "benchmark_plugin:make_ahead", "tiny"}
     assert len(records) == 2 * 2 * 4 and all(r["seed"] in (10_000, 10_001) for r in records)
@@ -156,7 +161,7 @@ def test_env_options_reach_every_controller_and_may_not_be_contradicted(tmp_path
     single = {"n_vessels": 1, "model": "cybership2"}
     config = BenchmarkConfig(("nominal",), ("eso_dsc", "pd"), seeds=1, seconds=5.0, env_options=single)
     out = run_cell(("nominal", config.seed_start), config)
-    assert {name: path.shape for name, path in out["paths"].items()} == {"eso_dsc": (11, 1, 2), "pd": (11, 1, 2)}
+    assert {name: track.shape for name, track in out["tracks"].items()} == {"eso_dsc": (11, 1, 2), "pd": (11, 1, 2)}
     env = make_env("nominal", resolve("eso_dsc").env_options, config)
     assert env.unwrapped.config.resolved.model.name == "cybership2"
     sidecar = tmp_path / "m.json"

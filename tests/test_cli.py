@@ -140,8 +140,8 @@ def test_ctrl_c_keeps_finished_cells_and_resume_gives_the_uninterrupted_records(
 def test_a_fresh_run_replaces_every_output_of_the_last_one(tmp_path):
     out = tmp_path / "o"
     assert cli(["benchmark", *FAST, "--controllers", "pd", "--out", str(out)]) == 0
-    assert (out / "trajectories.png").exists()
-    stale = out / "formation_rms.png"
+    assert (out / "tracks.png").exists()
+    stale = out / "heatmap_rms.png"
     os.utime(stale, (0, 0))
     assert cli(["benchmark", *FAST, "--controllers", "pd", "--seed-start", "20000", "--out", str(out)]) == 0
     assert stale.stat().st_mtime > 0 and not list(out.glob(".writing-*"))

@@ -15,6 +15,7 @@ import argparse
 import json
 import shlex
 import sys
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +24,7 @@ from .._checks import UsageError, episode_flags, flags_at_least, writable_folder
 from ..defaults import DECISION_DT
 from ..scenarios import scenario_names
 from .policies import BUILTIN, MPC, expand, resolve
-from .report import clear, machine, summarize, write
+from .report import clear, load, machine, summarize, versions, write
 from .run import SEED_START, BenchmarkConfig, check_controllers, default_controllers, run, run_cell
 
 DEFAULT_REFERENCE = "eso_dsc_robust"
@@ -64,6 +65,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--doc", default=None, help="also write the summary table to this Markdown file")
     p.add_argument("--doc-append", action="store_true", help="append to --doc as a section instead of replacing it")
     p.add_argument("--title", default="Benchmark", help="the table's heading (a section's, with --doc-append)")
+    p.add_argument("--series", action="store_true", help="keep each episode's formation error, effort and "
+                   "saturation per decision step (float32, in results.json) for the figures over time")
+    p.add_argument("--report", action="store_true", help="also write report.html: one self-contained page with "
+                   "the figures, sortable tables and per-seed records")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its results.jsonl (the "
                    "cells it finished are kept; the same flags are required)")
@@ -86,7 +91,7 @@ def _flags(args: argparse.Namespace) -> tuple[BenchmarkConfig, str | None]:
     episode_flags(args.seconds, args.decision_dt)
     try:
         config = BenchmarkConfig(scenarios, controllers, args.seeds, args.seed_start, args.seconds, args.decision_dt,
-                                 args.env_options, args.trust_policy_files)
+                                 args.env_options, args.trust_policy_files, args.series)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     names = list(config.names)
@@ -139,14 +144,32 @@ def main(args: argparse.Namespace, argv: list[str] | None = None) -> dict:
                                                                                     sys.argv[2:]))
     workers = f"Ray{' at ' + args.ray if args.ray else ''}" if args.ray is not None else (
         f"{args.workers} worker processes" if args.workers > 1 else "1 process")
-    header = {"title": args.title, "command": command.strip(), "machine": machine(), "wall_s": result["wall_s"],
+    header = {"title": args.title, "command": command.strip(), "machine": machine(), "versions": versions(),
+              "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "wall_s": result["wall_s"],
               "workers": workers, "seeds": config.seeds, "seed_start": config.seed_start, "seconds": config.seconds,
               "decision_dt": config.decision_dt, "env_options": config.env_options,
               "controller_wall_s": result["controller_wall_s"], "solve_times": solve}
-    files = write(plan["out"], result, rows, reference, header, plan["doc"], append=args.doc_append)
+    files = write(plan["out"], result, rows, reference, header, plan["doc"], append=args.doc_append,
+                  html=args.report)
     print(files[2].read_text())
     print("wrote " + ", ".join(str(f) for f in files))
     return {"result": result, "rows": rows, "files": files}
 
 
-__all__ = ["BenchmarkConfig", "run", "run_cell", "summarize", "resolve", "main", "add_arguments"]
+def redraw(args: argparse.Namespace) -> list[Path]:
+    """``marine-formation report DIR``: the summaries, figures and report page of a finished run again, from its
+    ``results.json`` alone (into ``--out``, default the run's own folder)."""
+    folder = Path(args.folder)
+    try:
+        result, header = load(folder)
+    except (FileNotFoundError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
+    out = writable_folder("--out", args.out) if args.out else folder
+    reference = header.get("reference")
+    rows = summarize(result["records"], reference)
+    files = write(out, result, rows, reference, header, html=True)
+    print("wrote " + ", ".join(str(f) for f in files))
+    return files
+
+
+__all__ = ["redraw", "BenchmarkConfig", "run", "run_cell", "summarize", "resolve", "main", "add_arguments"]

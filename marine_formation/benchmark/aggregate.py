@@ -236,28 +236,3 @@ def markdown(agg: dict) -> str:
                          f"{100 * eff['change']:+.1f} ± {100 * eff['half_width']:.1f} % |")
     return "\n".join(lines) + "\n"
 
-
-def figure(agg: dict, path) -> None:
-    """IQM with intervals per family, and the performance profiles."""
-    from .._optional import require_matplotlib
-
-    plt = require_matplotlib()
-    fams = list(agg["families"])
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 0.45 * len(fams) + 2.2))
-    for k, f in enumerate(fams):
-        e = agg["families"][f]["iqm"]
-        a.errorbar(e["point"], k, xerr=[[e["point"] - e["low"]], [e["high"] - e["point"]]], fmt="o", color=f"C{k}")
-        p = agg["families"][f]["profile"]
-        b.plot(p["tau"], p["fraction"], color=f"C{k}", label=f)
-        b.fill_between(p["tau"], p["low"], p["high"], color=f"C{k}", alpha=0.2)
-    a.axvline(1.0, color="k", lw=0.8, ls="--")
-    a.set_yticks(range(len(fams)), fams)
-    a.set_xscale("log")
-    a.set_xlabel(f"IQM normalised score (1 = {agg['reference']})")
-    b.set_xscale("log")
-    b.set_xlabel("normalised score tau")
-    b.set_ylabel("fraction of runs with score > tau")
-    b.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)

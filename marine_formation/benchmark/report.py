@@ -17,11 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .._optional import require, require_matplotlib
+from .._optional import require
 from .aggregate import aggregate
-from .aggregate import figure as aggregate_figure
 from .aggregate import markdown as aggregate_markdown
+from .figures import FIGURES, draw
 from .run import RECORD_FIELDS
+from .series import pack, unpack
+
+REPORT = "report.html"
 
 SUMMARY_METRICS = ("formation_rms_settled", "formation_max_settled", "heading_rms", "settling_time", "effort",
                    "saturation", "collisions", "near_misses", "min_separation", "return")
@@ -79,6 +82,20 @@ def machine() -> str:
             f"{platform.processor() or 'unknown processor'}")
 
 
+def versions() -> dict[str, str]:
+    """The installed versions of the packages a result depends on (those installed)."""
+    from importlib import metadata
+
+    out = {}
+    for name in ("marine_formation", "numpy", "numba", "gymnasium", "pettingzoo", "stable_baselines3", "torch",
+                 "casadi"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    return out
+
+
 def markdown(rows: list[dict], reference: str | None, header: dict) -> str:
     lines = [f"# {header.get('title', 'Benchmark')}", "", f"Command: `{header['command']}`", "",
              f"Machine: {header['machine']}. Wall time: {header['wall_s']:.0f} s "
@@ -113,8 +130,7 @@ def markdown(rows: list[dict], reference: str | None, header: dict) -> str:
 
 
 #: what a run writes in its folder (``results.jsonl``, the journal, is written as the cells finish)
-OUTPUTS = ("results.csv", "results.json", "summary.md", "summary.json", "formation_rms.png", "trajectories.png",
-           "aggregate.png")
+OUTPUTS = ("results.csv", "results.json", "summary.md", "summary.json", REPORT) + FIGURES
 
 
 def clear(out: Path) -> None:
@@ -124,17 +140,17 @@ def clear(out: Path) -> None:
 
 
 def write(out: Path, result: dict, rows: list[dict], reference: str | None, header: dict,
-          doc: Path | None = None, append: bool = False) -> list[Path]:
-    """``results.csv``, ``results.json``, ``summary.md``, ``summary.json`` and the figures, in ``out``, all or
-    none: they are written in a staging folder and moved in together (the outputs of an earlier run that
-    this one does not write are removed), and ``doc`` is replaced in one move."""
+          doc: Path | None = None, append: bool = False, html: bool = False) -> list[Path]:
+    """``results.csv``, ``results.json``, ``summary.md``, ``summary.json``, the figures and, with ``html``, the
+    report page, in ``out``, all or none: they are written in a staging folder and moved in together (the outputs
+    of an earlier run that this one does not write are removed), and ``doc`` is replaced in one move."""
     import shutil
     import tempfile
 
     out.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=".writing-", dir=out))
     try:
-        _write(stage, result, rows, reference, header, doc, append)
+        _write(stage, result, rows, reference, header, doc, append, html)
         final = []
         for name in OUTPUTS:
             if (stage / name).exists():
@@ -151,14 +167,18 @@ def write(out: Path, result: dict, rows: list[dict], reference: str | None, head
 
 
 def _write(out: Path, result: dict, rows: list[dict], reference: str | None, header: dict, doc: Path | None,
-           append: bool) -> None:
+           append: bool, html: bool) -> None:
     records = result["records"]
+    header = {**header, "reference": reference}
     written = [out / "results.csv", out / "results.json", out / "summary.md", out / "summary.json"]
     with open(written[0], "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=RECORD_FIELDS)
         w.writeheader()
         w.writerows(records)
-    written[1].write_text(json.dumps({"header": header, "records": records}, indent=1))
+    meta = result.get("meta", {})
+    arrays = pack(result.get("series", {}), result.get("tracks", {}), meta.get("dt", header["decision_dt"]),
+                  meta.get("settle_after", math.nan), header["seed_start"])
+    written[1].write_text(json.dumps({"header": header, "records": records, **arrays}, indent=1))
     agg = aggregate(records, reference)
     text = markdown(rows, reference, header) + ("" if agg is None else "\n" + aggregate_markdown(agg))
     written[2].write_text(text)
@@ -172,55 +192,24 @@ def _write(out: Path, result: dict, rows: list[dict], reference: str | None, hea
             (out / "doc.md").write_text(doc.read_text().rstrip() + "\n\n" + "#" + text)
         else:
             (out / "doc.md").write_text(text)
-    if figures(out, rows, result["paths"]) and agg is not None:
-        aggregate_figure(agg, out / "aggregate.png")
+    meta = {**(arrays["series"] or arrays["tracks"] or {}), "seed": header["seed_start"]}
+    figures = draw(out, records, reference, agg, result.get("series", {}), result.get("tracks", {}), meta)
+    if html:
+        from .html import page
+
+        (out / REPORT).write_text(page(header, records, rows, agg, reference, figures))
 
 
-def figures(out: Path, rows: list[dict], paths: dict) -> list[Path]:
-    """Late formation RMS per scenario and controller with intervals, and one seed's paths per scenario
-    (skipped, with a note, without the ``plot`` extra)."""
-    try:
-        plt = require_matplotlib()
-    except ImportError as exc:
-        print(f"figures skipped: {exc}")
-        return []
-    scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
-    controllers = list(dict.fromkeys(r["controller"] for r in rows))
-    fig, ax = plt.subplots(figsize=(max(6, 1.2 * len(scenarios) * max(1, len(controllers)) / 2), 4))
-    width = 0.8 / max(1, len(controllers))
-    for k, c in enumerate(controllers):
-        xs, ys, es = [], [], []
-        for j, s in enumerate(scenarios):
-            row = next((r for r in rows if r["scenario"] == s and r["controller"] == c), None)
-            if row is None:
-                continue
-            mean, half, _ = row["formation_rms_settled"]
-            xs.append(j + (k - (len(controllers) - 1) / 2) * width)
-            ys.append(mean)
-            es.append(half if math.isfinite(half) else 0.0)
-        ax.bar(xs, ys, width, yerr=es, capsize=2, label=c)
-    ax.set_xticks(range(len(scenarios)), scenarios, rotation=30, ha="right")
-    ax.set_yscale("log")
-    ax.set_ylabel("formation RMS after settling [m]")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    files = [out / "formation_rms.png"]
-    fig.savefig(files[0], dpi=110)
-    plt.close(fig)
-    if paths:
-        n = len(paths)
-        fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.4), squeeze=False)
-        for ax, (scenario, per_controller) in zip(axes[0], paths.items()):
-            for k, (c, path) in enumerate(per_controller.items()):
-                for v in range(path.shape[1]):
-                    ax.plot(path[:, v, 1], path[:, v, 0], lw=0.8, color=f"C{k}", label=c if v == 0 else None)
-            ax.set_title(scenario, fontsize=9)
-            ax.set_xlabel("east [m]")
-            ax.set_aspect("equal", adjustable="datalim")
-        axes[0, 0].set_ylabel("north [m]")
-        axes[0, 0].legend(fontsize=6)
-        fig.tight_layout()
-        files.append(out / "trajectories.png")
-        fig.savefig(files[-1], dpi=110)
-        plt.close(fig)
-    return files
+def load(folder: Path) -> tuple[dict, dict]:
+    """A finished run's ``(result, header)`` from its ``results.json`` alone (what :func:`write` needs again)."""
+    path = Path(folder) / "results.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no results.json (a finished `marine-formation benchmark` writes it)")
+    doc = json.loads(path.read_text())
+    if not isinstance(doc, dict) or "header" not in doc or "records" not in doc:
+        raise ValueError(f"{path} is not a benchmark's results.json (it needs 'header' and 'records')")
+    series, tracks = unpack(doc)
+    meta = doc.get("series") or doc.get("tracks") or {}
+    result = {"records": doc["records"], "series": series, "tracks": tracks,
+              "meta": {"dt": meta.get("dt", doc["header"]["decision_dt"]), "settle_after": meta.get("settle_after")}}
+    return result, doc["header"]

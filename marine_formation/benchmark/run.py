@@ -27,6 +27,7 @@ from ..defaults import DECISION_DT
 from ..params import get_vessel_model
 from ..scenarios import ScenarioMixture, get_scenario, scenario_names
 from .policies import BUILTIN, MPC, ZeroAction, mpc_available, resolve
+from .series import Recorder, decode, encode
 
 #: Held-out seeds: no training script of this project draws seeds from here on (baselines/ uses 0-9999).
 SEED_START = 10_000
@@ -49,6 +50,7 @@ class BenchmarkConfig:
     decision_dt: float = DECISION_DT
     env_options: dict = field(default_factory=dict)
     trust_policy_files: bool = False  # load policy files that can run code (policies.TRUST_FLAG)
+    series: bool = False  # keep every episode's per-step series (series.SERIES) for the figures over time
 
     def __post_init__(self):
         for name in self.scenarios:
@@ -151,23 +153,22 @@ def make_env(scenario: str, options: dict, config: BenchmarkConfig):
     return MeasurementObservation(env) if measurement else env
 
 
-def play(env, policy, seed: int, keep_path: bool = False):
-    """One episode from ``reset(seed)``: ``(return, terminated, final info, path or None)``; ``path``:
-    true positions ``(steps + 1, n_vessels, 2)``."""
+def play(env, policy, seed: int, recorder: Recorder | None = None):
+    """One episode from ``reset(seed)``: ``(return, terminated, final info)``; ``recorder`` samples it."""
     obs, _ = env.reset(seed=int(seed))
     if hasattr(policy, "reset"):
         policy.reset()
-    sim = env.unwrapped.task.sim
-    path = [sim.eta[0, :, :2].copy()] if keep_path else None
+    if recorder is not None:
+        recorder.start()
     total, done, info, terminated = 0.0, False, {}, False
     while not done:
         action, _ = policy.predict(obs, deterministic=True)
         obs, reward, terminated, truncated, info = env.step(action)
         total += float(reward)
         done = terminated or truncated
-        if keep_path:
-            path.append(sim.eta[0, :, :2].copy())
-    return total, bool(terminated), info, (np.array(path) if keep_path else None)
+        if recorder is not None:
+            recorder.step(info)
+    return total, bool(terminated), info
 
 
 def _one_thread_per_worker() -> None:
@@ -181,18 +182,22 @@ def _one_thread_per_worker() -> None:
 
 
 def run_cell(cell: tuple[str, int], config: BenchmarkConfig) -> dict:
-    """Every controller on one ``(scenario, seed)``: ``{"records": [...], "paths": {controller: path},
-    "solve_times": {controller: [s, ...]}, "wall_s": {controller: s}}`` (times are not part of a record)."""
+    """Every controller on one ``(scenario, seed)``: ``{"records": [...], "series": {controller: {name: array}}
+    (with ``config.series``), "tracks": {controller: track} (first seed), "solve_times": {controller: [s, ...]},
+    "wall_s": {controller: s}}`` (times are not part of a record; :mod:`.series` for the arrays)."""
     scenario, seed = cell
     keep = seed == config.seed_start
-    out = {"records": [], "paths": {}, "solve_times": {}, "wall_s": {}}
+    out = {"records": [], "series": {}, "tracks": {}, "solve_times": {}, "wall_s": {}}
     version = get_scenario(scenario).version
     for spec in config.controllers:
         c = resolve(spec, config.trust_policy_files)
         env = make_env(scenario, c.env_options, config)
         policy = ZeroAction(env) if c.build is None else c.build(env)
+        recorder = Recorder(env, config.series, keep) if (config.series or keep) else None
+        # the settled window in the benchmark's (full-scale) seconds
+        out["settle_after"] = env.unwrapped.task.resolved.settle_after * config.decision_dt / env.unwrapped.task.resolved.decision_dt
         start = time.perf_counter()
-        total, terminated, info, path = play(env, policy, seed, keep)
+        total, terminated, info = play(env, policy, seed, recorder)
         record = {"scenario": scenario, "scenario_version": version, "controller": c.name, "seed": int(seed),
                   "return": total, "terminated": terminated,
                   # solves that did not converge (an optimising controller's; 0 for the others)
@@ -200,8 +205,12 @@ def run_cell(cell: tuple[str, int], config: BenchmarkConfig) -> dict:
         out["wall_s"][c.name] = time.perf_counter() - start
         record.update({k: float(info[k]) if k in info else float("nan") for k in METRICS})
         out["records"].append(record)
-        if keep:
-            out["paths"][c.name] = path
+        if recorder is not None:
+            series, track = recorder.result()
+            if series is not None:
+                out["series"][c.name] = series
+            if track is not None:
+                out["tracks"][c.name] = track
         if hasattr(policy, "solve_times"):
             out["solve_times"][c.name] = list(policy.solve_times)
         env.close()
@@ -260,12 +269,15 @@ class Journal:
             except json.JSONDecodeError:  # the line being written when the run stopped
                 continue
             res = entry["result"]
-            res["paths"] = {k: np.asarray(v) for k, v in res["paths"].items()}
+            res["tracks"] = {k: decode(v["data"], v["shape"]).astype(np.float32) for k, v in res["tracks"].items()}
+            res["series"] = {k: {n: decode(x).astype(np.float32) for n, x in v.items()}
+                             for k, v in res["series"].items()}
             done[(entry["cell"][0], int(entry["cell"][1]))] = res
         return done
 
     def add(self, cell: tuple[str, int], result: dict) -> None:
-        body = {**result, "paths": {k: np.asarray(v).tolist() for k, v in result["paths"].items()}}
+        body = {**result, "tracks": {k: {"shape": list(v.shape), "data": encode(v)} for k, v in result["tracks"].items()},
+                "series": {k: {n: encode(x) for n, x in v.items()} for k, v in result["series"].items()}}
         with open(self.path, "a") as f:
             f.write(json.dumps({"cell": list(cell), "result": body}) + "\n")
             f.flush()
@@ -313,7 +325,9 @@ def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = Non
     order = {name: k for k, name in enumerate(config.names)}
     records = sorted((r for res in results for r in res["records"]),
                      key=lambda r: (config.scenarios.index(r["scenario"]), order[r["controller"]], r["seed"]))
-    paths = {cell[0]: res["paths"] for cell, res in zip(cells, results) if res["paths"]}
+    tracks = {cell[0]: res["tracks"] for cell, res in zip(cells, results) if res["tracks"]}
+    series = {(cell[0], name, cell[1]): values for cell, res in zip(cells, results)
+              for name, values in res["series"].items()}
     solve_times: dict[str, list[float]] = {}
     controller_wall: dict[str, float] = {}
     for res in results:
@@ -321,7 +335,8 @@ def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = Non
             solve_times.setdefault(name, []).extend(times)
         for name, seconds in res["wall_s"].items():
             controller_wall[name] = controller_wall.get(name, 0.0) + seconds
-    return {"records": records, "paths": paths, "solve_times": solve_times, "controller_wall_s": controller_wall,
+    meta = {"dt": config.decision_dt, "settle_after": results[0].get("settle_after") if results else None}
+    return {"records": records, "series": series, "tracks": tracks, "meta": meta, "solve_times": solve_times, "controller_wall_s": controller_wall,
             "wall_s": time.perf_counter() - start}
 
 

@@ -1,0 +1,105 @@
+"""What the benchmark's figures draw over time: per decision step series of an episode (``--series``) and the
+first seed's track in the path frame, each stored compactly (float32, base64) so that ``results.json`` alone
+redraws every figure and the HTML report (``marine-formation report DIR``).
+
+Per decision step ``k`` (full-scale time ``k * decision_dt``, after the step):
+
+* ``formation_error``: the worst vessel's slot position error [m] (the per-step quantity of the episode's
+  ``formation_rms_settled``, which is the worst vessel's RMS of it);
+* ``effort``: ``||tau / tau_max||^2`` averaged over the vessels (the episode's ``effort`` is its mean);
+* ``saturation``: the fraction of vessels with a thrust channel at its limit.
+
+The track (first seed of each scenario, every controller): each vessel's slot error resolved along and across
+its slot's heading [m], ``(steps + 1, n_vessels, 2)`` from the reset on: the trajectory zoomed onto the error.
+"""
+
+from __future__ import annotations
+
+import base64
+
+import numpy as np
+
+SERIES = ("formation_error", "effort", "saturation")
+SATURATED = 1.0 - 1e-12  # a normalised channel this close to 1 is at its limit (the episode metric's rule)
+
+
+def encode(values) -> str:
+    """Little-endian float32, base64 (1 200 steps: 6.4 kB)."""
+    return base64.b64encode(np.ascontiguousarray(values, dtype="<f4").tobytes()).decode("ascii")
+
+
+def decode(text: str, shape=None) -> np.ndarray:
+    a = np.frombuffer(base64.b64decode(text), dtype="<f4").astype(np.float64)
+    return a if shape is None else a.reshape(shape)
+
+
+class Recorder:
+    """Samples one episode of a benchmark env after its reset and after every step.
+
+    ``series``: keep the per-step series; ``track``: keep the track in the path frame. What it keeps costs two
+    small array copies per step (the series), plus the slots' lookup with a track.
+    """
+
+    def __init__(self, env, series: bool, track: bool):
+        self.task = env.unwrapped.task
+        self.series, self.track = series, track
+        self.limit = np.asarray(self.task.resolved.action_scale, dtype=np.float64)
+        self._pos, self._tau, self._track = [], [], []
+
+    def start(self) -> None:
+        if self.track:
+            self._sample_track()
+
+    def step(self, info: dict) -> None:
+        if self.series:
+            self._pos.append(np.asarray(info["position_error"], dtype=np.float64).copy())
+            self._tau.append(np.asarray(info["tau_applied"], dtype=np.float64).copy())
+        if self.track:
+            self._sample_track()
+
+    def _sample_track(self) -> None:
+        slot = self.task.slots().eta[0]
+        e, psi = self.task.sim.eta[0] - slot, slot[:, 2]
+        c, s = np.cos(psi), np.sin(psi)
+        self._track.append(np.stack([c * e[:, 0] + s * e[:, 1], -s * e[:, 0] + c * e[:, 1]], axis=-1))
+
+    def result(self) -> tuple[dict | None, np.ndarray | None]:
+        """``({name: (steps,) float32}, track (steps + 1, n_vessels, 2) float32)``, each None unless kept."""
+        series = None
+        if self.series:
+            pos = np.array(self._pos).reshape(len(self._pos), -1)
+            x = np.array(self._tau).reshape(len(self._tau), -1, 3) / self.limit
+            series = {"formation_error": pos.max(axis=1, initial=0.0),
+                      "effort": np.sum(x * x, axis=-1).mean(axis=1) if len(x) else np.zeros(0),
+                      "saturation": (np.abs(x) >= SATURATED).any(axis=-1).mean(axis=1) if len(x) else np.zeros(0)}
+            series = {k: v.astype(np.float32) for k, v in series.items()}
+        track = np.array(self._track, dtype=np.float32) if self.track else None
+        return series, track
+
+
+def pack(series: dict, tracks: dict, dt: float, settle_after: float, track_seed: int) -> dict:
+    """``results.json``'s ``"series"`` and ``"tracks"`` sections from a run's
+    ``{(scenario, controller, seed): {name: array}}`` and ``{scenario: {controller: track}}``."""
+    out = {"series": None, "tracks": None}
+    if series:
+        out["series"] = {"dt": dt, "settle_after": settle_after, "encoding": "float32 little-endian, base64",
+                         "names": list(SERIES),
+                         "episodes": [{"scenario": s, "controller": c, "seed": int(seed),
+                                       **{k: encode(v) for k, v in values.items()}}
+                                      for (s, c, seed), values in series.items()]}
+    if tracks:
+        out["tracks"] = {"dt": dt, "settle_after": settle_after, "seed": int(track_seed),
+                         "encoding": "float32 little-endian, base64, (steps + 1, n_vessels, 2): along, across",
+                         "episodes": [{"scenario": s, "controller": c, "shape": list(t.shape), "track": encode(t)}
+                                      for s, per in tracks.items() for c, t in per.items()]}
+    return out
+
+
+def unpack(doc: dict) -> tuple[dict, dict]:
+    """The inverse of :func:`pack` on a loaded ``results.json``: ``(series, tracks)`` as above (empty without)."""
+    series, tracks = {}, {}
+    for e in (doc.get("series") or {}).get("episodes", []):
+        series[(e["scenario"], e["controller"], int(e["seed"]))] = {k: decode(e[k]) for k in SERIES if k in e}
+    for e in (doc.get("tracks") or {}).get("episodes", []):
+        tracks.setdefault(e["scenario"], {})[e["controller"]] = decode(e["track"], e["shape"])
+    return series, tracks
