@@ -10,6 +10,10 @@ TORCH  ?= torch==2.13.0
 PINS         ?= gymnasium==1.4.0 pettingzoo==1.28.0 stable-baselines3==2.9.2 supersuit==3.11.0 ray==2.61.0 minari==0.5.4
 RLLIB_PINS   ?= ray[rllib]==2.61.0 pettingzoo==1.28.0 stable-baselines3==2.9.2
 TORCHRL_PINS ?= torchrl==0.14.1 tensordict==0.14.3 pettingzoo==1.28.0 gymnasium==1.4.0 minari[hdf5]==0.5.4
+BROWSER_PINS ?= playwright==1.66.0
+# the browser of the report's test: Debian's Chromium (installed by setup-browser under CI; Playwright's own
+# browser downloads are not used)
+CHROMIUM     ?= /usr/bin/chromium
 RLLIB_VENV   ?= .venv-rllib
 TORCHRL_VENV ?= .venv-torchrl
 DOCS_VENV    ?= .venv-docs
@@ -19,8 +23,9 @@ ENV_TESTS    := tests/test_envs.py tests/test_conditions.py tests/test_task.py t
 
 quoted = $(foreach p,$(1),'$(p)')
 
-.PHONY: setup setup-test setup-rllib setup-torchrl setup-docs reproduce test test-main test-rllib test-torchrl docs \
-        docs-serve notebooks bench clean main-suite other-venvs rllib-suite torchrl-suite-and-docs
+.PHONY: setup setup-test setup-rllib setup-torchrl setup-docs setup-browser reproduce test test-main test-rllib \
+        test-torchrl test-browser docs docs-serve notebooks bench clean main-suite other-venvs rllib-suite \
+        torchrl-suite-and-docs
 
 %/bin/python:
 	$(PYTHON) -m venv $*
@@ -41,18 +46,21 @@ reproduce: setup
 RUN_MAIN    = $(BIN)/python -m pytest -q -n auto --dist loadfile --junitxml=$(RESULTS)/main.xml
 RUN_RLLIB   = $(RLLIB_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/rllib.xml tests/compat/test_rllib.py $(ENV_TESTS)
 RUN_TORCHRL = $(TORCHRL_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/torchrl.xml tests/compat/test_torchrl.py
+RUN_BROWSER = CHROMIUM=$(CHROMIUM) $(BIN)/python -m pytest -q --junitxml=$(RESULTS)/browser.xml tests/browser
 # MkDocs and Material print notices of their successors on every run; these variables turn them off
 MKDOCS      = NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(DOCS_VENV)/bin/mkdocs
 BUILD_DOCS  = $(MKDOCS) build --strict
 
-# CI's command: the main suite while the other venvs install (measured: 6 min 55 s to 7 min 54 s in all on 2
-# cores), then the RLlib suite beside the TorchRL suite and the strict docs build (on the kernels the main
-# suite compiled), and one closing line over the three suites
+# CI's command: the main suite while the other venvs and the browser install (measured: 6 min 55 s to 7 min 54 s
+# in all on 2 cores before the browser step), then the RLlib suite beside the TorchRL suite, the strict docs
+# build and the report page in Chromium (on the kernels the main suite compiled), and one closing line over the
+# four suites
 test: setup-test
 	@mkdir -p $(RESULTS)
 	$(MAKE) --no-print-directory -j2 --output-sync=target main-suite other-venvs
 	$(MAKE) --no-print-directory -j2 --output-sync=target rllib-suite torchrl-suite-and-docs
-	@$(PYTHON) .ci/summary.py $(RESULTS)/main.xml $(RESULTS)/rllib.xml $(RESULTS)/torchrl.xml
+	$(RUN_BROWSER)
+	@$(PYTHON) .ci/summary.py $(RESULTS)/main.xml $(RESULTS)/rllib.xml $(RESULTS)/torchrl.xml $(RESULTS)/browser.xml
 
 # one process compiles every kernel variant first (the workers would each compile the ones they share), then
 # the suite's workers load them from the cache
@@ -67,6 +75,7 @@ other-venvs:
 	$(MAKE) --no-print-directory setup-rllib
 	$(MAKE) --no-print-directory setup-torchrl
 	$(MAKE) --no-print-directory setup-docs
+	$(MAKE) --no-print-directory setup-browser
 
 rllib-suite:
 	$(RUN_RLLIB)
@@ -94,6 +103,18 @@ setup-torchrl: $(TORCHRL_VENV)/bin/python
 test-torchrl: setup-torchrl
 	@mkdir -p $(RESULTS)
 	$(RUN_TORCHRL)
+
+# Playwright in the main venv (not an editable reinstall: the main suite is running from it) and, under CI,
+# Debian's Chromium; elsewhere a missing Chromium is reported and the browser test skips, saying why
+setup-browser: $(BIN)/python
+	$(BIN)/python -m pip install -q '$(BROWSER_PINS)'
+	@if [ ! -x "$(CHROMIUM)" ]; then \
+	  if [ "$$CI" = "true" ]; then apt-get update -qq && apt-get install -y -qq chromium >/dev/null; \
+	  else echo "setup-browser: no $(CHROMIUM): the browser test will skip (Debian: apt-get install chromium)"; fi; fi
+
+test-browser: setup-test setup-browser
+	@mkdir -p $(RESULTS)
+	$(RUN_BROWSER)
 
 # the documentation site, built strictly (a warning, a broken link or an unresolved reference fails it)
 setup-docs: $(DOCS_VENV)/bin/python

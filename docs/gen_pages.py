@@ -37,7 +37,8 @@ PUBLIC_MODULES = [
     "marine_formation.control.stage", "marine_formation.control.mpc", "marine_formation.metrics",
     "marine_formation.runner", "marine_formation.reproduce", "marine_formation.benchmark",
     "marine_formation.benchmark.run", "marine_formation.benchmark.policies", "marine_formation.benchmark.report",
-    "marine_formation.benchmark.aggregate",
+    "marine_formation.benchmark.aggregate", "marine_formation.benchmark.series", "marine_formation.benchmark.figures",
+    "marine_formation.benchmark.html",
     "marine_formation.datasets", "marine_formation.imitation", "marine_formation.integrations",
     "marine_formation.plotting", "marine_formation.bench", "marine_formation.cli",
 ]

@@ -111,9 +111,9 @@ def test_the_report_page_is_self_contained_and_its_links_land(finished_run):
     internal = [h[1:] for h in page.links if h.startswith("#")]
     assert internal and all(h in page.ids for h in internal), set(internal) - page.ids
     records = [r for r in json.loads((finished_run / "results.json").read_text())["records"]]
-    # a summary row per (scenario, controller), each linking to its records: 2 links a row
-    assert sum(h.startswith("rec-") for h in internal) == 2 * 4
-    assert page.tables == 1 + 1 + 4  # summary, aggregate, one per records section
+    # per (scenario, controller): its map cell and its summary row's two names link to its records
+    assert sum(h.startswith("rec-") for h in internal) == 3 * 4
+    assert page.tables == 1 + 1 + 1 + 4  # map, summary, aggregate, one per records section
     header = json.loads((finished_run / "results.json").read_text())["header"]
     for fact in (header["command"], header["machine"], "marine_formation " + header["versions"]["marine_formation"]):
         assert fact in html.replace("&#x27;", "'").replace("&quot;", '"'), fact

@@ -46,6 +46,7 @@ header dt { font-weight: 600; } header dd { margin: 0; }
 code { background: #f3f3f3; padding: 0 .25em; }
 nav a { margin-right: 1em; }
 figure { margin: 1.5em 0; } figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
+#map td a { color: inherit; text-decoration: none; display: block; }
 table { border-collapse: collapse; margin: .5em 0 1.5em; font-variant-numeric: tabular-nums; }
 th, td { border: 1px solid #ddd; padding: .25em .6em; text-align: right; white-space: nowrap; }
 th { background: #f5f5f5; cursor: pointer; user-select: none; position: sticky; top: 0; }
@@ -144,6 +145,39 @@ def _summary(rows: list[dict], reference: str | None) -> str:
     return _table(head, body, names=2)
 
 
+def _shade(ratio: float) -> str:
+    """A cell's background from its late RMS over the reference's: green better, red worse, full at 10x."""
+    if not math.isfinite(ratio) or ratio <= 0:
+        return "background: #ddd"
+    x = min(1.0, abs(math.log10(ratio)))
+    r, g, b = (1 - 0.55 * x, 1 - 0.2 * x, 1 - 0.55 * x) if ratio < 1 else (1 - 0.1 * x, 1 - 0.6 * x, 1 - 0.6 * x)
+    return f"background: rgb({255 * r:.0f}, {255 * g:.0f}, {255 * b:.0f})"
+
+
+def _map(rows: list[dict], reference: str | None) -> str:
+    """Scenario x controller: the late RMS of each, shaded by its ratio to the reference, linking to its records."""
+    scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
+    controllers = list(dict.fromkeys(r["controller"] for r in rows))
+    by = {(r["scenario"], r["controller"]): r for r in rows}
+    body = []
+    for s in scenarios:
+        ref = by.get((s, reference), {}).get(METRIC, (math.nan,))[0]
+        cells = [f'<td class="name">{escape(s)}</td>']
+        for c in controllers:
+            row = by.get((s, c))
+            if row is None:
+                cells.append('<td data-sort="">-</td>')
+                continue
+            mean = row[METRIC][0]
+            ratio = mean / ref if math.isfinite(ref) and ref > 0 else math.nan
+            tip = f"{ratio:.3g}x {reference}'s late RMS" if math.isfinite(ratio) else "no reference"
+            cells.append(f'<td data-sort="{mean!r}" style="{_shade(ratio)}" title="{escape(tip)}">'
+                         f'<a href="#{anchor(s, c)}">{mean:.3g}</a></td>')
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    head = ["scenario"] + [escape(c) + (" (reference)" if c == reference else "") for c in controllers]
+    return _table(head, body, names=1)
+
+
 def _aggregate(agg: dict | None) -> str:
     if agg is None:
         return "<p>No aggregate: the run has no reference controller.</p>"
@@ -195,11 +229,16 @@ def page(header: dict, records: list[dict], rows: list[dict], agg: dict | None, 
 <title>{title}</title><style>{STYLE}</style></head>
 <body>
 <header><h1>{title}</h1><dl>{dl}</dl>
-<nav><a href="#figures">Figures</a><a href="#summary">Summary</a><a href="#aggregate">Aggregate</a>
+<nav><a href="#figures">Figures</a><a href="#map">Scenario x controller</a><a href="#summary">Summary</a><a href="#aggregate">Aggregate</a>
 <a href="#records">Records</a></nav></header>
 <main>
 <section id="figures"><h2>Figures</h2>
 {"".join(_figure(f) for f in shown) or "<p>No figures (the plot extra is not installed).</p>"}
+</section>
+<section id="map"><h2>Scenario x controller</h2>
+<p>Late formation RMS [m], mean over seeds; green: below the reference's, red: above (full colour at 10x); hover
+for the ratio, click for the records.</p>
+{_map(rows, reference)}
 </section>
 <section id="summary"><h2>Summary</h2>
 <p>Mean ± 95 % Student-t half-width over seeds; click a column to sort, a name for its records.</p>

@@ -36,8 +36,8 @@ def decode(text: str, shape=None) -> np.ndarray:
 class Recorder:
     """Samples one episode of a benchmark env after its reset and after every step.
 
-    ``series``: keep the per-step series; ``track``: keep the track in the path frame. What it keeps costs two
-    small array copies per step (the series), plus the slots' lookup with a track.
+    ``series``: keep the per-step series (two list appends a step; the arithmetic once, at the end); ``track``:
+    keep the track in the path frame (the slots' lookup every step, on the first seed only).
     """
 
     def __init__(self, env, series: bool, track: bool):
@@ -51,9 +51,9 @@ class Recorder:
             self._sample_track()
 
     def step(self, info: dict) -> None:
-        if self.series:
-            self._pos.append(np.asarray(info["position_error"], dtype=np.float64).copy())
-            self._tau.append(np.asarray(info["tau_applied"], dtype=np.float64).copy())
+        if self.series:  # the env's info arrays are its own copies, made anew every step: kept as they are
+            self._pos.append(info["position_error"])
+            self._tau.append(info["tau_applied"])
         if self.track:
             self._sample_track()
 
