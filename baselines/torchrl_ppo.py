@@ -4,15 +4,15 @@
     python baselines/torchrl_ppo.py --critic local --out runs/torchrl_ippo             # IPPO
     marine-formation benchmark --controllers eso_dsc_robust,export:runs/torchrl_mappo/export --trust-policy-files
 
-The structure of TorchRL's multi-agent PPO tutorial: the env is the PettingZoo parallel env through
-TorchRL's ``PettingZooWrapper`` with the vessels in one group (:func:`marine_formation.integrations.torchrl_env`);
+The structure of TorchRL's multi-agent PPO tutorial (VMAS): the env is the batched TorchRL env, ``--fleets`` fleets
+stepped in one compiled call, the vessels one group (:func:`marine_formation.integrations.torchrl_batched_env`);
 the policy is one ``MultiAgentMLP`` shared by the vessels (``share_params=True``) feeding a ``TanhNormal``
 ``ProbabilisticActor``; the critic is a ``MultiAgentMLP`` on every vessel's observation (``--critic
 central``: MAPPO) or on its own (``--critic local``: IPPO); a ``Collector`` gathers ``--frames`` env steps per
 iteration; ``ClipPPOLoss`` with GAE trains on minibatches from a ``ReplayBuffer``.
 
-Written to ``--out``: ``progress.csv`` (per iteration: frames, mean reward per vessel-step, losses, wall
-time), ``checkpoint.pt`` (policy, critic and optimiser state dicts) and ``export/``: the shared policy's
+Written to ``--out``: ``progress.csv`` (per iteration: frames, vessel-frames, mean reward per vessel-step, the
+late formation RMS of the episodes that ended, losses, wall time), ``checkpoint.pt`` (policy, critic and optimiser state dicts) and ``export/``: the shared policy's
 deterministic action ``tanh(loc)`` through ``torch.export`` with ``policy.json``, which
 ``marine-formation benchmark`` scores as ``export:DIR`` with torch alone.
 """
@@ -31,15 +31,19 @@ from multiagent_cli import add_common, check
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--iterations", type=int, default=20, help="collector batches")
-    p.add_argument("--frames", type=int, default=4000, help="env steps per iteration")
-    p.add_argument("--minibatch", type=int, default=400, help="env steps per minibatch")
+    p.add_argument("--fleets", type=int, default=16, help="fleets stepped together (the env's batch)")
+    p.add_argument("--frames", type=int, default=4800, help="fleet-steps per iteration (a multiple of --fleets)")
+    p.add_argument("--minibatch", type=int, default=400, help="fleet-steps per minibatch")
     p.add_argument("--epochs", type=int, default=10)
     p.add_argument("--lmbda", type=float, default=0.95)
     p.add_argument("--hidden", type=int, default=64)
     p.add_argument("--depth", type=int, default=2)
     p.add_argument("--critic", choices=("central", "local"), default="central", help="MAPPO or IPPO")
     add_common(p, "runs/torchrl_ppo")
-    return check(p, p.parse_args(argv), ("iterations", "frames", "minibatch", "epochs", "hidden", "depth"))
+    args = check(p, p.parse_args(argv), ("iterations", "fleets", "frames", "minibatch", "epochs", "hidden", "depth"))
+    if args.frames % args.fleets:
+        p.error(f"--frames ({args.frames}) must be a multiple of --fleets ({args.fleets}): a batch is whole steps")
+    return args
 
 
 def build(env, args):
@@ -49,7 +53,7 @@ def build(env, args):
     from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal
     from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
-    n_vessels = env.full_action_spec["vessels", "action"].shape[0]
+    n_vessels = env.full_action_spec["vessels", "action"].shape[-2]
     obs_dim = env.observation_spec["vessels", "observation"].shape[-1]
     policy_net = torch.nn.Sequential(
         MultiAgentMLP(n_agent_inputs=obs_dim, n_agent_outputs=2 * 3, n_agents=n_vessels, centralised=False,
@@ -128,10 +132,10 @@ def main(argv=None) -> int:
     from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
     from torchrl.data.replay_buffers.storages import LazyTensorStorage
 
-    from marine_formation.integrations import torchrl_env
+    from marine_formation.integrations import torchrl_batched_env
 
     torch.manual_seed(args.seed)
-    env = torchrl_env(seed=args.seed, **args.env_options)
+    env = torchrl_batched_env(args.fleets, seed=args.seed, **args.env_options)
     policy, critic, loss = build(env, args)
     if args.start_at_base and args.env_options.get("action_mode") == "residual":
         start_at_base(policy, args.log_std_init)
@@ -155,12 +159,16 @@ def main(argv=None) -> int:
                 torch.nn.utils.clip_grad_norm_(loss.parameters(), 1.0)
                 optimiser.step()
         collector.update_policy_weights_()
-        rows.append({"iteration": it, "frames": it * args.frames,
+        ended = batch["next", "done"].squeeze(-1)
+        late = batch["next", "episode", "formation_rms_settled"][ended]
+        rows.append({"iteration": it, "frames": it * args.frames, "vessel_frames": it * args.frames * env.n_vessels,
                      "reward_mean": batch["next", "vessels", "reward"].mean().item(),
+                     "episodes": int(ended.sum()), "late_rms": late.mean().item() if late.numel() else float("nan"),
                      "loss_objective": parts["loss_objective"].item(), "loss_critic": parts["loss_critic"].item(),
                      "wall_s": round(time.perf_counter() - start, 2)})
         print(f"iteration {it}: frames {rows[-1]['frames']}, reward per vessel-step {rows[-1]['reward_mean']:.4g}, "
-              f"{rows[-1]['wall_s']} s", flush=True)
+              f"late RMS {rows[-1]['late_rms']:.4g} m over {rows[-1]['episodes']} episodes, {rows[-1]['wall_s']} s",
+              flush=True)
     collector.shutdown()
     with open(args.out / "progress.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -169,7 +177,7 @@ def main(argv=None) -> int:
     torch.save({"policy": policy.state_dict(), "critic": critic.state_dict(), "optimiser": optimiser.state_dict(),
                 "args": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}},
                args.out / "checkpoint.pt")
-    agents = [f"vessel_{i}" for i in range(env.full_action_spec["vessels", "action"].shape[0])]
+    agents = [f"vessel_{i}" for i in range(env.full_action_spec["vessels", "action"].shape[-2])]
     obs_dim = env.observation_spec["vessels", "observation"].shape[-1]
     path = export(policy, dict(args.env_options), agents, obs_dim, args.out / "export")
     print(f"checkpoint {args.out / 'checkpoint.pt'}; exported policy {path} "

@@ -7,7 +7,8 @@ applies unchanged; these functions only fix the choices that matter for this env
 | library | function | what it returns |
 |---|---|---|
 | RLlib | :func:`rllib_env` (the env creator), :func:`register_rllib` | ``ParallelPettingZooEnv`` of the parallel env |
-| TorchRL | :func:`torchrl_env` | ``PettingZooWrapper``, the vessels in one group |
+| TorchRL | :func:`torchrl_batched_env` | a batched ``EnvBase``: the fleets its batch, the vessels one group (VMAS-style; train with this) |
+| TorchRL | :func:`torchrl_env` | ``PettingZooWrapper`` of one parallel env, the vessels in one group |
 | SuperSuit | :func:`supersuit_vec_env` | an SB3 ``VecEnv``: every vessel one env |
 
 When to use which for one shared policy with SB3: :class:`~marine_formation.envs.sb3.SharedPolicyVecEnv`
@@ -78,6 +79,19 @@ def torchrl_env(device: str = "cpu", seed: int | None = None, return_state: bool
     return pettingzoo.PettingZooWrapper(PerStepInfos(env), group_map={"vessels": list(env.possible_agents)},
                                         return_state=return_state, use_mask=False, categorical_actions=False,
                                         seed=seed, device=device)
+
+
+def torchrl_batched_env(n_fleets: int = 1, device: str = "cpu", seed: int | None = None, return_state: bool = True,
+                        **config):
+    """TorchRL's view of ``n_fleets`` fleets stepped together: a ``torchrl.envs.EnvBase`` of ``batch_size
+    [n_fleets]`` over the native vector core, the vessels in the group ``"vessels"``, the global ``"state"`` for
+    a centralised critic and the episode metrics as ``("episode", metric)`` entries
+    (:class:`~marine_formation.envs.batched_torchrl.FormationTorchRLEnv`). Fleet ``f`` seeded ``seed + f`` plays
+    the parallel env seeded ``seed + f``. ``config`` as in :class:`~marine_formation.envs.FormationConfig`."""
+    require("torchrl", "torchrl", "the batched TorchRL env")
+    from .envs.batched_torchrl import FormationTorchRLEnv
+
+    return FormationTorchRLEnv(n_fleets, device=device, seed=seed, return_state=return_state, **config)
 
 
 def supersuit_vec_env(n_fleets: int = 1, **config):

@@ -1,6 +1,8 @@
 """TorchRL (the ``torchrl`` extra, in its own venv; ``make test-torchrl``).
 
-TorchRL's own spec checker on the grouped env, a rollout against the PettingZoo env stepped directly,
+TorchRL's own spec checker on the grouped env and on the batched env, rollouts of both against the PettingZoo
+env stepped directly (the batched env's resets in TorchRL's convention, its episode metrics and state), the
+batched env against the PettingZoo wrapper on the same seeds,
 the MAPPO and IPPO example for two tiny iterations, its export against TorchRL's deterministic action,
 the export scored by ``marine-formation benchmark``, and an expert dataset read by TorchRL's Minari replay.
 """
@@ -16,7 +18,7 @@ from torchrl.envs.utils import ExplorationType, check_env_specs, set_exploration
 
 import marine_formation
 from compat.exports import base_and_export, without_name
-from marine_formation.integrations import torchrl_env
+from marine_formation.integrations import torchrl_batched_env, torchrl_env
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "baselines"))
 import torchrl_ppo  # noqa: E402
@@ -56,10 +58,88 @@ def test_rollout_is_the_pettingzoo_env_stepped_directly():
     assert bool(td["truncated"])
 
 
+@pytest.mark.parametrize("options", [dict(), dict(action_mode="residual", n_vessels=4, formation="diamond"),
+                                     dict(scenario="dgps", return_state=False)], ids=["force", "residual4", "dgps"])
+def test_batched_env_passes_torchrls_spec_checker(options):
+    env = torchrl_batched_env(3, seed=1, max_episode_steps=15, **options)
+    check_env_specs(env)
+    n = options.get("n_vessels", 3)
+    assert env.batch_size == (3,) and env.observation_spec["vessels", "observation"].shape[:2] == (3, n)
+    assert ("state" in env.observation_spec.keys()) == options.get("return_state", True)
+
+
+def _play_parallel(seed: int, actions: np.ndarray, steps: int, **options) -> list[dict]:
+    """The parallel env from ``reset(seed)``, restarted with ``reset()`` after each episode: per step its
+    observations, rewards, done, state and, at an episode end, its metrics."""
+    env = marine_formation.parallel_env(**options)
+    obs, _ = env.reset(seed=seed)
+    out = []
+    for t in range(steps):
+        state = env.state()
+        obs_t = np.stack(list(obs.values()))
+        obs, rew, term, trunc, info = env.step({a: actions[t, i] for i, a in enumerate(env.agents)})
+        done = all(term.values()) or all(trunc.values())
+        out.append({"obs": obs_t, "state": state, "reward": np.array(list(rew.values())), "done": done,
+                    "metrics": {k: info["vessel_0"][k] for k in ("formation_rms_settled", "effort")} if done else None})
+        if done:
+            obs, _ = env.reset()
+    return out
+
+
+def test_batched_env_is_the_pettingzoo_env_fleet_by_fleet_through_its_resets():
+    """Fleet f seeded s + f: the parallel env seeded s + f, step for step, over two episodes (TorchRL's
+    ``step_and_maybe_reset`` resets each fleet as its episode ends), with the episode metrics and the state."""
+    options = dict(max_episode_steps=12, action_mode="residual", scenario="rtk")
+    F, steps = 3, 30
+    actions = np.random.default_rng(0).uniform(-1, 1, (steps, F, 3, 3)).astype(np.float32)
+    env = torchrl_batched_env(F, seed=11, **options)
+    td = env.reset()
+    batched = []
+    for t in range(steps):
+        td["vessels", "action"] = torch.as_tensor(actions[t])
+        batched.append(td.clone())
+        td_step, td = env.step_and_maybe_reset(td)
+        batched[-1]["next"] = td_step["next"].clone()
+    for f in range(F):
+        direct = _play_parallel(11 + f, actions[:, f], steps, **options)
+        for t, (b, d) in enumerate(zip(batched, direct)):
+            np.testing.assert_allclose(b["vessels", "observation"][f].numpy(), d["obs"], atol=1e-6, err_msg=f"{f} {t}")
+            np.testing.assert_allclose(b["state"][f].numpy(), d["state"], atol=1e-6)
+            np.testing.assert_allclose(b["next", "vessels", "reward"][f].numpy().ravel(), d["reward"], rtol=1e-6)
+            assert bool(b["next", "done"][f]) == d["done"] and bool(b["next", "vessels", "done"][f].all()) == d["done"]
+            if d["done"]:
+                for k, v in d["metrics"].items():
+                    assert float(b["next", "episode", k][f]) == pytest.approx(v, rel=1e-6)
+    assert sum(bool(b["next", "done"][0]) for b in batched) == 2
+
+
+def test_batched_env_plays_the_wrappers_episodes_on_the_same_seed():
+    """The PettingZoo wrapper seeded s resets once when built, so its first episode is the parallel env's second
+    from reset(seed=s), started without a step in between (a step draws sensor noise from the generator): fleet 0
+    of the batched env seeded s and reset twice plays it, to the same numbers."""
+    options = dict(max_episode_steps=10, action_mode="residual")
+    actions = np.random.default_rng(3).uniform(-1, 1, (10, 3, 3)).astype(np.float32)
+    wrapper = torchrl_env(seed=5, **options)
+    batched = torchrl_batched_env(2, seed=5, **options)
+    batched.reset()
+    td = batched.reset()
+    w = wrapper.reset()
+    for t in range(10):
+        np.testing.assert_allclose(td["vessels", "observation"][0].numpy(), w["vessels", "observation"].numpy(),
+                                   atol=1e-6)
+        td["vessels", "action"] = torch.as_tensor(np.stack([actions[t], actions[t]]))
+        w["vessels", "action"] = torch.as_tensor(actions[t])
+        step, td = batched.step_and_maybe_reset(td)
+        w = wrapper.step(w)
+        np.testing.assert_allclose(step["next", "vessels", "reward"][0].numpy(), w["next", "vessels", "reward"].numpy(),
+                                   rtol=1e-6)
+        w = w["next"]
+
+
 @pytest.fixture(scope="module", params=["central", "local"], ids=["mappo", "ippo"])
 def trained(request, tmp_path_factory):
     out = tmp_path_factory.mktemp("torchrl") / f"torchrl_{request.param}"
-    rc = torchrl_ppo.main(["--iterations", "2", "--frames", "100", "--minibatch", "50", "--epochs", "2",
+    rc = torchrl_ppo.main(["--iterations", "2", "--fleets", "4", "--frames", "100", "--minibatch", "50", "--epochs", "2",
                            "--critic", request.param, "--no-start-at-base",  # a random start: actions far from zero
                            "--env-options", json.dumps(SHORT), "--out", str(out)])
     assert rc == 0
@@ -68,7 +148,9 @@ def trained(request, tmp_path_factory):
 
 def test_training_writes_progress_checkpoint_and_export(trained):
     rows = (trained / "progress.csv").read_text().splitlines()
-    assert rows[0].startswith("iteration,frames,reward_mean") and len(rows) == 3
+    assert rows[0].startswith("iteration,frames,vessel_frames,reward_mean,episodes,late_rms") and len(rows) == 3
+    # 4 fleets x 25 steps of 50-step episodes: the second iteration ends each fleet's first episode
+    assert [r.split(",")[4] for r in rows[1:]] == ["0", "4"]
     state = torch.load(trained / "checkpoint.pt", weights_only=False)
     assert {"policy", "critic", "optimiser", "args"} <= set(state)
     meta = json.loads((trained / "export" / "policy.json").read_text())
@@ -107,7 +189,7 @@ def test_a_residual_policy_starts_at_its_base(tmp_path):
     """Zero mean at the start: with a zero learning rate the export is exactly the zero action, and the
     benchmark scores it as the base controller to the bit."""
     out = tmp_path / "start"
-    torchrl_ppo.main(["--iterations", "1", "--frames", "50", "--minibatch", "50", "--epochs", "1", "--lr", "0",
+    torchrl_ppo.main(["--iterations", "1", "--fleets", "2", "--frames", "50", "--minibatch", "50", "--epochs", "1", "--lr", "0",
                       "--env-options", json.dumps(SHORT), "--out", str(out)])
     obs = torch.as_tensor(np.random.default_rng(2).uniform(-3, 3, (8, 21)), dtype=torch.float32)
     assert torch.equal(torch.export.load(str(out / "export" / "shared.pt2")).module()(obs), torch.zeros(8, 3))
