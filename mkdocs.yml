@@ -74,6 +74,7 @@ nav:
   - Reproduction: reproduction.md
   - Reproduction figures: reproduction-figures.md
   - Benchmark: benchmarks.md
+  - Leaderboard: leaderboard.md
   - Learned baselines: learning.md
   - Datasets and imitation: datasets.md
   - Libraries and scale-out: libraries.md

@@ -28,7 +28,7 @@ PUBLIC_MODULES = [
     "marine_formation", "marine_formation.defaults", "marine_formation.envs", "marine_formation.envs.config", "marine_formation.envs.parallel",
     "marine_formation.envs.gym_env", "marine_formation.envs.vector", "marine_formation.envs.sb3",
     "marine_formation.envs.wrappers", "marine_formation.envs.task", "marine_formation.envs.mixture", "marine_formation.envs.outputs",
-    "marine_formation.envs.rendering", "marine_formation.scenarios", "marine_formation.params",
+    "marine_formation.envs.rendering", "marine_formation.envs.batched_torchrl", "marine_formation.scenarios", "marine_formation.params",
     "marine_formation.trajectories", "marine_formation.dynamics", "marine_formation.disturbances",
     "marine_formation.actuators", "marine_formation.sensors", "marine_formation.safety",
     "marine_formation.closed_loop", "marine_formation.sim", "marine_formation.frames", "marine_formation.noise",

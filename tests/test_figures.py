@@ -165,11 +165,12 @@ def test_the_reference_is_marked_and_one_colour_names_a_family_everywhere(drawn)
     ref_lines = {}
     for name in ("error_over_time.png", "tracks.png"):
         legend = figs[name].legends[0]
-        assert [t.get_text() for t in legend.get_texts()] == fams
-        ref_lines[name] = [tuple(h.get_color()) if not isinstance(h.get_color(), str) else h.get_color()
-                           for h in legend.legend_handles]
+        entries = sorted((t.get_window_extent().y0 * -1, t.get_window_extent().x0, t.get_text(), h.get_color())
+                         for t, h in zip(legend.get_texts(), legend.legend_handles) if t.get_text())
+        assert [e[2] for e in entries] == fams  # read row by row, left to right: the families in order
+        ref_lines[name] = [str(e[3]) for e in entries]
     assert ref_lines["error_over_time.png"] == ref_lines["tracks.png"]
-    assert len(set(map(str, ref_lines["tracks.png"]))) == n  # no two families share a colour
+    assert len(set(ref_lines["tracks.png"])) == n  # no two families share a colour
 
 
 def test_error_over_time_draws_the_median_of_the_runs():

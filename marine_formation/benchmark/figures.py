@@ -92,8 +92,14 @@ def _grid(plt, n: int, fams: list[str], cols: dict, bottom: float = 0.0, panel: 
     fig, axes = plt.subplots(nrows, ncols, figsize=(width, height), squeeze=False)
     for ax in axes.flat[n:]:
         ax.set_visible(False)
-    handles = [Line2D([], [], color=cols[f], lw=2.5 if k == 0 else 1.8) for k, f in enumerate(fams)]
-    fig.legend(handles, fams, loc="upper center", ncol=per_row, frameon=False, bbox_to_anchor=(0.5, 1.0))
+    rows = math.ceil(len(fams) / per_row)
+    per_row = math.ceil(len(fams) / rows)  # balanced rows
+    # matplotlib fills a legend column by column: place entry k at row k // per_row, column k % per_row
+    handles, labels = [Line2D([], [], alpha=0)] * (rows * per_row), [""] * (rows * per_row)
+    for k, f in enumerate(fams):
+        slot = (k % per_row) * rows + k // per_row
+        handles[slot], labels[slot] = Line2D([], [], color=cols[f], lw=2.5 if k == 0 else 1.8), f
+    fig.legend(handles, labels, loc="upper center", ncol=per_row, frameon=False, bbox_to_anchor=(0.5, 1.0))
     rect = (0, bottom / height, 1, 1 - legend / height)
     return fig, axes.flat[:n], rect
 
@@ -185,7 +191,7 @@ def over_time(plt, series, meta, scenarios, fams, cols, name: str, ylabel: str, 
                 warnings.simplefilter("ignore", RuntimeWarning)
                 lo, mid, hi = np.nanpercentile(runs, (25, 50, 75), axis=0)
             ax.fill_between(t, lo, hi, color=cols[f], alpha=0.18, lw=0)
-            ax.plot(t, mid, color=cols[f], lw=1.8 if f == fams[0] else 1.3)
+            ax.plot(t, mid, color=cols[f], lw=1.8 if f == fams[0] else 1.3, zorder=3 if f == fams[0] else 2)
         ax.axvspan(settle, dt * max(1, max((len(v[name]) for v in series.values()), default=1)), color="0.9",
                    zorder=0)
         if log:
@@ -216,7 +222,7 @@ def tracks_figure(plt, tracks, meta, scenarios, fams, cols):
         extent = 1.5 * float(np.median([np.abs(v).max() for v in lines.values()])) if lines else 1.0
         extent = max(extent, 1e-3)
         for f, v in lines.items():
-            ax.plot(v[:, 1], v[:, 0], color=cols[f], lw=1.6 if f == fams[0] else 1.1)
+            ax.plot(v[:, 1], v[:, 0], color=cols[f], lw=1.6 if f == fams[0] else 1.1, zorder=3 if f == fams[0] else 2)
         beyond = [f for f, v in lines.items() if np.abs(v).max() > extent]
         ax.set_xlim(-extent, extent)
         ax.set_ylim(-extent, extent)

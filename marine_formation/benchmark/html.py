@@ -49,7 +49,8 @@ figure { margin: 1.5em 0; } figure img { max-width: 100%; height: auto; border: 
 #map td a { color: inherit; text-decoration: none; display: block; }
 table { border-collapse: collapse; margin: .5em 0 1.5em; font-variant-numeric: tabular-nums; }
 th, td { border: 1px solid #ddd; padding: .25em .6em; text-align: right; white-space: nowrap; }
-th { background: #f5f5f5; cursor: pointer; user-select: none; position: sticky; top: 0; }
+th { background: #f5f5f5; cursor: pointer; user-select: none; position: sticky; top: 0; white-space: normal; }
+.scroll { overflow-x: auto; }
 th[aria-sort=ascending]::after { content: " \\25B2"; } th[aria-sort=descending]::after { content: " \\25BC"; }
 td.name, th.name { text-align: left; }
 tr.reference td { font-weight: 600; }
@@ -122,7 +123,8 @@ def _stat_td(stat, spec: str) -> str:
 def _table(head: list[str], body: list[str], names: int = 0, cls: str = "sortable") -> str:
     ths = "".join(f'<th class="name" scope="col">{h}</th>' if k < names else f'<th scope="col">{h}</th>'
                   for k, h in enumerate(head))
-    return f'<table class="{cls}"><thead><tr>{ths}</tr></thead><tbody>\n' + "\n".join(body) + "\n</tbody></table>"
+    return (f'<div class="scroll"><table class="{cls}"><thead><tr>{ths}</tr></thead><tbody>\n' + "\n".join(body)
+            + "\n</tbody></table></div>")
 
 
 def _summary(rows: list[dict], reference: str | None) -> str:
@@ -174,7 +176,8 @@ def _map(rows: list[dict], reference: str | None) -> str:
             cells.append(f'<td data-sort="{mean!r}" style="{_shade(ratio)}" title="{escape(tip)}">'
                          f'<a href="#{anchor(s, c)}">{mean:.3g}</a></td>')
         body.append("<tr>" + "".join(cells) + "</tr>")
-    head = ["scenario"] + [escape(c) + (" (reference)" if c == reference else "") for c in controllers]
+    head = ["scenario"] + [escape(c).replace("_", "_<wbr>") + (" (reference)" if c == reference else "")
+                           for c in controllers]  # long names break at their underscores
     return _table(head, body, names=1)
 
 
