@@ -3,7 +3,9 @@
     python benchmarks/series_overhead.py [--repeats 5] [--seeds 3] [--seconds 600]
 
 Runs one process (no workers), interleaving the two settings ``--repeats`` times so that a machine whose speed
-drifts slows both alike, and prints the median wall time of each and their ratio (the issue's budget: +5 %).
+drifts slows both alike, and prints the median wall time of each and their ratio, and the ratio of the fastest runs (the issue's budget:
++5 %). The recorder's own cost, timed alone: about 1.6 us a step against about 120 us for a step of the env with
+its expert (``Recorder.step``: two row copies).
 The controllers: the analytical ones and, where the shipped policy exists, the generalist's first seed (a
 policy's inference is part of a cell's time, so the series' share is smallest there).
 """
@@ -43,9 +45,11 @@ def main() -> None:
             for flag in (False, True):
                 times[flag].append(timed(configs[flag]))
         plain, series = statistics.median(times[False]), statistics.median(times[True])
+        best = min(times[True]) / min(times[False]) - 1
         cells = len(configs[False].cells()) * len(specs)
         print(f"{label:>10}: {cells} episodes of {args.seconds:g} s; without series {plain:.2f} s, with "
-              f"{series:.2f} s (median of {args.repeats}): {100 * (series / plain - 1):+.1f} %")
+              f"{series:.2f} s (median of {args.repeats}): {100 * (series / plain - 1):+.1f} % (fastest of each: "
+              f"{100 * best:+.1f} %)")
 
 
 if __name__ == "__main__":

@@ -36,7 +36,7 @@ def decode(text: str, shape=None) -> np.ndarray:
 class Recorder:
     """Samples one episode of a benchmark env after its reset and after every step.
 
-    ``series``: keep the per-step series (two list appends a step; the arithmetic once, at the end); ``track``:
+    ``series``: keep the per-step series (two row copies a step; the arithmetic once, at the end); ``track``:
     keep the track in the path frame (the slots' lookup every step, on the first seed only).
     """
 
@@ -44,16 +44,19 @@ class Recorder:
         self.task = env.unwrapped.task
         self.series, self.track = series, track
         self.limit = np.asarray(self.task.resolved.action_scale, dtype=np.float64)
-        self._pos, self._tau, self._track = [], [], []
+        steps, n = self.task.resolved.max_episode_steps, self.task.n_vessels
+        self._pos, self._tau, self._k = np.empty((steps, n)), np.empty((steps, n, 3)), 0
+        self._track = []
 
     def start(self) -> None:
         if self.track:
             self._sample_track()
 
     def step(self, info: dict) -> None:
-        if self.series:  # the env's info arrays are its own copies, made anew every step: kept as they are
-            self._pos.append(info["position_error"])
-            self._tau.append(info["tau_applied"])
+        if self.series:  # copied into arrays made once (keeping the info's arrays alive measured slower)
+            self._pos[self._k] = info["position_error"]
+            self._tau[self._k] = info["tau_applied"]
+            self._k += 1
         if self.track:
             self._sample_track()
 
@@ -67,8 +70,7 @@ class Recorder:
         """``({name: (steps,) float32}, track (steps + 1, n_vessels, 2) float32)``, each None unless kept."""
         series = None
         if self.series:
-            pos = np.array(self._pos).reshape(len(self._pos), -1)
-            x = np.array(self._tau).reshape(len(self._tau), -1, 3) / self.limit
+            pos, x = self._pos[:self._k], self._tau[:self._k] / self.limit
             series = {"formation_error": pos.max(axis=1, initial=0.0),
                       "effort": np.sum(x * x, axis=-1).mean(axis=1) if len(x) else np.zeros(0),
                       "saturation": (np.abs(x) >= SATURATED).any(axis=-1).mean(axis=1) if len(x) else np.zeros(0)}
