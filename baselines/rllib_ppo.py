@@ -4,9 +4,12 @@
     python baselines/rllib_ppo.py --address auto --num-env-runners 16 ...     # on a running Ray cluster
     marine-formation benchmark --controllers eso_dsc_robust,export:runs/rllib_ppo/export --trust-policy-files
 
-The env is the PettingZoo parallel env through RLlib's ``ParallelPettingZooEnv``
-(:func:`marine_formation.integrations.rllib_env`), on RLlib's new API stack (``RLModule``, ``Learner``,
-``EnvRunner``); in residual mode the policy's mean starts at exactly zero (``--start-at-base``, the
+Two formulations (``--env``), on RLlib's new API stack (``RLModule``, ``Learner``, ``EnvRunner``):
+``multi-agent`` (the default), the PettingZoo parallel env through RLlib's ``ParallelPettingZooEnv``
+(:func:`marine_formation.integrations.rllib_env`) on RLlib's multi-agent runner, ``--envs-per-runner`` fleets per
+runner stepped one by one; ``vessels``, every vessel of ``--envs-per-runner`` fleets one sub-env of a
+``VesselVectorEnv`` on RLlib's single-agent runner (:func:`marine_formation.integrations.rllib_vessel_env`): one
+shared policy, the fleets stepped in one native call (``benchmarks/rllib_sampling.py`` measures both); in residual mode the policy's mean starts at exactly zero (``--start-at-base``, the
 default), so training starts from the base controller. ``--policy shared`` maps every vessel to one policy (parameter sharing, the usual choice
 for identical vessels); ``--policy per-vessel`` trains one policy per vessel. Each iteration samples
 ``--batch`` env steps across ``--num-env-runners`` env runners (Ray actors: local cores, or the cluster's
@@ -38,8 +41,11 @@ def parse_args(argv=None):
     p.add_argument("--epochs", type=int, default=10, help="PPO epochs per iteration")
     p.add_argument("--hidden", type=int, nargs="+", default=[64, 64], help="hidden layer sizes of policy and value")
     p.add_argument("--policy", choices=("shared", "per-vessel"), default="shared")
+    p.add_argument("--env", choices=("multi-agent", "vessels"), default="multi-agent",
+                   help="RLlib's multi-agent runner over the PettingZoo env, or its single-agent runner over every "
+                        "vessel as one sub-env of a native vector env (shared policy only)")
     p.add_argument("--num-env-runners", type=int, default=2, help="Ray actors sampling the env (0: in this process)")
-    p.add_argument("--envs-per-runner", type=int, default=1)
+    p.add_argument("--envs-per-runner", type=int, default=1, help="fleets per env runner")
     p.add_argument("--address", default=None,
                    help="a running Ray cluster ('auto' or HOST:PORT; README); default: a local Ray started here")
     p.add_argument("--checkpoint-every", type=int, default=10)
@@ -49,11 +55,19 @@ def parse_args(argv=None):
                  ("iterations", "batch", "minibatch", "epochs", "envs_per_runner", "checkpoint_every"))
     if args.num_env_runners < 0:
         p.error(f"--num-env-runners must be >= 0, got {args.num_env_runners}")
+    if args.env == "vessels" and args.policy != "shared":
+        p.error("--env vessels trains one shared policy (every vessel is a sub-env of one vector env); use --env "
+                "multi-agent for --policy per-vessel")
     return args
 
 
-def policy_ids(agents: list[str], mode: str) -> dict[str, str]:
+SINGLE = "default_policy"  # the module id of RLlib's single-agent runner
+
+
+def policy_ids(agents: list[str], mode: str, env: str = "multi-agent") -> dict[str, str]:
     """agent -> policy id."""
+    if env == "vessels":
+        return dict.fromkeys(agents, SINGLE)
     return {a: ("shared" if mode == "shared" else a) for a in agents}
 
 
@@ -64,21 +78,26 @@ def build_config(args, agents: list[str]):
 
     from marine_formation.integrations import register_rllib
 
-    mapping = policy_ids(agents, args.policy)
     model = {"fcnet_hiddens": list(args.hidden), "fcnet_activation": "tanh", "vf_share_layers": False}
-    return (
+    config = (
         PPOConfig()
-        .environment(register_rllib(), env_config=dict(args.env_options))
-        .env_runners(num_env_runners=args.num_env_runners, num_envs_per_env_runner=args.envs_per_runner,
-                     rollout_fragment_length="auto")
-        .multi_agent(policies=set(mapping.values()),
-                     policy_mapping_fn=lambda agent_id, episode, **kwargs: mapping[agent_id])
-        .rl_module(rl_module_spec=MultiRLModuleSpec(
-            rl_module_specs={pid: RLModuleSpec(model_config=model) for pid in set(mapping.values())}))
+        .environment(register_rllib(formulation=args.env), env_config=dict(args.env_options))
         .training(train_batch_size_per_learner=args.batch, minibatch_size=min(args.minibatch, args.batch),
                   num_epochs=args.epochs, lr=args.lr, gamma=args.gamma)
         .debugging(seed=args.seed)
     )
+    if args.env == "vessels":  # one vector env of every vessel of --envs-per-runner fleets per runner
+        return (config.env_runners(num_env_runners=args.num_env_runners,
+                                   num_envs_per_env_runner=args.envs_per_runner * len(agents),
+                                   gym_env_vectorize_mode="vector_entry_point", rollout_fragment_length="auto")
+                .rl_module(rl_module_spec=RLModuleSpec(model_config=model)))
+    mapping = policy_ids(agents, args.policy)
+    return (config.env_runners(num_env_runners=args.num_env_runners, num_envs_per_env_runner=args.envs_per_runner,
+                               rollout_fragment_length="auto")
+            .multi_agent(policies=set(mapping.values()),
+                         policy_mapping_fn=lambda agent_id, episode, **kwargs: mapping[agent_id])
+            .rl_module(rl_module_spec=MultiRLModuleSpec(
+                rl_module_specs={pid: RLModuleSpec(model_config=model) for pid in set(mapping.values())})))
 
 
 def start_at_base(algo, pids, log_std: float) -> None:
@@ -109,13 +128,14 @@ def deterministic(module, act_dim: int):
     return Mean().eval()
 
 
-def export(algo, agents: list[str], mode: str, env_options: dict, obs_dim: int, out: Path) -> Path:
+def export(algo, agents: list[str], mode: str, env_options: dict, obs_dim: int, out: Path,
+           env: str = "multi-agent") -> Path:
     """Each policy's deterministic action through ``torch.export`` under ``out`` (``export:DIR``)."""
     import ray
 
     from marine_formation.benchmark.policies import export_policies
 
-    mapping = policy_ids(agents, mode)
+    mapping = policy_ids(agents, mode, env)
     return export_policies(out, {pid: deterministic(algo.get_module(pid), 3) for pid in set(mapping.values())},
                            mapping, env_options, obs_dim, algorithm="PPO (RLlib)", ray=ray.__version__)
 
@@ -139,13 +159,15 @@ def main(argv=None) -> int:
         if args.restore is not None:
             algo.restore_from_path(str(args.restore.resolve()))
         elif args.start_at_base and args.env_options.get("action_mode") == "residual":
-            start_at_base(algo, set(policy_ids(agents, args.policy).values()), args.log_std_init)
+            start_at_base(algo, set(policy_ids(agents, args.policy, args.env).values()), args.log_std_init)
         start, rows = time.perf_counter(), []
         for it in range(1, args.iterations + 1):
             result = algo.train()
             runners = result.get("env_runners", {})
-            rows.append({"iteration": it, "env_steps": result.get("num_env_steps_sampled_lifetime",
-                                                                  runners.get("num_env_steps_sampled_lifetime")),
+            steps = result.get("num_env_steps_sampled_lifetime", runners.get("num_env_steps_sampled_lifetime"))
+            rows.append({"iteration": it, "env_steps": steps,
+                         # a vessels env step is one vessel's; a multi-agent one moves every vessel of a fleet
+                         "vessel_steps": steps if args.env == "vessels" else steps * len(agents),
                          "episode_return_mean": runners.get("episode_return_mean", float("nan")),
                          "wall_s": round(time.perf_counter() - start, 2)})
             print(f"iteration {it}: env steps {rows[-1]['env_steps']}, "
@@ -156,7 +178,7 @@ def main(argv=None) -> int:
             writer = csv.DictWriter(f, fieldnames=list(rows[0]))
             writer.writeheader()
             writer.writerows(rows)
-        path = export(algo, agents, args.policy, dict(args.env_options), obs_dim, args.out / "export")
+        path = export(algo, agents, args.policy, dict(args.env_options), obs_dim, args.out / "export", args.env)
         print(f"checkpoint {args.out / 'checkpoint'}; exported policy {path} "
               f"(marine-formation benchmark --controllers export:{path} --trust-policy-files)")
         algo.stop()

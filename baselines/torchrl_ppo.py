@@ -21,9 +21,14 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
 import sys
 import time
 from pathlib import Path
+
+# torch's OpenMP threads would spin after each policy forward and take the cores from the env's kernel threads
+# (benchmarks/torchrl_collection.py: 95,000 -> 127,000 vessel-frames/s at 1024 fleets); set before torch loads
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 from multiagent_cli import add_common, check
 

@@ -270,6 +270,9 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
     print(f"\nPaper's formation scenario (3 vessels, 2000 s, ESO+DSC at 0.1 s, RK4 at 0.1 s): "
           f"{wall:.2f} s wall = {rtf:,.0f}x real time")
     print_targets(results)
+    print("\nMulti-agent libraries (each in its own venv): TorchRL collection through the batched env, "
+          "`.venv-torchrl/bin/python benchmarks/torchrl_collection.py` (target >= 100,000 vessel-frames/s); RLlib "
+          "env-runner sampling, `.venv-rllib/bin/python benchmarks/rllib_sampling.py` (target >= 6,250 env steps/s)")
     return results
 
 

@@ -6,7 +6,8 @@ applies unchanged; these functions only fix the choices that matter for this env
 
 | library | function | what it returns |
 |---|---|---|
-| RLlib | :func:`rllib_env` (the env creator), :func:`register_rllib` | ``ParallelPettingZooEnv`` of the parallel env |
+| RLlib | :func:`rllib_env` (the env creator), :func:`register_rllib` | ``ParallelPettingZooEnv`` of the parallel env (multi-agent: shared or per-vessel policies) |
+| RLlib | :func:`rllib_vessel_env`, ``register_rllib(formulation="vessels")`` | a ``VesselVectorEnv``: every vessel a sub-env of RLlib's single-agent runner (one shared policy, vectorised) |
 | TorchRL | :func:`torchrl_batched_env` | a batched ``EnvBase``: the fleets its batch, the vessels one group (VMAS-style; train with this) |
 | TorchRL | :func:`torchrl_env` | ``PettingZooWrapper`` of one parallel env, the vessels in one group |
 | SuperSuit | :func:`supersuit_vec_env` | an SB3 ``VecEnv``: every vessel one env |
@@ -28,6 +29,7 @@ from . import parallel_env
 from ._optional import require
 
 RLLIB_ENV_NAME = "marine_formation"
+RLLIB_VESSELS_ENV_NAME = "marine_formation_vessels"
 
 
 def rllib_env(env_config: dict | None = None):
@@ -40,11 +42,35 @@ def rllib_env(env_config: dict | None = None):
     return wrappers.ParallelPettingZooEnv(parallel_env(**dict(env_config or {})))
 
 
-def register_rllib(name: str = RLLIB_ENV_NAME) -> str:
-    """Register :func:`rllib_env` with Ray Tune under ``name`` (for ``PPOConfig().environment(name)``)."""
+def rllib_vessel_env(env_config: dict | None = None):
+    """RLlib's vector env creator for the per-vessel formulation: a
+    :class:`~marine_formation.envs.vector.VesselVectorEnv` of ``env_config["num_envs"]`` vessel sub-envs (RLlib
+    adds ``num_envs`` in its ``"vector_entry_point"`` vectorisation mode; default one fleet), the rest
+    :class:`~marine_formation.envs.FormationConfig` options.
+
+    RLlib's multi-agent runner steps its sub-envs one by one in Python, each a ``ParallelPettingZooEnv``; here
+    the single-agent runner sees every vessel of every fleet as one env of one vector env that the native core
+    steps in one call, so one shared policy samples at the core's speed (``benchmarks/rllib_sampling.py``)."""
+    from .envs import FormationConfig
+    from .envs.vector import VesselVectorEnv
+
+    config = dict(env_config or {})
+    n = config.pop("num_envs", None)
+    return VesselVectorEnv(FormationConfig.build(**config).n_vessels if n is None else n, **config)
+
+
+def register_rllib(name: str | None = None, formulation: str = "multi-agent") -> str:
+    """Register an env creator with Ray Tune under ``name`` (for ``PPOConfig().environment(name)``):
+    :func:`rllib_env` (``formulation="multi-agent"``, default name ``"marine_formation"``) or
+    :func:`rllib_vessel_env` (``"vessels"``, default name ``"marine_formation_vessels"``; run it with
+    ``.env_runners(gym_env_vectorize_mode="vector_entry_point", num_envs_per_env_runner=fleets * n_vessels)``)."""
+    creators = {"multi-agent": (RLLIB_ENV_NAME, rllib_env), "vessels": (RLLIB_VESSELS_ENV_NAME, rllib_vessel_env)}
+    if formulation not in creators:
+        raise ValueError(f"formulation must be one of {sorted(creators)}, got {formulation!r}")
     registry = require("ray.tune.registry", "rllib", "the RLlib env")
-    registry.register_env(name, rllib_env)
-    return name
+    default, creator = creators[formulation]
+    registry.register_env(name or default, creator)
+    return name or default
 
 
 class PerStepInfos(BaseParallelWrapper):

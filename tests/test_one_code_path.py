@@ -104,3 +104,39 @@ def test_sb3_shared_policy_vecenv_matches_the_parallel_env_and_trains():
     assert dones.all() and infos[0]["TimeLimit.truncated"] and "terminal_observation" in infos[0]
     model = PPO("MlpPolicy", venv, n_steps=32, batch_size=48, n_epochs=1, seed=0, device="cpu")
     model.learn(192)
+
+
+def test_vessel_vector_env_is_the_parallel_env_vessel_by_vessel_across_autoresets():
+    """Sub-env k = vessel k % 3 of fleet k // 3; fleet f seeded s + f plays the parallel env seeded s + f, its
+    own rewards per vessel; Gymnasium's NEXT_STEP autoreset (reward 0 on the resetting step, then the next
+    episode, which is the parallel env's reset() after the end) and the episode metrics at the end, per vessel."""
+    from marine_formation.envs.vector import VesselVectorEnv
+
+    options = dict(action_mode="residual", max_episode_steps=6, scenario="rtk")
+    venv = VesselVectorEnv(6, **options)
+    assert venv.single_observation_space.shape == (21,) and venv.single_action_space.shape == (3,)
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(-1, 1, (15, 6, 3))
+    obs, _ = venv.reset(seed=40)
+    pars = [marine_formation.parallel_env(**options) for _ in range(2)]
+    pobs = [p.reset(seed=40 + f)[0] for f, p in enumerate(pars)]
+    restart = [False, False]
+    for k in range(15):
+        for f, p in enumerate(pars):
+            assert np.array_equal(obs[3 * f:3 * f + 3], np.stack([pobs[f][a] for a in p.possible_agents])), (k, f)
+        obs, rew, term, trunc, info = venv.step(actions[k])
+        for f, p in enumerate(pars):
+            if restart[f]:  # NEXT_STEP: this step reset the fleet
+                pobs[f], _ = p.reset()
+                restart[f] = False
+                assert np.all(rew[3 * f:3 * f + 3] == 0) and not trunc[3 * f:3 * f + 3].any()
+                continue
+            pobs[f], prew, _, ptrunc, pinfo = p.step({a: actions[k, 3 * f + i] for i, a in enumerate(p.agents)})
+            assert np.allclose(rew[3 * f:3 * f + 3], [prew[a] for a in p.possible_agents], rtol=0, atol=1e-12)
+            assert list(trunc[3 * f:3 * f + 3]) == [ptrunc[a] for a in p.possible_agents]
+            if all(ptrunc.values()):
+                restart[f] = True
+                assert info["_formation_rms_settled"][3 * f:3 * f + 3].all()
+                assert info["formation_rms_settled"][3 * f] == pinfo["vessel_0"]["formation_rms_settled"]
+    with pytest.raises(ValueError, match="multiple of n_vessels"):
+        VesselVectorEnv(4)

@@ -1,4 +1,6 @@
-"""Native batched Gymnasium ``VectorEnv``: every sub-env stepped in one batched call."""
+"""Native batched Gymnasium ``VectorEnv``s, every sub-env stepped in one batched call: a fleet per sub-env
+(:class:`MarineFormationVectorEnv`, what ``gymnasium.make_vec`` returns) or a vessel per sub-env
+(:class:`VesselVectorEnv`, parameter sharing for single-agent stacks)."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .. import _checks
+from ..metrics import EPISODE_METRICS
 from .config import MAX_ENVS, FormationConfig
 from .rendering import RenderMixin
 from .mixture import make_task
@@ -98,3 +101,54 @@ class MarineFormationVectorEnv(RenderMixin, VectorEnv):
 
     def close_extras(self, **kwargs):
         RenderMixin.close(self)
+
+
+class VesselVectorEnv(VectorEnv):
+    """Every vessel of every fleet one sub-env: ``num_envs = n_fleets * n_vessels`` sub-envs of one vessel's
+    observation ``(obs_dim,)``, action ``(3,)`` and own reward: parameter sharing through a plain Gymnasium
+    ``VectorEnv``, for single-agent stacks (RLlib's ``SingleAgentEnvRunner``, CleanRL-style loops).
+
+    Sub-env ``k`` is vessel ``k % n_vessels`` of fleet ``k // n_vessels``, as in
+    :class:`~marine_formation.envs.sb3.SharedPolicyVecEnv`; the fleets are a
+    :class:`MarineFormationVectorEnv` (one compiled call steps them all; fleet ``f`` seeded ``seed + f``). A
+    fleet's episode ends for all its vessels at once; autoreset is Gymnasium's ``NEXT_STEP`` (the step after
+    the end resets the fleet, ignores its actions and returns its first observations with reward 0). Infos:
+    the episode metrics at an episode's end, masked, per vessel (the fleet's).
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int, config: FormationConfig | None = None, **kwargs):
+        config = FormationConfig.build(config, **kwargs)
+        V = config.n_vessels
+        num_envs = _checks.integer("num_envs", num_envs, V, MAX_ENVS * V)
+        if num_envs % V:
+            raise ValueError(f"num_envs ({num_envs}) must be a multiple of n_vessels ({V}): every sub-env is one "
+                             "vessel of a whole fleet")
+        self.fleets = MarineFormationVectorEnv(num_envs // V, config)
+        self.config, self.n_vessels, self.num_envs = config, V, int(num_envs)
+        self.single_observation_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.fleets.task.obs_dim,), np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.render_mode = None
+
+    def reset(self, *, seed: int | list | None = None, options: dict | None = None):
+        self.fleets.reset(seed=seed, options=options)
+        return self._obs(), {}
+
+    def step(self, actions):
+        a = _checks.real_array("actions", actions)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"actions must have shape {self.action_space.shape}, got {a.shape}")
+        resetting = self.fleets._autoreset.copy()
+        _, _, terminated, truncated, infos = self.fleets.step(a.reshape(self.fleets.num_envs, -1))
+        rewards = self.fleets.task.rewards()
+        rewards[resetting] = 0.0
+        V = self.n_vessels
+        out = {k: np.repeat(v, V, axis=0) for k, v in infos.items()
+               if k.lstrip("_") in EPISODE_METRICS}  # per vessel, only at episode ends (masked)
+        return (self._obs(), rewards.reshape(-1), np.repeat(terminated, V), np.repeat(truncated, V), out)
+
+    def _obs(self) -> np.ndarray:
+        return self.fleets.task.observations().reshape(self.num_envs, -1)

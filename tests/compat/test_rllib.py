@@ -93,6 +93,26 @@ def test_per_vessel_policies_start_at_their_base(tmp_path):
     assert without_name(base) == without_name(exported)
 
 
+def test_the_vessels_formulation_trains_one_shared_policy_that_starts_at_its_base(tmp_path):
+    """RLlib's single-agent runner over every vessel as a sub-env (--env vessels): the runner holds 2 fleets x 3
+    vessels, progress counts vessel steps, and with a zero learning rate the export is the zero action and scores
+    as the base controller to the bit."""
+    out = tmp_path / "vessels"
+    assert rllib_ppo.main(["--env", "vessels", "--iterations", "1", "--num-env-runners", "0", "--envs-per-runner",
+                           "2", "--batch", "120", "--minibatch", "60", "--epochs", "1", "--lr", "0",
+                           "--env-options", json.dumps(SHORT), "--out", str(out)]) == 0
+    header, row = (out / "progress.csv").read_text().splitlines()[:2]
+    assert header.startswith("iteration,env_steps,vessel_steps") and float(row.split(",")[2]) >= 120
+    meta = json.loads((out / "export" / "policy.json").read_text())
+    assert meta["agents"] == dict.fromkeys(["vessel_0", "vessel_1", "vessel_2"], "default_policy.pt2")
+    obs = torch.as_tensor(np.random.default_rng(4).uniform(-3, 3, (8, 21)), dtype=torch.float32)
+    assert torch.equal(torch.export.load(str(out / "export" / "default_policy.pt2")).module()(obs), torch.zeros(8, 3))
+    base, exported = base_and_export(out / "export")
+    assert without_name(base) == without_name(exported)
+    with pytest.raises(SystemExit):  # one shared policy only
+        rllib_ppo.parse_args(["--env", "vessels", "--policy", "per-vessel"])
+
+
 def test_bad_options_fail_before_ray_starts(tmp_path):
     with pytest.raises(ValueError, match="n_vessels"):
         rllib_ppo.main(["--env-options", '{"n_vessels": 0}', "--out", str(tmp_path)])
