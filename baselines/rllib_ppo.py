@@ -9,7 +9,10 @@ Two formulations (``--env``), on RLlib's new API stack (``RLModule``, ``Learner`
 (:func:`marine_formation.integrations.rllib_env`) on RLlib's multi-agent runner, ``--envs-per-runner`` fleets per
 runner stepped one by one; ``vessels``, every vessel of ``--envs-per-runner`` fleets one sub-env of a
 ``VesselVectorEnv`` on RLlib's single-agent runner (:func:`marine_formation.integrations.rllib_vessel_env`): one
-shared policy, the fleets stepped in one native call (``benchmarks/rllib_sampling.py`` measures both); in residual mode the policy's mean starts at exactly zero (``--start-at-base``, the
+shared policy, the fleets stepped in one native call; ``fleets``, every fleet one sub-env of a
+``MarineFormationVectorEnv`` on the single-agent runner with ``SharedVesselModule`` (one policy applied to each
+vessel's observation, a centralised critic on the fleet's: RLlib's bookkeeping paid per fleet, the fastest;
+:func:`marine_formation.integrations.rllib_fleet_env`). ``benchmarks/rllib_sampling.py`` measures all three; in residual mode the policy's mean starts at exactly zero (``--start-at-base``, the
 default), so training starts from the base controller. ``--policy shared`` maps every vessel to one policy (parameter sharing, the usual choice
 for identical vessels); ``--policy per-vessel`` trains one policy per vessel. Each iteration samples
 ``--batch`` env steps across ``--num-env-runners`` env runners (Ray actors: local cores, or the cluster's
@@ -41,9 +44,10 @@ def parse_args(argv=None):
     p.add_argument("--epochs", type=int, default=10, help="PPO epochs per iteration")
     p.add_argument("--hidden", type=int, nargs="+", default=[64, 64], help="hidden layer sizes of policy and value")
     p.add_argument("--policy", choices=("shared", "per-vessel"), default="shared")
-    p.add_argument("--env", choices=("multi-agent", "vessels"), default="multi-agent",
-                   help="RLlib's multi-agent runner over the PettingZoo env, or its single-agent runner over every "
-                        "vessel as one sub-env of a native vector env (shared policy only)")
+    p.add_argument("--env", choices=("multi-agent", "vessels", "fleets"), default="multi-agent",
+                   help="RLlib's multi-agent runner over the PettingZoo env; or its single-agent runner over a native "
+                        "vector env with every vessel a sub-env (vessels) or every fleet a sub-env and the policy "
+                        "shared over the vessel axis (fleets); both shared policy only")
     p.add_argument("--num-env-runners", type=int, default=2, help="Ray actors sampling the env (0: in this process)")
     p.add_argument("--envs-per-runner", type=int, default=1, help="fleets per env runner")
     p.add_argument("--address", default=None,
@@ -55,9 +59,8 @@ def parse_args(argv=None):
                  ("iterations", "batch", "minibatch", "epochs", "envs_per_runner", "checkpoint_every"))
     if args.num_env_runners < 0:
         p.error(f"--num-env-runners must be >= 0, got {args.num_env_runners}")
-    if args.env == "vessels" and args.policy != "shared":
-        p.error("--env vessels trains one shared policy (every vessel is a sub-env of one vector env); use --env "
-                "multi-agent for --policy per-vessel")
+    if args.env != "multi-agent" and args.policy != "shared":
+        p.error(f"--env {args.env} trains one shared policy; use --env multi-agent for --policy per-vessel")
     return args
 
 
@@ -66,7 +69,7 @@ SINGLE = "default_policy"  # the module id of RLlib's single-agent runner
 
 def policy_ids(agents: list[str], mode: str, env: str = "multi-agent") -> dict[str, str]:
     """agent -> policy id."""
-    if env == "vessels":
+    if env != "multi-agent":
         return dict.fromkeys(agents, SINGLE)
     return {a: ("shared" if mode == "shared" else a) for a in agents}
 
@@ -91,6 +94,13 @@ def build_config(args, agents: list[str]):
                                    num_envs_per_env_runner=args.envs_per_runner * len(agents),
                                    gym_env_vectorize_mode="vector_entry_point", rollout_fragment_length="auto")
                 .rl_module(rl_module_spec=RLModuleSpec(model_config=model)))
+    if args.env == "fleets":  # one vector env of --envs-per-runner fleets, the policy shared over the vessel axis
+        from marine_formation.rllib_modules import SharedVesselModule
+
+        return (config.env_runners(num_env_runners=args.num_env_runners, num_envs_per_env_runner=args.envs_per_runner,
+                                   gym_env_vectorize_mode="vector_entry_point", rollout_fragment_length="auto")
+                .rl_module(rl_module_spec=RLModuleSpec(module_class=SharedVesselModule, model_config={
+                    "n_vessels": len(agents), "fcnet_hiddens": list(args.hidden)})))
     mapping = policy_ids(agents, args.policy)
     return (config.env_runners(num_env_runners=args.num_env_runners, num_envs_per_env_runner=args.envs_per_runner,
                                rollout_fragment_length="auto")
@@ -114,7 +124,8 @@ def start_at_base(algo, pids, log_std: float) -> None:
 
 
 def deterministic(module, act_dim: int):
-    """The mean of an RLlib PPO module's Gaussian, clipped to the action box: what is exported."""
+    """The mean of an RLlib PPO module's Gaussian on one vessel's observation, clipped to the action box: what is
+    exported (a ``SharedVesselModule``'s per-vessel network, or a per-vessel module's whole output)."""
     import torch
 
     class Mean(torch.nn.Module):
@@ -123,6 +134,8 @@ def deterministic(module, act_dim: int):
             self.module = module
 
         def forward(self, obs):
+            if hasattr(self.module, "vessel_outputs"):  # the fleet formulation: the shared per-vessel network
+                return self.module.pi(obs)[..., :act_dim].clamp(-1, 1)
             return self.module.forward_inference({"obs": obs})["action_dist_inputs"][..., :act_dim].clamp(-1, 1)
 
     return Mean().eval()
@@ -166,7 +179,7 @@ def main(argv=None) -> int:
             runners = result.get("env_runners", {})
             steps = result.get("num_env_steps_sampled_lifetime", runners.get("num_env_steps_sampled_lifetime"))
             rows.append({"iteration": it, "env_steps": steps,
-                         # a vessels env step is one vessel's; a multi-agent one moves every vessel of a fleet
+                         # a vessels env step is one vessel's; a multi-agent or fleets one moves a whole fleet
                          "vessel_steps": steps if args.env == "vessels" else steps * len(agents),
                          "episode_return_mean": runners.get("episode_return_mean", float("nan")),
                          "wall_s": round(time.perf_counter() - start, 2)})

@@ -7,7 +7,9 @@ Residual mode over ``eso_dsc_robust``, 3 vessels, 600 s episodes, PPO's shared p
 * ``multi-agent``: RLlib's multi-agent env runner over ``ParallelPettingZooEnv`` (``--env multi-agent``), 1 and 8
   fleets per runner (RLlib 2.61's multi-agent runner vectorises, stepping its sub-envs one by one);
 * ``vessels``: RLlib's single-agent runner over a ``VesselVectorEnv`` (``--env vessels``), every vessel of 8, 32 and
-  128 fleets per runner one sub-env, the fleets stepped in one native call.
+  128 fleets per runner one sub-env, the fleets stepped in one native call;
+* ``fleets``: the single-agent runner over a ``MarineFormationVectorEnv`` of 8, 32 and 128 fleets per runner
+  (``--env fleets``), one sub-env a fleet, the policy shared over the vessel axis (``SharedVesselModule``).
 
 *Sampling*: the runners' ``sample()`` in parallel for ``--seconds`` (after a warm-up call), counted in fleet
 decision steps (env steps of the multi-agent env; a vessels env step is one vessel's, so / 3) and vessel-steps.
@@ -74,7 +76,8 @@ def main() -> None:
     ray.init(include_dashboard=False, log_to_driver=False, num_cpus=args.runners + 1)
     rows = []
     try:
-        for env, fleets in (("multi-agent", 1), ("multi-agent", 8), ("vessels", 8), ("vessels", 32), ("vessels", 128)):
+        for env, fleets in (("multi-agent", 1), ("multi-agent", 8), ("vessels", 32), ("vessels", 128), ("fleets", 32),
+                            ("fleets", 128)):
             batch = 12_000 if env == "vessels" else 4_000  # 12,000 vessel-steps either way
             algo = build(env, fleets, args.runners, batch)
             sample = sampling_rate(algo, env, args.seconds)

@@ -97,7 +97,7 @@ class FormationTorchRLEnv(EnvBase):
             envs = np.flatnonzero(mask.cpu().numpy())
             if envs.size:
                 self.task.reset(envs, [self._rngs[i] for i in envs])
-        F, V = self.n_fleets, self.n_vessels
+        F = self.n_fleets
         out = self._outputs(np.zeros(F, dtype=bool), np.zeros(F, dtype=bool))
         out.exclude((GROUP, "reward"), inplace=True)
         return out

@@ -93,12 +93,13 @@ def test_per_vessel_policies_start_at_their_base(tmp_path):
     assert without_name(base) == without_name(exported)
 
 
-def test_the_vessels_formulation_trains_one_shared_policy_that_starts_at_its_base(tmp_path):
-    """RLlib's single-agent runner over every vessel as a sub-env (--env vessels): the runner holds 2 fleets x 3
-    vessels, progress counts vessel steps, and with a zero learning rate the export is the zero action and scores
-    as the base controller to the bit."""
-    out = tmp_path / "vessels"
-    assert rllib_ppo.main(["--env", "vessels", "--iterations", "1", "--num-env-runners", "0", "--envs-per-runner",
+@pytest.mark.parametrize("env", ["vessels", "fleets"])
+def test_the_vectorised_formulations_train_one_shared_policy_that_starts_at_its_base(tmp_path, env):
+    """RLlib's single-agent runner over a native vector env of 2 fleets (--env vessels: every vessel a sub-env;
+    --env fleets: every fleet a sub-env, the policy shared over the vessel axis): progress counts vessel steps,
+    and with a zero learning rate the export is the zero action and scores as the base controller to the bit."""
+    out = tmp_path / env
+    assert rllib_ppo.main(["--env", env, "--iterations", "1", "--num-env-runners", "0", "--envs-per-runner",
                            "2", "--batch", "120", "--minibatch", "60", "--epochs", "1", "--lr", "0",
                            "--env-options", json.dumps(SHORT), "--out", str(out)]) == 0
     header, row = (out / "progress.csv").read_text().splitlines()[:2]
@@ -110,7 +111,29 @@ def test_the_vessels_formulation_trains_one_shared_policy_that_starts_at_its_bas
     base, exported = base_and_export(out / "export")
     assert without_name(base) == without_name(exported)
     with pytest.raises(SystemExit):  # one shared policy only
-        rllib_ppo.parse_args(["--env", "vessels", "--policy", "per-vessel"])
+        rllib_ppo.parse_args(["--env", env, "--policy", "per-vessel"])
+
+
+def test_the_shared_vessel_module_is_one_network_on_every_vessel():
+    """SharedVesselModule's fleet action distribution: vessel i's means and log stds are the shared network's
+    outputs on vessel i's observation; the critic reads the whole fleet."""
+    import gymnasium as gym
+
+    from marine_formation.rllib_modules import SharedVesselModule
+
+    module = SharedVesselModule(observation_space=gym.spaces.Box(-10, 10, (63,)), action_space=gym.spaces.Box(-1, 1, (9,)),
+                                model_config={"n_vessels": 3, "fcnet_hiddens": [16]})
+    obs = torch.as_tensor(np.random.default_rng(5).normal(size=(4, 63)), dtype=torch.float32)
+    with torch.no_grad():
+        out = module.forward_inference({"obs": obs})["action_dist_inputs"]
+        for i in range(3):
+            own = module.pi(obs[:, 21 * i:21 * (i + 1)])
+            torch.testing.assert_close(out[:, 3 * i:3 * i + 3], own[:, :3])
+            torch.testing.assert_close(out[:, 9 + 3 * i:9 + 3 * i + 3], own[:, 3:])
+        assert module.compute_values({"obs": obs}).shape == (4,)
+    with pytest.raises(ValueError, match="do not split"):
+        SharedVesselModule(observation_space=gym.spaces.Box(-10, 10, (62,)), action_space=gym.spaces.Box(-1, 1, (9,)),
+                           model_config={"n_vessels": 3})
 
 
 def test_bad_options_fail_before_ray_starts(tmp_path):
