@@ -40,7 +40,7 @@ PUBLIC_MODULES = [
     "marine_formation.benchmark.aggregate", "marine_formation.benchmark.series", "marine_formation.benchmark.figures",
     "marine_formation.benchmark.html",
     "marine_formation.datasets", "marine_formation.imitation", "marine_formation.integrations",
-    "marine_formation.plotting", "marine_formation.bench", "marine_formation.cli",
+    "marine_formation.rllib_modules", "marine_formation.plotting", "marine_formation.bench", "marine_formation.cli",
 ]
 
 
