@@ -105,7 +105,7 @@ def validate(model, options: dict, seeds: int, seconds: float,
         policy = ZeroAction(env) if model is None else PerVessel(model, n, normalizer)
         returns, errors = [], []
         for k in range(seeds):
-            total, _, info, _ = play(env, policy, VALIDATION_SEED + k)
+            total, _, info = play(env, policy, VALIDATION_SEED + k)
             returns.append(total)
             errors.append(float(info["formation_rms_settled"]))
         env.close()
