@@ -8,11 +8,16 @@ The structure of TorchRL's multi-agent PPO tutorial (VMAS): the env is the batch
 stepped in one compiled call, the vessels one group (:func:`marine_formation.integrations.torchrl_batched_env`);
 the policy is one ``MultiAgentMLP`` shared by the vessels (``share_params=True``) feeding a ``TanhNormal``
 ``ProbabilisticActor``; the critic is a ``MultiAgentMLP`` on every vessel's observation (``--critic
-central``: MAPPO) or on its own (``--critic local``: IPPO); a ``Collector`` gathers ``--frames`` env steps per
-iteration; ``ClipPPOLoss`` with GAE trains on minibatches from a ``ReplayBuffer``.
+central``: MAPPO) or on its own (``--critic local``: IPPO); a ``Collector`` gathers ``--frames`` fleet-steps per
+iteration (TorchRL's frames: fleets x steps; ``vessel_frames`` in the progress counts every vessel);
+``ClipPPOLoss`` with GAE (advantages normalised per minibatch, ``--no-normalize-advantage`` to turn off) trains on
+minibatches from a ``ReplayBuffer``. The recipe of the shipped ``mappo_residual_*`` policies: ``--iterations 120
+--fleets 64 --frames 6400 --minibatch 800 --epochs 5`` with the base's estimates observed (baselines/policies).
 
 Written to ``--out``: ``progress.csv`` (per iteration: frames, vessel-frames, mean reward per vessel-step, the
-late formation RMS of the episodes that ended, losses, wall time), ``checkpoint.pt`` (policy, critic and optimiser state dicts) and ``export/``: the shared policy's
+late formation RMS of the episodes that ended, losses, the critic's explained variance, the policy's std, wall
+time), ``run.json`` (the command, seed, budget and wall time), ``checkpoint.pt`` (policy, critic and optimiser
+state dicts) and ``export/``: the shared policy's
 deterministic action ``tanh(loc)`` through ``torch.export`` with ``policy.json``, which
 ``marine-formation benchmark`` scores as ``export:DIR`` with torch alone.
 """
@@ -44,6 +49,8 @@ def parse_args(argv=None):
     p.add_argument("--hidden", type=int, default=64)
     p.add_argument("--depth", type=int, default=2)
     p.add_argument("--critic", choices=("central", "local"), default="central", help="MAPPO or IPPO")
+    p.add_argument("--normalize-advantage", action=argparse.BooleanOptionalAction, default=True,
+                   help="advantages scaled to zero mean and unit std per minibatch (SB3's and CleanRL's default)")
     add_common(p, "runs/torchrl_ppo")
     args = check(p, p.parse_args(argv), ("iterations", "fleets", "frames", "minibatch", "epochs", "hidden", "depth"))
     if args.frames % args.fleets:
@@ -78,7 +85,7 @@ def build(env, args):
                       num_cells=args.hidden, activation_class=torch.nn.Tanh),
         in_keys=[("vessels", "observation")], out_keys=[("vessels", "state_value")])
     loss = ClipPPOLoss(actor_network=policy, critic_network=critic, clip_epsilon=0.2, entropy_coeff=1e-4,
-                       normalize_advantage=False)
+                       normalize_advantage=args.normalize_advantage)
     loss.set_keys(reward=("vessels", "reward"), action=("vessels", "action"), value=("vessels", "state_value"),
                   sample_log_prob=("vessels", "sample_log_prob"), done=("vessels", "done"),
                   terminated=("vessels", "terminated"))
@@ -115,6 +122,12 @@ def deterministic(policy):
             return torch.tanh(self.net(obs)[..., :3])
 
     return Mode().eval()
+
+
+def torchrl_version() -> str:
+    import torchrl
+
+    return torchrl.__version__
 
 
 def export(policy, env_options: dict, agents: list[str], obs_dim: int, out: Path) -> Path:
@@ -164,12 +177,17 @@ def main(argv=None) -> int:
                 torch.nn.utils.clip_grad_norm_(loss.parameters(), 1.0)
                 optimiser.step()
         collector.update_policy_weights_()
+        target, value = batch["value_target"], batch["vessels", "state_value"]  # GAE writes its targets at the root
+        explained = 1.0 - ((target - value).var() / target.var().clamp_min(1e-12)).item()  # the critic's fit
         ended = batch["next", "done"].squeeze(-1)
         late = batch["next", "episode", "formation_rms_settled"][ended]
         rows.append({"iteration": it, "frames": it * args.frames, "vessel_frames": it * args.frames * env.n_vessels,
                      "reward_mean": batch["next", "vessels", "reward"].mean().item(),
                      "episodes": int(ended.sum()), "late_rms": late.mean().item() if late.numel() else float("nan"),
                      "loss_objective": parts["loss_objective"].item(), "loss_critic": parts["loss_critic"].item(),
+                     "explained_variance": round(explained, 4),
+                     "action_std": batch["vessels", "scale"].mean().item() if ("vessels", "scale") in batch.keys(True)
+                     else float("nan"),
                      "wall_s": round(time.perf_counter() - start, 2)})
         print(f"iteration {it}: frames {rows[-1]['frames']}, reward per vessel-step {rows[-1]['reward_mean']:.4g}, "
               f"late RMS {rows[-1]['late_rms']:.4g} m over {rows[-1]['episodes']} episodes, {rows[-1]['wall_s']} s",
@@ -179,6 +197,13 @@ def main(argv=None) -> int:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
+    import json
+
+    (args.out / "run.json").write_text(json.dumps({
+        "command": "python baselines/torchrl_ppo.py " + " ".join(sys.argv[1:] if argv is None else argv),
+        "algorithm": "MAPPO" if args.critic == "central" else "IPPO", "library": f"TorchRL {torchrl_version()}",
+        "env": dict(args.env_options), "seed": args.seed, "fleet_steps": rows[-1]["frames"],
+        "vessel_frames": rows[-1]["vessel_frames"], "wall_s": rows[-1]["wall_s"]}, indent=1))
     torch.save({"policy": policy.state_dict(), "critic": critic.state_dict(), "optimiser": optimiser.state_dict(),
                 "args": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}},
                args.out / "checkpoint.pt")

@@ -64,3 +64,31 @@ def test_from_scratch_nominal_policies_hold_the_formation_as_well_as_the_robust_
     for r in records:
         assert not r["terminated"] and r["collisions"] == 0
         assert r["formation_rms_settled"] <= 1.5 * expert[r["seed"]], r
+
+
+EXPORTS = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("*/run.json"))
+
+
+@pytest.mark.parametrize("path", EXPORTS, ids=[p.parent.name for p in EXPORTS])
+def test_a_shipped_multi_agent_policy_states_its_making_and_runs_through_the_benchmark(path):
+    meta = json.loads(path.read_text())
+    assert meta["command"].startswith("python baselines/torchrl_ppo.py") and meta["vessel_frames"] > 0
+    assert meta["wall_s"] > 0 and isinstance(meta["seed"], int)
+    config = BenchmarkConfig((meta["env"]["scenario"],), (f"export:{path.parent / 'export'}",), seeds=1, seconds=30.0,
+                             trust_policy_files=True)
+    record = run(config, quiet=True)["records"][0]
+    assert record["controller"] == path.parent.name and record["formation_rms_settled"] >= 0.0
+
+
+def test_the_mappo_residual_family_on_nominal_beats_its_base():
+    """The stated result (docs/learning.md): every training seed of the TorchRL MAPPO residual below
+    eso_dsc_robust's late formation RMS on `nominal`, here on two held-out seeds outside the 10 the docs report."""
+    folders = sorted(p.parent for p in EXPORTS if p.parent.name.startswith("mappo_residual_nominal_s"))
+    assert len(folders) >= 3
+    config = BenchmarkConfig(("nominal",), ("eso_dsc_robust",) + tuple(f"export:{f / 'export'}" for f in folders),
+                             seeds=2, seed_start=10_050, seconds=600.0, trust_policy_files=True)
+    records = run(config, quiet=True)["records"]
+    base = {r["seed"]: r["formation_rms_settled"] for r in records if r["controller"] == "eso_dsc_robust"}
+    for r in records:
+        if r["controller"] != "eso_dsc_robust":
+            assert r["formation_rms_settled"] < base[r["seed"]], r

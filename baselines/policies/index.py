@@ -41,6 +41,13 @@ print("`curve.png`, `validation.csv` and `summary.json` of the run, copied from 
 print("(`runs/NAME`). Scores on held-out seeds, target by target: [docs/learning.md](../../docs/learning.md).\n")
 table(["policy", "algorithm", "mode / base", "scenario", "timesteps (selected at)", "seed", "wall time", "command"],
       "best_model.json", trained)
+print("\nMulti-agent policies (TorchRL, `baselines/torchrl_ppo.py` on the batched env; `export/` scored as")
+print("`export:baselines/policies/NAME/export` with `--trust-policy-files`, `progress.csv` and `run.json` of the run):\n")
+table(["policy", "algorithm (library)", "mode / base", "scenario", "vessel-frames", "seed", "wall time", "command"],
+      "run.json", lambda folder, m: [f"`{folder.name}`", f"{m['algorithm']} ({m['library']})",
+                                     f"residual / {m['env']['base_controller']}", f"`{m['env']['scenario']}`",
+                                     f"{m['vessel_frames']:,}", str(m["seed"]), f"{m['wall_s'] / 60:.1f} min",
+                                     f"`{m['command']}`"])
 print("\nClones of the in-loop expert (`policy.pt` + `policy.json`, scored as `torch:PATH`; `score.json`: 10 held-out")
 print("seeds; [docs/datasets.md](../../docs/datasets.md)):\n")
 table(["policy", "history", "normalised score", "late RMS [m] (expert)", "command"], "policy.json", cloned)
