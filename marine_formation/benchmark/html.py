@@ -42,7 +42,7 @@ STYLE = """
 body { font: 15px/1.45 system-ui, sans-serif; margin: 0 auto; max-width: 1400px; padding: 0 1.5em 3em; color: #222; }
 header { border-bottom: 1px solid #ccc; margin-bottom: 1em; }
 header dl { display: grid; grid-template-columns: max-content 1fr; gap: .2em 1em; }
-header dt { font-weight: 600; } header dd { margin: 0; }
+header dt { font-weight: 600; } header dd { margin: 0; overflow-wrap: anywhere; }
 code { background: #f3f3f3; padding: 0 .25em; }
 nav a { margin-right: 1em; }
 figure { margin: 1.5em 0; } figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
