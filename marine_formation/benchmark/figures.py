@@ -158,15 +158,16 @@ def heatmaps(plt, records, agg, scenarios, fams, reference) -> dict:
     if np.isfinite(effort).any():
         labels = [[f"{_fmt(e, '.3f')}\n{_fmt(100 * s, '.0f')} % sat" for e, s in zip(er, sr)]
                   for er, sr in zip(effort, sat)]
-        figs[FIGURES[2]] = heatmap(plt, effort, labels, scenarios, fams, reference, "Effort: mean ||tau / tau_max||^2\n(and the "
-                "share of steps saturated, worst vessel)", "magma_r", Normalize(vmin=0.0,
-                vmax=max(1e-9, float(np.nanmax(effort)))), "effort")
+        figs[FIGURES[2]] = heatmap(plt, effort, labels, scenarios, fams, reference,
+                                   "Effort: mean ||tau / tau_max||^2\n(and the share of steps saturated, worst vessel)",
+                                   "magma_r", Normalize(vmin=0.0, vmax=max(1e-9, float(np.nanmax(effort)))), "effort")
     return figs
 
 
 def _runs(series: dict, scenario: str, family: str, name: str) -> np.ndarray:
-    """``(runs, steps)``: a family's runs of one series, NaN after an episode that ended early."""
-    rows = [v[name] for (s, c, _), v in sorted(series.items()) if s == scenario and family_of(c) == family]
+    """``(runs, steps)``: a family's runs of one series (in (controller, seed) order), NaN after an episode that
+    ended early."""
+    rows = [series[key][name] for key in sorted(k for k in series if k[0] == scenario and family_of(k[1]) == family)]
     if not rows:
         return np.zeros((0, 0))
     out = np.full((len(rows), max(len(r) for r in rows)), np.nan)
@@ -180,6 +181,7 @@ def over_time(plt, series, meta, scenarios, fams, cols, name: str, ylabel: str, 
     import warnings
 
     dt, settle = float(meta["dt"]), float(meta["settle_after"])
+    end = dt * max(1, max((len(v[name]) for v in series.values()), default=1))  # the longest episode
     fig, axes, rect = _grid(plt, len(scenarios), fams, cols)
     for ax, s in zip(axes, scenarios):
         for f in fams:
@@ -192,8 +194,7 @@ def over_time(plt, series, meta, scenarios, fams, cols, name: str, ylabel: str, 
                 lo, mid, hi = np.nanpercentile(runs, (25, 50, 75), axis=0)
             ax.fill_between(t, lo, hi, color=cols[f], alpha=0.18, lw=0)
             ax.plot(t, mid, color=cols[f], lw=1.8 if f == fams[0] else 1.3, zorder=3 if f == fams[0] else 2)
-        ax.axvspan(settle, dt * max(1, max((len(v[name]) for v in series.values()), default=1)), color="0.9",
-                   zorder=0)
+        ax.axvspan(settle, end, color="0.9", zorder=0)
         if log:
             ax.set_yscale("log")
         ax.set_title(s)

@@ -176,8 +176,9 @@ def _write(out: Path, result: dict, rows: list[dict], reference: str | None, hea
         w.writeheader()
         w.writerows(records)
     meta = result.get("meta", {})
-    arrays = pack(result.get("series", {}), result.get("tracks", {}), meta.get("dt", header["decision_dt"]),
-                  meta.get("settle_after", math.nan), header["seed_start"])
+    meta = {"dt": meta.get("dt", header["decision_dt"]), "settle_after": meta.get("settle_after", math.nan),
+            "seed": header["seed_start"]}  # what the figures over time and the tracks need
+    arrays = pack(result.get("series", {}), result.get("tracks", {}), meta["dt"], meta["settle_after"], meta["seed"])
     written[1].write_text(json.dumps({"header": header, "records": records, **arrays}, indent=1))
     agg = aggregate(records, reference)
     text = markdown(rows, reference, header) + ("" if agg is None else "\n" + aggregate_markdown(agg))
@@ -192,7 +193,6 @@ def _write(out: Path, result: dict, rows: list[dict], reference: str | None, hea
             (out / "doc.md").write_text(doc.read_text().rstrip() + "\n\n" + "#" + text)
         else:
             (out / "doc.md").write_text(text)
-    meta = {**(arrays["series"] or arrays["tracks"] or {}), "seed": header["seed_start"]}
     figures = draw(out, records, reference, agg, result.get("series", {}), result.get("tracks", {}), meta)
     if html:
         from .html import page

@@ -194,8 +194,8 @@ def run_cell(cell: tuple[str, int], config: BenchmarkConfig) -> dict:
         env = make_env(scenario, c.env_options, config)
         policy = ZeroAction(env) if c.build is None else c.build(env)
         recorder = Recorder(env, config.series, keep) if (config.series or keep) else None
-        # the settled window in the benchmark's (full-scale) seconds
-        out["settle_after"] = env.unwrapped.task.resolved.settle_after * config.decision_dt / env.unwrapped.task.resolved.decision_dt
+        resolved = env.unwrapped.task.resolved  # the settled window in the benchmark's (full-scale) seconds
+        out["settle_after"] = resolved.settle_after * config.decision_dt / resolved.decision_dt
         start = time.perf_counter()
         total, terminated, info = play(env, policy, seed, recorder)
         record = {"scenario": scenario, "scenario_version": version, "controller": c.name, "seed": int(seed),
@@ -336,8 +336,8 @@ def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = Non
         for name, seconds in res["wall_s"].items():
             controller_wall[name] = controller_wall.get(name, 0.0) + seconds
     meta = {"dt": config.decision_dt, "settle_after": results[0].get("settle_after") if results else None}
-    return {"records": records, "series": series, "tracks": tracks, "meta": meta, "solve_times": solve_times, "controller_wall_s": controller_wall,
-            "wall_s": time.perf_counter() - start}
+    return {"records": records, "series": series, "tracks": tracks, "meta": meta, "solve_times": solve_times,
+            "controller_wall_s": controller_wall, "wall_s": time.perf_counter() - start}
 
 
 def _run_ray(cells, config, address, finished) -> None:
