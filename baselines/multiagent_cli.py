@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import csv
 import json
+import shlex
+import sys
 from pathlib import Path
 
 DEFAULT_ENV = {"scenario": "nominal", "action_mode": "residual", "base_controller": "eso_dsc_robust"}
@@ -13,6 +16,7 @@ def add_common(p: argparse.ArgumentParser, out: str) -> None:
     """PPO's learning rate and discount, the residual start, the env options, the seed and the run folder."""
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--gamma", type=float, default=0.995)
+    p.add_argument("--lmbda", type=float, default=0.95, help="GAE's lambda")
     p.add_argument("--start-at-base", action=argparse.BooleanOptionalAction, default=True,
                    help="residual mode: the policy's mean starts at exactly zero, so training starts as the base")
     p.add_argument("--log-std-init", type=float, default=-2.0, help="the initial log std (with --start-at-base)")
@@ -33,3 +37,14 @@ def check(p: argparse.ArgumentParser, args: argparse.Namespace, at_least_one: tu
     if not isinstance(args.env_options, dict):
         p.error(f"--env-options must be a JSON object, got {args.env_options!r}")
     return args
+
+
+def write_run(out: Path, script: str, argv, rows: list[dict], **run) -> None:
+    """``progress.csv`` (one row an iteration) and ``run.json`` (the command that reruns it, shell-quoted, and
+    ``run``: algorithm, library, env, seed, budget, wall time) in ``out``."""
+    with open(out / "progress.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    command = f"python baselines/{script} " + shlex.join(sys.argv[1:] if argv is None else argv)
+    (out / "run.json").write_text(json.dumps({"command": command, **run}, indent=1) + "\n")

@@ -10,7 +10,7 @@ Two formulations (``--env``), on RLlib's new API stack (``RLModule``, ``Learner`
 runner stepped one by one; ``vessels``, every vessel of ``--envs-per-runner`` fleets one sub-env of a
 ``VesselVectorEnv`` on RLlib's single-agent runner (:func:`marine_formation.integrations.rllib_vessel_env`): one
 shared policy, the fleets stepped in one native call; ``fleets``, every fleet one sub-env of a
-``MarineFormationVectorEnv`` on the single-agent runner with ``SharedVesselModule`` (one policy applied to each
+``MarineFormationVectorEnv`` on the single-agent runner with ``FleetModule`` (one policy applied to each
 vessel's observation, a centralised critic on the fleet's: RLlib's bookkeeping paid per fleet, the fastest;
 :func:`marine_formation.integrations.rllib_fleet_env`). ``benchmarks/rllib_sampling.py`` measures all three; in residual mode the policy's mean starts at exactly zero (``--start-at-base``, the
 default), so training starts from the base controller. ``--policy shared`` maps every vessel to one policy (parameter sharing, the usual choice
@@ -28,12 +28,11 @@ observation size). ``marine-formation benchmark`` scores ``export:DIR`` with tor
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 import time
 from pathlib import Path
 
-from multiagent_cli import add_common, check
+from multiagent_cli import add_common, check, write_run
 
 
 def parse_args(argv=None):
@@ -59,19 +58,22 @@ def parse_args(argv=None):
                  ("iterations", "batch", "minibatch", "epochs", "envs_per_runner", "checkpoint_every"))
     if args.num_env_runners < 0:
         p.error(f"--num-env-runners must be >= 0, got {args.num_env_runners}")
-    if args.env != "multi-agent" and args.policy != "shared":
-        p.error(f"--env {args.env} trains one shared policy; use --env multi-agent for --policy per-vessel")
+    if args.env == "vessels" and args.policy != "shared":
+        p.error("--env vessels trains one shared policy; use --env fleets or multi-agent for --policy per-vessel")
     return args
 
 
 SINGLE = "default_policy"  # the module id of RLlib's single-agent runner
 
 
-def policy_ids(agents: list[str], mode: str, env: str = "multi-agent") -> dict[str, str]:
-    """agent -> policy id."""
-    if env != "multi-agent":
-        return dict.fromkeys(agents, SINGLE)
+def policy_ids(agents: list[str], mode: str) -> dict[str, str]:
+    """agent -> policy id (the multi-agent runner's module ids; the exported files' names)."""
     return {a: ("shared" if mode == "shared" else a) for a in agents}
+
+
+def module_ids(agents: list[str], mode: str, env: str) -> set[str]:
+    """The RLModules the algorithm trains: one per policy on the multi-agent runner, else the single runner's one."""
+    return set(policy_ids(agents, mode).values()) if env == "multi-agent" else {SINGLE}
 
 
 def build_config(args, agents: list[str]):
@@ -85,8 +87,13 @@ def build_config(args, agents: list[str]):
     config = (
         PPOConfig()
         .environment(register_rllib(formulation=args.env), env_config=dict(args.env_options))
+        # PPO as baselines/torchrl_ppo.py runs it: the clipped objective alone (no KL penalty), GAE, the global
+        # gradient norm clipped at 1; the value loss unclipped (RLlib clips the squared error at 10 by default,
+        # which stops the critic's gradient wherever returns are tens of units off)
         .training(train_batch_size_per_learner=args.batch, minibatch_size=min(args.minibatch, args.batch),
-                  num_epochs=args.epochs, lr=args.lr, gamma=args.gamma)
+                  num_epochs=args.epochs, lr=args.lr, gamma=args.gamma, lambda_=args.lmbda, clip_param=0.2,
+                  entropy_coeff=1e-4, use_kl_loss=False, vf_clip_param=float("inf"), grad_clip=1.0,
+                  grad_clip_by="global_norm")
         .debugging(seed=args.seed)
     )
     if args.env == "vessels":  # one vector env of every vessel of --envs-per-runner fleets per runner
@@ -94,13 +101,14 @@ def build_config(args, agents: list[str]):
                                    num_envs_per_env_runner=args.envs_per_runner * len(agents),
                                    gym_env_vectorize_mode="vector_entry_point", rollout_fragment_length="auto")
                 .rl_module(rl_module_spec=RLModuleSpec(model_config=model)))
-    if args.env == "fleets":  # one vector env of --envs-per-runner fleets, the policy shared over the vessel axis
-        from marine_formation.rllib_modules import SharedVesselModule
+    if args.env == "fleets":  # one vector env of --envs-per-runner fleets, one policy network per vessel or shared
+        from marine_formation.rllib_modules import FleetModule
 
         return (config.env_runners(num_env_runners=args.num_env_runners, num_envs_per_env_runner=args.envs_per_runner,
                                    gym_env_vectorize_mode="vector_entry_point", rollout_fragment_length="auto")
-                .rl_module(rl_module_spec=RLModuleSpec(module_class=SharedVesselModule, model_config={
-                    "n_vessels": len(agents), "fcnet_hiddens": list(args.hidden)})))
+                .rl_module(rl_module_spec=RLModuleSpec(module_class=FleetModule, model_config={
+                    "n_vessels": len(agents), "fcnet_hiddens": list(args.hidden),
+                    "share_policy": args.policy == "shared"})))
     mapping = policy_ids(agents, args.policy)
     return (config.env_runners(num_env_runners=args.num_env_runners, num_envs_per_env_runner=args.envs_per_runner,
                                rollout_fragment_length="auto")
@@ -110,47 +118,65 @@ def build_config(args, agents: list[str]):
                 rl_module_specs={pid: RLModuleSpec(model_config=model) for pid in set(mapping.values())})))
 
 
+def policy_heads(weights: dict) -> list[str]:
+    """The output layer's weight key of each policy network in a module's weights: ``pi.4.weight`` (one network),
+    ``pi.0.4.weight``, ``pi.1.4.weight``, ... (a ``FleetModule`` with one network per vessel), or RLlib's default
+    module's last ``pi.`` layer."""
+    last = {}
+    for key in weights:
+        if key.startswith("pi.") and key.endswith(".weight"):
+            last[key.rsplit(".", 2)[0]] = key  # registration order: a network's last layer comes last
+    return list(last.values())
+
+
 def start_at_base(algo, pids, log_std: float) -> None:
-    """The policy head's mean output exactly zero and its log std ``log_std``, in the learner and every env
+    """Every policy head's mean output exactly zero and its log std ``log_std``, in the learner and every env
     runner: a residual policy starts as its base controller (as ``baselines/train.py`` does for SB3)."""
     weights = algo.learner_group.get_weights()
     for pid in pids:
-        head = [k for k in weights[pid] if k.startswith("pi.") and k.endswith(".weight")][-1]
-        weights[pid][head][...] = 0.0
-        bias = weights[pid][head.removesuffix("weight") + "bias"]
-        bias[:3], bias[3:] = 0.0, log_std
+        for head in policy_heads(weights[pid]):
+            weights[pid][head][...] = 0.0
+            bias = weights[pid][head.removesuffix("weight") + "bias"]
+            bias[:3], bias[3:] = 0.0, log_std
     algo.learner_group.set_weights(weights)
     algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group, inference_only=True)
 
 
-def deterministic(module, act_dim: int):
-    """The mean of an RLlib PPO module's Gaussian on one vessel's observation, clipped to the action box: what is
-    exported (a ``SharedVesselModule``'s per-vessel network, or a per-vessel module's whole output)."""
+def deterministic(network, act_dim: int, rl_module: bool):
+    """The mean of a PPO policy's Gaussian on one vessel's observation, clipped to the action box: what is
+    exported. ``network`` is an RLlib module of one vessel (``rl_module``) or a ``FleetModule``'s vessel network."""
     import torch
 
     class Mean(torch.nn.Module):
         def __init__(self):
             super().__init__()
-            self.module = module
+            self.network = network
 
         def forward(self, obs):
-            if hasattr(self.module, "vessel_outputs"):  # the fleet formulation: the shared per-vessel network
-                return self.module.pi(obs)[..., :act_dim].clamp(-1, 1)
-            return self.module.forward_inference({"obs": obs})["action_dist_inputs"][..., :act_dim].clamp(-1, 1)
+            out = self.network.forward_inference({"obs": obs})["action_dist_inputs"] if rl_module else self.network(obs)
+            return out[..., :act_dim].clamp(-1, 1)
 
     return Mean().eval()
 
 
 def export(algo, agents: list[str], mode: str, env_options: dict, obs_dim: int, out: Path,
            env: str = "multi-agent") -> Path:
-    """Each policy's deterministic action through ``torch.export`` under ``out`` (``export:DIR``)."""
+    """Each policy's deterministic action through ``torch.export`` under ``out`` (``export:DIR``): one file for a
+    shared policy, one per vessel otherwise; the vessels formulation's single module is the shared policy."""
     import ray
 
     from marine_formation.benchmark.policies import export_policies
 
-    mapping = policy_ids(agents, mode, env)
-    return export_policies(out, {pid: deterministic(algo.get_module(pid), 3) for pid in set(mapping.values())},
-                           mapping, env_options, obs_dim, algorithm="PPO (RLlib)", ray=ray.__version__)
+    mapping = policy_ids(agents, mode)
+    if env == "fleets":
+        fleet = algo.get_module(SINGLE)
+        networks = {pid: deterministic(fleet.vessel_network(agents.index(a)), 3, rl_module=False)
+                    for a, pid in mapping.items()}
+    else:
+        module = (lambda pid: algo.get_module(pid)) if env == "multi-agent" else (lambda pid: algo.get_module(SINGLE))
+        networks = {pid: deterministic(module(pid), 3, rl_module=True) for pid in set(mapping.values())}
+    return export_policies(out, networks, mapping, env_options, obs_dim, algorithm="PPO (RLlib)",
+                           ray=ray.__version__, formulation=env)
 
 
 def main(argv=None) -> int:
@@ -172,7 +198,7 @@ def main(argv=None) -> int:
         if args.restore is not None:
             algo.restore_from_path(str(args.restore.resolve()))
         elif args.start_at_base and args.env_options.get("action_mode") == "residual":
-            start_at_base(algo, set(policy_ids(agents, args.policy, args.env).values()), args.log_std_init)
+            start_at_base(algo, module_ids(agents, args.policy, args.env), args.log_std_init)
         start, rows = time.perf_counter(), []
         for it in range(1, args.iterations + 1):
             result = algo.train()
@@ -187,10 +213,10 @@ def main(argv=None) -> int:
                   f"episode return {rows[-1]['episode_return_mean']:.4g}, {rows[-1]['wall_s']} s", flush=True)
             if it % args.checkpoint_every == 0 or it == args.iterations:
                 algo.save_to_path(str((args.out / "checkpoint").resolve()))
-        with open(args.out / "progress.csv", "w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
+        write_run(args.out, "rllib_ppo.py", argv, rows, algorithm=f"PPO ({args.policy} policy, {args.env})",
+                  library=f"RLlib {ray.__version__}", env=dict(args.env_options), seed=args.seed,
+                  fleet_steps=int(rows[-1]["vessel_steps"]) // len(agents),
+                  vessel_frames=int(rows[-1]["vessel_steps"]), wall_s=rows[-1]["wall_s"])
         path = export(algo, agents, args.policy, dict(args.env_options), obs_dim, args.out / "export", args.env)
         print(f"checkpoint {args.out / 'checkpoint'}; exported policy {path} "
               f"(marine-formation benchmark --controllers export:{path} --trust-policy-files)")

@@ -25,7 +25,6 @@ deterministic action ``tanh(loc)`` through ``torch.export`` with ``policy.json``
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import sys
 import time
@@ -35,7 +34,7 @@ from pathlib import Path
 # (benchmarks/torchrl_collection.py: 95,000 -> 127,000 vessel-frames/s at 1024 fleets); set before torch loads
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-from multiagent_cli import add_common, check
+from multiagent_cli import add_common, check, write_run
 
 
 def parse_args(argv=None):
@@ -45,10 +44,11 @@ def parse_args(argv=None):
     p.add_argument("--frames", type=int, default=4800, help="fleet-steps per iteration (a multiple of --fleets)")
     p.add_argument("--minibatch", type=int, default=400, help="fleet-steps per minibatch")
     p.add_argument("--epochs", type=int, default=10)
-    p.add_argument("--lmbda", type=float, default=0.95)
     p.add_argument("--hidden", type=int, default=64)
     p.add_argument("--depth", type=int, default=2)
     p.add_argument("--critic", choices=("central", "local"), default="central", help="MAPPO or IPPO")
+    p.add_argument("--critic-loss", choices=("smooth_l1", "l2"), default="smooth_l1",
+                   help="the value loss (TorchRL's default smooth L1, whose gradient stops growing at an error of 1)")
     p.add_argument("--normalize-advantage", action=argparse.BooleanOptionalAction, default=True,
                    help="advantages scaled to zero mean and unit std per minibatch (SB3's and CleanRL's default)")
     add_common(p, "runs/torchrl_ppo")
@@ -85,7 +85,7 @@ def build(env, args):
                       num_cells=args.hidden, activation_class=torch.nn.Tanh),
         in_keys=[("vessels", "observation")], out_keys=[("vessels", "state_value")])
     loss = ClipPPOLoss(actor_network=policy, critic_network=critic, clip_epsilon=0.2, entropy_coeff=1e-4,
-                       normalize_advantage=args.normalize_advantage)
+                       normalize_advantage=args.normalize_advantage, loss_critic_type=args.critic_loss)
     loss.set_keys(reward=("vessels", "reward"), action=("vessels", "action"), value=("vessels", "state_value"),
                   sample_log_prob=("vessels", "sample_log_prob"), done=("vessels", "done"),
                   terminated=("vessels", "terminated"))
@@ -193,17 +193,9 @@ def main(argv=None) -> int:
               f"late RMS {rows[-1]['late_rms']:.4g} m over {rows[-1]['episodes']} episodes, {rows[-1]['wall_s']} s",
               flush=True)
     collector.shutdown()
-    with open(args.out / "progress.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    import json
-
-    (args.out / "run.json").write_text(json.dumps({
-        "command": "python baselines/torchrl_ppo.py " + " ".join(sys.argv[1:] if argv is None else argv),
-        "algorithm": "MAPPO" if args.critic == "central" else "IPPO", "library": f"TorchRL {torchrl_version()}",
-        "env": dict(args.env_options), "seed": args.seed, "fleet_steps": rows[-1]["frames"],
-        "vessel_frames": rows[-1]["vessel_frames"], "wall_s": rows[-1]["wall_s"]}, indent=1))
+    write_run(args.out, "torchrl_ppo.py", argv, rows, algorithm="MAPPO" if args.critic == "central" else "IPPO",
+              library=f"TorchRL {torchrl_version()}", env=dict(args.env_options), seed=args.seed,
+              fleet_steps=rows[-1]["frames"], vessel_frames=rows[-1]["vessel_frames"], wall_s=rows[-1]["wall_s"])
     torch.save({"policy": policy.state_dict(), "critic": critic.state_dict(), "optimiser": optimiser.state_dict(),
                 "args": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}},
                args.out / "checkpoint.pt")

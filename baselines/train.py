@@ -62,8 +62,10 @@ def zero_init_residual(model, algo: str) -> None:
 
 
 def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamma: float = 0.99,
-               learning_starts: int = 10_000, target_kl: float | None = None, lr_schedule: str = "constant"):
-    """PPO with rollouts of up to 512 steps per env (``target_kl``: its epochs stop early past 1.5 x that KL);
+               learning_starts: int = 10_000, target_kl: float | None = None, lr_schedule: str = "constant",
+               n_steps: int | None = None, batch_size: int | None = None, n_epochs: int = 10):
+    """PPO with rollouts of up to 512 steps per env (or ``n_steps``), minibatches of up to 256 (or
+    ``batch_size``), ``n_epochs`` epochs (``target_kl``: its epochs stop early past 1.5 x that KL);
     SAC and TD3 with one gradient step per vector step (a replay ratio of 1 / num_envs: 6 vessel-envs on the
     default 2 fleets) after ``learning_starts`` vessel-steps. ``lr_schedule="linear"`` anneals the learning rate
     from 3e-4 to 0 over the run."""
@@ -71,9 +73,10 @@ def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamm
 
     lr = 3e-4 if lr_schedule == "constant" else (lambda progress_remaining: 3e-4 * progress_remaining)
     if algo == "ppo":
-        n_steps = max(16, min(512, steps // venv.num_envs))
-        batch = max(16, min(256, n_steps * venv.num_envs // 4))
-        return PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=batch, learning_rate=lr, gamma=gamma,
+        n_steps = n_steps or max(16, min(512, steps // venv.num_envs))
+        batch = batch_size or max(16, min(256, n_steps * venv.num_envs // 4))
+        return PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=batch, n_epochs=n_epochs, learning_rate=lr,
+                   gamma=gamma,
                    target_kl=target_kl, seed=seed, device="cpu", policy_kwargs=dict(log_std_init=log_std_init),
                    verbose=0)
     off_policy = dict(learning_starts=min(learning_starts, steps // 2), gamma=gamma, train_freq=1, gradient_steps=1,
@@ -161,7 +164,8 @@ def train(args) -> dict:
         venv = norm = VecNormalize(venv, norm_obs=args.norm_obs, norm_reward=args.norm_reward, gamma=args.gamma,
                                    clip_obs=10.0)
     model = make_model(args.algo, venv, args.seed, max(args.timesteps, 1), args.log_std_init, args.gamma,
-                       args.learning_starts, args.target_kl, args.lr_schedule)
+                       args.learning_starts, args.target_kl, args.lr_schedule, args.n_steps, args.batch_size,
+                       args.epochs)
     if args.mode == "residual":
         zero_init_residual(model, args.algo)
     formats = ["csv"]
@@ -266,6 +270,10 @@ def parse(argv=None):
     p.add_argument("--kappa", type=float, default=0.2, help="residual gain")
     p.add_argument("--decision-dt", type=float, default=DECISION_DT)
     p.add_argument("--episode-seconds", type=float, default=600.0)
+    p.add_argument("--n-steps", type=int, default=None,
+                   help="PPO: steps per env and rollout (default: up to 512, fewer for a short run)")
+    p.add_argument("--batch-size", type=int, default=None, help="PPO: the minibatch in vessel-steps (default up to 256)")
+    p.add_argument("--epochs", type=int, default=10, help="PPO: epochs per rollout")
     p.add_argument("--log-std-init", type=float, default=-2.0, help="PPO's initial log standard deviation")
     p.add_argument("--gamma", type=float, default=None, help="discount per decision step (default 0.99: a 50 s "
                    "horizon at the default decision step; the vessel's slowest time constants are minutes)")
@@ -308,6 +316,9 @@ def parse(argv=None):
         p.error(f"--target-kl must be > 0, got {args.target_kl}")
     if args.learning_starts < 0:
         p.error(f"--learning-starts must be >= 0, got {args.learning_starts}")
+    for name in ("n_steps", "batch_size", "epochs"):
+        if getattr(args, name) is not None and getattr(args, name) < 1:
+            p.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
     args.argv = list(sys.argv[1:] if argv is None else argv)
     return args
 

@@ -9,7 +9,7 @@ Residual mode over ``eso_dsc_robust``, 3 vessels, 600 s episodes, PPO's shared p
 * ``vessels``: RLlib's single-agent runner over a ``VesselVectorEnv`` (``--env vessels``), every vessel of 8, 32 and
   128 fleets per runner one sub-env, the fleets stepped in one native call;
 * ``fleets``: the single-agent runner over a ``MarineFormationVectorEnv`` of 8, 32 and 128 fleets per runner
-  (``--env fleets``), one sub-env a fleet, the policy shared over the vessel axis (``SharedVesselModule``).
+  (``--env fleets``), one sub-env a fleet, the policy shared over the vessel axis (``FleetModule``).
 
 *Sampling*: the runners' ``sample()`` in parallel for ``--seconds`` (after a warm-up call), counted in fleet
 decision steps (env steps of the multi-agent env; a vessels env step is one vessel's, so / 3) and vessel-steps.

@@ -8,7 +8,7 @@ applies unchanged; these functions only fix the choices that matter for this env
 |---|---|---|
 | RLlib | :func:`rllib_env` (the env creator), :func:`register_rllib` | ``ParallelPettingZooEnv`` of the parallel env (multi-agent: shared or per-vessel policies) |
 | RLlib | :func:`rllib_vessel_env`, ``register_rllib(formulation="vessels")`` | a ``VesselVectorEnv``: every vessel a sub-env of RLlib's single-agent runner (one shared policy, vectorised) |
-| RLlib | :func:`rllib_fleet_env`, ``register_rllib(formulation="fleets")`` | a ``MarineFormationVectorEnv``: every fleet a sub-env, with :class:`~marine_formation.rllib_modules.SharedVesselModule` sharing one policy over the vessel axis (the fastest) |
+| RLlib | :func:`rllib_fleet_env`, ``register_rllib(formulation="fleets")`` | a ``MarineFormationVectorEnv``: every fleet a sub-env, with :class:`~marine_formation.rllib_modules.FleetModule` sharing one policy over the vessel axis (the fastest) |
 | TorchRL | :func:`torchrl_batched_env` | a batched ``EnvBase``: the fleets its batch, the vessels one group (VMAS-style; train with this) |
 | TorchRL | :func:`torchrl_env` | ``PettingZooWrapper`` of one parallel env, the vessels in one group |
 | SuperSuit | :func:`supersuit_vec_env` | an SB3 ``VecEnv``: every vessel one env |
@@ -66,7 +66,7 @@ def rllib_fleet_env(env_config: dict | None = None):
     :class:`~marine_formation.envs.MarineFormationVectorEnv` of ``env_config["num_envs"]`` fleets (one sub-env a
     fleet, its vessels' observations and actions concatenated, the fleet's mean reward), the rest
     :class:`~marine_formation.envs.FormationConfig` options. Train it with
-    :class:`~marine_formation.rllib_modules.SharedVesselModule`, which applies one policy to every vessel:
+    :class:`~marine_formation.rllib_modules.FleetModule`, which applies one policy to every vessel:
     RLlib's per-sub-env bookkeeping is then paid once per fleet step instead of once per vessel step."""
     from .envs import MarineFormationVectorEnv
 
@@ -80,7 +80,7 @@ def register_rllib(name: str | None = None, formulation: str = "multi-agent") ->
     :func:`rllib_vessel_env` (``"vessels"``, default name ``"marine_formation_vessels"``; run it with
     ``.env_runners(gym_env_vectorize_mode="vector_entry_point", num_envs_per_env_runner=fleets * n_vessels)``) or
     :func:`rllib_fleet_env` (``"fleets"``, default ``"marine_formation_fleets"``, ``num_envs_per_env_runner=fleets``,
-    with ``SharedVesselModule``)."""
+    with ``FleetModule``)."""
     creators = {"multi-agent": (RLLIB_ENV_NAME, rllib_env), "vessels": (RLLIB_VESSELS_ENV_NAME, rllib_vessel_env),
                 "fleets": (RLLIB_FLEETS_ENV_NAME, rllib_fleet_env)}
     if formulation not in creators:

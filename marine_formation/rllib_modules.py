@@ -3,9 +3,11 @@
 In the fleet formulation RLlib's single-agent runner steps a :class:`~marine_formation.envs.MarineFormationVectorEnv`
 of fleets (one sub-env a fleet: observation ``(n_vessels * obs_dim,)``, action ``(n_vessels * 3,)``, the fleet's
 mean reward), so RLlib's per-sub-env bookkeeping is paid once per fleet, not once per vessel.
-:class:`SharedVesselModule` keeps the policy a per-vessel one: one MLP applied to every vessel's observation
-(parameter sharing over the vessel axis, the same network the other formulations train), a diagonal Gaussian over
-the fleet's ``n_vessels * 3`` actions; the value is a centralised critic on the whole fleet's observation (MAPPO's).
+:class:`FleetModule` keeps the policy a per-vessel one: each vessel's action distribution comes from its own
+observation alone, through one MLP shared by every vessel (``share_policy=True``, parameter sharing over the vessel
+axis, the same network the other formulations train) or through one MLP per vessel (``share_policy=False``: RLlib's
+"per-vessel policies" at the fleet formulation's speed); a diagonal Gaussian over the fleet's ``n_vessels * 3``
+actions. The value is a centralised critic on the whole fleet's observation (MAPPO's) in both cases.
 """
 
 from __future__ import annotations
@@ -27,11 +29,13 @@ def mlp(sizes: list[int]) -> torch.nn.Sequential:
     return torch.nn.Sequential(*layers)
 
 
-class SharedVesselModule(TorchRLModule, ValueFunctionAPI):
-    """``model_config``: ``n_vessels`` (required), ``fcnet_hiddens`` (default ``[64, 64]``)."""
+class FleetModule(TorchRLModule, ValueFunctionAPI):
+    """``model_config``: ``n_vessels`` (required), ``fcnet_hiddens`` (default ``[64, 64]``), ``share_policy``
+    (default ``True``)."""
 
     def setup(self):
         self.n_vessels = int(self.model_config["n_vessels"])
+        self.share_policy = bool(self.model_config.get("share_policy", True))
         hidden = list(self.model_config.get("fcnet_hiddens", [64, 64]))
         total = self.observation_space.shape[0]
         if total % self.n_vessels or self.action_space.shape[0] != ACT_DIM * self.n_vessels:
@@ -39,13 +43,21 @@ class SharedVesselModule(TorchRLModule, ValueFunctionAPI):
                              f"split into {self.n_vessels} vessels of {ACT_DIM} actions")
         self.obs_dim = total // self.n_vessels
         # each vessel: its 3 action means, then their 3 log stds (the layout baselines/rllib_ppo.py starts at base)
-        self.pi = mlp([self.obs_dim, *hidden, 2 * ACT_DIM])
+        sizes = [self.obs_dim, *hidden, 2 * ACT_DIM]
+        self.pi = mlp(sizes) if self.share_policy else torch.nn.ModuleList(mlp(sizes) for _ in range(self.n_vessels))
         if not self.inference_only:
             self.vf = mlp([total, *hidden, 1])
 
+    def vessel_network(self, k: int) -> torch.nn.Module:
+        """Vessel ``k``'s policy network: its observation in, its 3 means and 3 log stds out."""
+        return self.pi if self.share_policy else self.pi[k]
+
     def vessel_outputs(self, obs: torch.Tensor) -> torch.Tensor:
-        """``(..., n_vessels, 6)``: the shared network on each vessel's observation."""
-        return self.pi(obs.reshape(*obs.shape[:-1], self.n_vessels, self.obs_dim))
+        """``(..., n_vessels, 6)``: each vessel's network on its own observation."""
+        per_vessel = obs.reshape(*obs.shape[:-1], self.n_vessels, self.obs_dim)
+        if self.share_policy:
+            return self.pi(per_vessel)
+        return torch.stack([net(per_vessel[..., k, :]) for k, net in enumerate(self.pi)], dim=-2)
 
     def _forward(self, batch, **kwargs):
         out = self.vessel_outputs(batch[Columns.OBS])

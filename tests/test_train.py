@@ -88,3 +88,17 @@ def test_horizon_sets_the_discount_per_decision_step():
     assert train.parse([]).gamma == 0.99
     with pytest.raises(SystemExit):
         train.parse(["--horizon", "50", "--gamma", "0.9"])
+
+
+def test_ppo_rollout_minibatch_and_epochs_are_the_flags(tmp_path):
+    """The comparison recipe's PPO settings reach SB3 (read back from the saved model), and bad ones fail."""
+    from stable_baselines3 import PPO
+
+    out = tmp_path / "recipe"
+    train.train(train.parse(["--algo", "ppo", "--scenario", "nominal", "--timesteps", "96", "--eval-every", "96",
+                             "--n-steps", "8", "--batch-size", "24", "--epochs", "2", "--out", str(out), *TINY]))
+    model = PPO.load(out / "model.zip", device="cpu")
+    assert (model.n_steps, model.batch_size, model.n_epochs) == (8, 24, 2)
+    for flag in ("--n-steps", "--batch-size", "--epochs"):
+        with pytest.raises(SystemExit):
+            train.parse([flag, "0"])

@@ -93,47 +93,73 @@ def test_per_vessel_policies_start_at_their_base(tmp_path):
     assert without_name(base) == without_name(exported)
 
 
-@pytest.mark.parametrize("env", ["vessels", "fleets"])
-def test_the_vectorised_formulations_train_one_shared_policy_that_starts_at_its_base(tmp_path, env):
+@pytest.mark.parametrize("env,policy", [("vessels", "shared"), ("fleets", "shared"), ("fleets", "per-vessel")])
+def test_the_vectorised_formulations_start_at_their_base(tmp_path, env, policy):
     """RLlib's single-agent runner over a native vector env of 2 fleets (--env vessels: every vessel a sub-env;
-    --env fleets: every fleet a sub-env, the policy shared over the vessel axis): progress counts vessel steps,
-    and with a zero learning rate the export is the zero action and scores as the base controller to the bit."""
+    --env fleets: every fleet a sub-env, one policy network shared over the vessel axis or one per vessel):
+    progress counts vessel steps, and with a zero learning rate every exported policy is the zero action and the
+    export scores as the base controller to the bit."""
     out = tmp_path / env
-    assert rllib_ppo.main(["--env", env, "--iterations", "1", "--num-env-runners", "0", "--envs-per-runner",
-                           "2", "--batch", "120", "--minibatch", "60", "--epochs", "1", "--lr", "0",
-                           "--env-options", json.dumps(SHORT), "--out", str(out)]) == 0
+    assert rllib_ppo.main(["--env", env, "--policy", policy, "--iterations", "1", "--num-env-runners", "0",
+                           "--envs-per-runner", "2", "--batch", "120", "--minibatch", "60", "--epochs", "1", "--lr",
+                           "0", "--env-options", json.dumps(SHORT), "--out", str(out)]) == 0
     header, row = (out / "progress.csv").read_text().splitlines()[:2]
     assert header.startswith("iteration,env_steps,vessel_steps") and float(row.split(",")[2]) >= 120
     meta = json.loads((out / "export" / "policy.json").read_text())
-    assert meta["agents"] == dict.fromkeys(["vessel_0", "vessel_1", "vessel_2"], "default_policy.pt2")
+    files = {f"vessel_{i}": "shared.pt2" if policy == "shared" else f"vessel_{i}.pt2" for i in range(3)}
+    assert meta["agents"] == files and meta["formulation"] == env
     obs = torch.as_tensor(np.random.default_rng(4).uniform(-3, 3, (8, 21)), dtype=torch.float32)
-    assert torch.equal(torch.export.load(str(out / "export" / "default_policy.pt2")).module()(obs), torch.zeros(8, 3))
+    for file in set(files.values()):
+        assert torch.equal(torch.export.load(str(out / "export" / file)).module()(obs), torch.zeros(8, 3))
     base, exported = base_and_export(out / "export")
     assert without_name(base) == without_name(exported)
-    with pytest.raises(SystemExit):  # one shared policy only
-        rllib_ppo.parse_args(["--env", env, "--policy", "per-vessel"])
 
 
-def test_the_shared_vessel_module_is_one_network_on_every_vessel():
-    """SharedVesselModule's fleet action distribution: vessel i's means and log stds are the shared network's
-    outputs on vessel i's observation; the critic reads the whole fleet."""
+def test_the_vessels_formulation_refuses_per_vessel_policies():
+    with pytest.raises(SystemExit):  # one sub-env a vessel: every vessel is the same RLlib agent
+        rllib_ppo.parse_args(["--env", "vessels", "--policy", "per-vessel"])
+
+
+def test_per_vessel_fleet_policies_train_apart_and_export_each_vessels_network(tmp_path):
+    """With one network per vessel and a learning rate, one PPO iteration moves each vessel's policy by its own
+    gradient: the three exports differ, and each is its vessel's network's clipped mean in the final checkpoint."""
+    out = tmp_path / "per_vessel_fleets"
+    assert rllib_ppo.main(["--env", "fleets", "--policy", "per-vessel", "--iterations", "1", "--num-env-runners",
+                           "0", "--envs-per-runner", "2", "--batch", "240", "--minibatch", "60", "--epochs", "2",
+                           "--lr", "1e-2", "--env-options", json.dumps(SHORT), "--out", str(out)]) == 0
+    module = RLModule.from_checkpoint(out / "checkpoint" / "learner_group" / "learner" / "rl_module" / "default_policy")
+    obs = torch.as_tensor(np.random.default_rng(6).uniform(-3, 3, (8, 21)), dtype=torch.float32)
+    actions = [torch.export.load(str(out / "export" / f"vessel_{i}.pt2")).module()(obs) for i in range(3)]
+    with torch.no_grad():
+        for i in range(3):
+            torch.testing.assert_close(actions[i], module.vessel_network(i)(obs)[:, :3].clamp(-1, 1))
+    assert not torch.equal(actions[0], actions[1]) and not torch.equal(actions[1], actions[2])
+    assert all(a.abs().max() > 0 for a in actions)  # trained away from the zero start
+
+
+@pytest.mark.parametrize("share", [True, False])
+def test_the_fleet_module_gives_each_vessel_its_networks_output_on_its_own_observation(share):
+    """FleetModule's fleet action distribution: vessel i's means and log stds are its network's outputs on vessel
+    i's observation (one network for all, or one each); the critic reads the whole fleet."""
     import gymnasium as gym
 
-    from marine_formation.rllib_modules import SharedVesselModule
+    from marine_formation.rllib_modules import FleetModule
 
-    module = SharedVesselModule(observation_space=gym.spaces.Box(-10, 10, (63,)), action_space=gym.spaces.Box(-1, 1, (9,)),
-                                model_config={"n_vessels": 3, "fcnet_hiddens": [16]})
+    module = FleetModule(observation_space=gym.spaces.Box(-10, 10, (63,)), action_space=gym.spaces.Box(-1, 1, (9,)),
+                         model_config={"n_vessels": 3, "fcnet_hiddens": [16], "share_policy": share})
     obs = torch.as_tensor(np.random.default_rng(5).normal(size=(4, 63)), dtype=torch.float32)
     with torch.no_grad():
         out = module.forward_inference({"obs": obs})["action_dist_inputs"]
         for i in range(3):
-            own = module.pi(obs[:, 21 * i:21 * (i + 1)])
+            own = module.vessel_network(i)(obs[:, 21 * i:21 * (i + 1)])
             torch.testing.assert_close(out[:, 3 * i:3 * i + 3], own[:, :3])
             torch.testing.assert_close(out[:, 9 + 3 * i:9 + 3 * i + 3], own[:, 3:])
         assert module.compute_values({"obs": obs}).shape == (4,)
+    networks = {id(module.vessel_network(i)) for i in range(3)}
+    assert len(networks) == (1 if share else 3)
     with pytest.raises(ValueError, match="do not split"):
-        SharedVesselModule(observation_space=gym.spaces.Box(-10, 10, (62,)), action_space=gym.spaces.Box(-1, 1, (9,)),
-                           model_config={"n_vessels": 3})
+        FleetModule(observation_space=gym.spaces.Box(-10, 10, (62,)), action_space=gym.spaces.Box(-1, 1, (9,)),
+                    model_config={"n_vessels": 3})
 
 
 def test_bad_options_fail_before_ray_starts(tmp_path):
