@@ -10,11 +10,12 @@ Two formulations (``--env``), on RLlib's new API stack (``RLModule``, ``Learner`
 runner stepped one by one; ``vessels``, every vessel of ``--envs-per-runner`` fleets one sub-env of a
 ``VesselVectorEnv`` on RLlib's single-agent runner (:func:`marine_formation.integrations.rllib_vessel_env`): one
 shared policy, the fleets stepped in one native call; ``fleets``, every fleet one sub-env of a
-``MarineFormationVectorEnv`` on the single-agent runner with ``FleetModule`` (one policy applied to each
-vessel's observation, a centralised critic on the fleet's: RLlib's bookkeeping paid per fleet, the fastest;
+``MarineFormationVectorEnv`` on the single-agent runner with ``FleetModule`` (each vessel's action from its own
+observation, a centralised critic on the fleet's: RLlib's bookkeeping paid per fleet, the fastest;
 :func:`marine_formation.integrations.rllib_fleet_env`). ``benchmarks/rllib_sampling.py`` measures all three; in residual mode the policy's mean starts at exactly zero (``--start-at-base``, the
 default), so training starts from the base controller. ``--policy shared`` maps every vessel to one policy (parameter sharing, the usual choice
-for identical vessels); ``--policy per-vessel`` trains one policy per vessel. Each iteration samples
+for identical vessels); ``--policy per-vessel`` trains one policy per vessel (multi-agent: one RLModule per agent;
+fleets: one network per vessel inside the ``FleetModule``; the vessels formulation shares only). Each iteration samples
 ``--batch`` env steps across ``--num-env-runners`` env runners (Ray actors: local cores, or the cluster's
 nodes with ``--address``), then runs PPO's epochs on the learner in this process.
 
@@ -46,7 +47,7 @@ def parse_args(argv=None):
     p.add_argument("--env", choices=("multi-agent", "vessels", "fleets"), default="multi-agent",
                    help="RLlib's multi-agent runner over the PettingZoo env; or its single-agent runner over a native "
                         "vector env with every vessel a sub-env (vessels) or every fleet a sub-env and the policy "
-                        "shared over the vessel axis (fleets); both shared policy only")
+                        "shared over the vessel axis or one per vessel (fleets); vessels trains a shared policy only")
     p.add_argument("--num-env-runners", type=int, default=2, help="Ray actors sampling the env (0: in this process)")
     p.add_argument("--envs-per-runner", type=int, default=1, help="fleets per env runner")
     p.add_argument("--address", default=None,

@@ -72,7 +72,8 @@ EXPORTS = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies"
 @pytest.mark.parametrize("path", EXPORTS, ids=[p.parent.name for p in EXPORTS])
 def test_a_shipped_multi_agent_policy_states_its_making_and_runs_through_the_benchmark(path):
     meta = json.loads(path.read_text())
-    assert meta["command"].startswith("python baselines/torchrl_ppo.py") and meta["vessel_frames"] > 0
+    assert meta["command"].startswith(("python baselines/torchrl_ppo.py", "python baselines/rllib_ppo.py"))
+    assert meta["vessel_frames"] > 0
     assert meta["wall_s"] > 0 and isinstance(meta["seed"], int)
     config = BenchmarkConfig((meta["env"]["scenario"],), (f"export:{path.parent / 'export'}",), seeds=1, seconds=30.0,
                              trust_policy_files=True)
