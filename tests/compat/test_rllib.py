@@ -5,9 +5,12 @@ RLlib's own env checker on the wrapped env, one PPO iteration with two env runne
 checkpoint by RLlib, and the export scored by ``marine-formation benchmark``.
 """
 
+import contextlib
 import json
 import os
+import signal
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -180,11 +183,18 @@ def test_training_and_benchmark_on_a_started_ray_cluster(tmp_path):
         port = s.getsockname()[1]
     ray_cli = str(Path(sys.executable).with_name("ray"))
     env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
-    subprocess.run([ray_cli, "start", "--head", "--node-ip-address", "127.0.0.1", "--port", str(port),
-                    "--num-cpus", "3", "--include-dashboard", "false", "--disable-usage-stats"],
-                   check=True, capture_output=True, env=env, timeout=120)
+    # --block and a session of its own: the teardown stops this cluster alone (``ray stop`` would stop every Ray
+    # on the machine, a training run's included)
+    head = subprocess.Popen([ray_cli, "start", "--head", "--block", "--node-ip-address", "127.0.0.1", "--port",
+                             str(port), "--num-cpus", "3", "--include-dashboard", "false", "--disable-usage-stats"],
+                            env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         address = f"127.0.0.1:{port}"
+        for _ in range(120):  # up to a minute for the head to answer
+            if subprocess.run([ray_cli, "status", "--address", address], capture_output=True, env=env).returncode == 0:
+                break
+            assert head.poll() is None, "ray start --head exited"
+            time.sleep(0.5)
         out = tmp_path / "cluster"
         code = ("import sys; sys.path.insert(0, 'baselines'); import rllib_ppo; "
                 f"sys.exit(rllib_ppo.main(['--address', '{address}', '--iterations', '1', '--num-env-runners', '2', "
@@ -199,7 +209,12 @@ def test_training_and_benchmark_on_a_started_ray_cluster(tmp_path):
         rows = json.loads((bench / "results.json").read_text())["records"]
         assert sorted({r["controller"] for r in rows}) == ["cluster", "eso_dsc_robust"] and len(rows) == 4
     finally:
-        subprocess.run([ray_cli, "stop", "--force"], capture_output=True, env=env, timeout=120)
+        head.terminate()  # ray start --block stops the processes it started
+        try:
+            head.wait(timeout=60)
+        finally:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(head.pid, signal.SIGKILL)  # whatever of the session is left
 
 
 def test_compatibility_table_rows_are_this_venv():
