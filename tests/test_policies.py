@@ -3,6 +3,7 @@
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from marine_formation.scenarios import ScenarioMixture
@@ -81,15 +82,31 @@ def test_a_shipped_multi_agent_policy_states_its_making_and_runs_through_the_ben
     assert record["controller"] == path.parent.name and record["formation_rms_settled"] >= 0.0
 
 
-def test_the_mappo_residual_family_on_nominal_beats_its_base():
-    """The stated result (docs/learning.md): every training seed of the TorchRL MAPPO residual below
-    eso_dsc_robust's late formation RMS on `nominal`, here on two held-out seeds outside the 10 the docs report."""
-    folders = sorted(p.parent for p in EXPORTS if p.parent.name.startswith("mappo_residual_nominal_s"))
-    assert len(folders) >= 3
-    config = BenchmarkConfig(("nominal",), ("eso_dsc_robust",) + tuple(f"export:{f / 'export'}" for f in folders),
-                             seeds=2, seed_start=10_050, seconds=600.0, trust_policy_files=True)
+NOMINAL_FAMILIES = {  # family -> the spec of its seed folder's policy (docs/learning.md: better than the base)
+    "mappo_residual_nominal": "export:{}/export", "ippo_residual_nominal": "export:{}/export",
+    "rllib_shared_residual_nominal": "export:{}/export", "rllib_pervessel_residual_nominal": "export:{}/export",
+    "ppo_shared_residual_nominal": "sb3:{}/model.zip"}
+
+
+def test_the_multi_agent_residual_families_on_nominal_beat_their_base():
+    """The stated result (docs/learning.md, the comparison on one budget): each family's mean over its training
+    seeds below eso_dsc_robust's late formation RMS on `nominal`, here on two held-out seeds outside the 10 the docs
+    report; MAPPO's every seed."""
+    root = Path(__file__).resolve().parents[1] / "baselines" / "policies"
+    specs = {}
+    for family, spec in NOMINAL_FAMILIES.items():
+        folders = sorted(root.glob(f"{family}_s*"))
+        assert len(folders) >= 3, family
+        specs.update({f.name: spec.format(f) for f in folders})
+    config = BenchmarkConfig(("nominal",), ("eso_dsc_robust", *specs.values()), seeds=2, seed_start=10_050,
+                             seconds=600.0, trust_policy_files=True)
     records = run(config, quiet=True)["records"]
     base = {r["seed"]: r["formation_rms_settled"] for r in records if r["controller"] == "eso_dsc_robust"}
+    for family in NOMINAL_FAMILIES:
+        for seed, reference in base.items():
+            mine = [r["formation_rms_settled"] for r in records if r["seed"] == seed
+                    and r["controller"].rsplit("_s", 1)[0] == family]
+            assert len(mine) >= 3 and np.mean(mine) < reference, (family, seed, mine, reference)
     for r in records:
-        if r["controller"] != "eso_dsc_robust":
+        if r["controller"].startswith("mappo_residual_nominal_s"):
             assert r["formation_rms_settled"] < base[r["seed"]], r

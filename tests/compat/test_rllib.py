@@ -8,8 +8,10 @@ checkpoint by RLlib, and the export scored by ``marine-formation benchmark``.
 import contextlib
 import json
 import os
+import shutil
 import signal
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -184,10 +186,13 @@ def test_training_and_benchmark_on_a_started_ray_cluster(tmp_path):
     ray_cli = str(Path(sys.executable).with_name("ray"))
     env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
     # --block and a session of its own: the teardown stops this cluster alone (``ray stop`` would stop every Ray
-    # on the machine, a training run's included)
+    # on the machine, a training run's included); a temp dir of its own: its address file (``ray_current_cluster``,
+    # which a later ``ray.init()`` without an address would join) never lands in the machine's /tmp/ray
+    temp = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # short: Ray's socket paths must fit in 107 characters
     head = subprocess.Popen([ray_cli, "start", "--head", "--block", "--node-ip-address", "127.0.0.1", "--port",
-                             str(port), "--num-cpus", "3", "--include-dashboard", "false", "--disable-usage-stats"],
-                            env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                             str(port), "--num-cpus", "3", "--include-dashboard", "false", "--disable-usage-stats",
+                             "--temp-dir", temp], env=env, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
     try:
         address = f"127.0.0.1:{port}"
         for _ in range(120):  # up to a minute for the head to answer
@@ -215,6 +220,7 @@ def test_training_and_benchmark_on_a_started_ray_cluster(tmp_path):
         finally:
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(head.pid, signal.SIGKILL)  # whatever of the session is left
+            shutil.rmtree(temp, ignore_errors=True)
 
 
 def test_compatibility_table_rows_are_this_venv():
