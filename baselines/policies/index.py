@@ -41,8 +41,10 @@ print("`curve.png`, `validation.csv` and `summary.json` of the run, copied from 
 print("(`runs/NAME`). Scores on held-out seeds, target by target: [docs/learning.md](../../docs/learning.md).\n")
 table(["policy", "algorithm", "mode / base", "scenario", "timesteps (selected at)", "seed", "wall time", "command"],
       "best_model.json", trained)
-print("\nMulti-agent policies (TorchRL, `baselines/torchrl_ppo.py` on the batched env; `export/` scored as")
-print("`export:baselines/policies/NAME/export` with `--trust-policy-files`, `progress.csv` and `run.json` of the run):\n")
+print("\nMulti-agent policies (TorchRL, `baselines/torchrl_ppo.py` on the batched env; RLlib, `baselines/rllib_ppo.py`")
+print("in the fleet formulation; `export/` scored as `export:baselines/policies/NAME/export` with `--trust-policy-files`,")
+print("`progress.csv` and `run.json` of the run). The SB3 rows `ppo_shared_residual_*` above are the same comparison's")
+print("(docs/learning.md), scored as `sb3:.../model.zip`: the final policy, as the exports are:\n")
 table(["policy", "algorithm (library)", "mode / base", "scenario", "vessel-frames", "seed", "wall time", "command"],
       "run.json", lambda folder, m: [f"`{folder.name}`", f"{m['algorithm']} ({m['library']})",
                                      f"residual / {m['env']['base_controller']}", f"`{m['env']['scenario']}`",
