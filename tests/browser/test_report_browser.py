@@ -99,7 +99,7 @@ def test_a_summary_row_opens_its_records(page):
     link = page.locator("#summary tbody tr").first.locator("a").nth(1)
     target = link.get_attribute("href")[1:]
     assert page.evaluate(f"document.getElementById('{target}').open") is False
-    link.click()
-    assert page.evaluate(f"document.getElementById('{target}').open") is True
+    link.click()  # the page opens the target on 'hashchange', which fires after the click returns
+    page.wait_for_function(f"document.getElementById('{target}').open === true", timeout=5_000)
     rows = page.locator(f"#{target} tbody tr").count()
     assert rows == 3  # one per seed
