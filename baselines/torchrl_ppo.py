@@ -131,12 +131,10 @@ def torchrl_version() -> str:
 
 
 def export(policy, env_options: dict, agents: list[str], obs_dim: int, out: Path) -> Path:
-    import torchrl
-
     from marine_formation.benchmark.policies import export_policies
 
     return export_policies(out, {"shared": deterministic(policy)}, dict.fromkeys(agents, "shared"), env_options,
-                           obs_dim, algorithm="PPO (TorchRL)", torchrl=torchrl.__version__)
+                           obs_dim, algorithm="PPO (TorchRL)", torchrl=torchrl_version())
 
 
 def main(argv=None) -> int:

@@ -27,6 +27,7 @@ def settled_errors(scenario: str, base: str, seed: int) -> tuple[np.ndarray, flo
     import gymnasium as gym
 
     import marine_formation  # noqa: F401  (registers the env)
+    from marine_formation.benchmark.series import slot_errors
 
     env = gym.make("MarineFormation-v4", scenario=scenario, action_mode="residual", base_controller=base)
     env.reset(seed=seed)
@@ -36,10 +37,7 @@ def settled_errors(scenario: str, base: str, seed: int) -> tuple[np.ndarray, flo
     for k in range(task.resolved.max_episode_steps):
         _, _, terminated, truncated, _ = env.step(zero)
         if k + 1 >= first:
-            slot = task.slots().eta[0]
-            e, psi = task.sim.eta[0] - slot, slot[:, 2]
-            c, s = np.cos(psi), np.sin(psi)
-            rows.append(np.stack([c * e[:, 0] + s * e[:, 1], -s * e[:, 0] + c * e[:, 1]], axis=-1))
+            rows.append(slot_errors(task))
         if terminated or truncated:
             break
     env.close()

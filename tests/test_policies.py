@@ -8,6 +8,7 @@ import pytest
 
 from marine_formation.scenarios import ScenarioMixture
 from marine_formation.benchmark import BenchmarkConfig, run
+from marine_formation.benchmark.aggregate import family_of
 from test_benchmark import _same_records
 
 POLICIES = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("*/best_model.zip"))
@@ -105,7 +106,7 @@ def test_the_multi_agent_residual_families_on_nominal_beat_their_base():
     for family in NOMINAL_FAMILIES:
         for seed, reference in base.items():
             mine = [r["formation_rms_settled"] for r in records if r["seed"] == seed
-                    and r["controller"].rsplit("_s", 1)[0] == family]
+                    and family_of(r["controller"]) == family]
             assert len(mine) >= 3 and np.mean(mine) < reference, (family, seed, mine, reference)
     for r in records:
         if r["controller"].startswith("mappo_residual_nominal_s"):

@@ -33,6 +33,15 @@ def decode(text: str, shape=None) -> np.ndarray:
     return a if shape is None else a.reshape(shape)
 
 
+def slot_errors(task) -> np.ndarray:
+    """``(n_vessels, 2)``: each vessel's position error from its slot now, resolved along and across the slot's
+    heading [m] (the first env of the task)."""
+    slot = task.slots().eta[0]
+    e, psi = task.sim.eta[0] - slot, slot[:, 2]
+    c, s = np.cos(psi), np.sin(psi)
+    return np.stack([c * e[:, 0] + s * e[:, 1], -s * e[:, 0] + c * e[:, 1]], axis=-1)
+
+
 class Recorder:
     """Samples one episode of a benchmark env after its reset and after every step.
 
@@ -61,10 +70,7 @@ class Recorder:
             self._sample_track()
 
     def _sample_track(self) -> None:
-        slot = self.task.slots().eta[0]
-        e, psi = self.task.sim.eta[0] - slot, slot[:, 2]
-        c, s = np.cos(psi), np.sin(psi)
-        self._track.append(np.stack([c * e[:, 0] + s * e[:, 1], -s * e[:, 0] + c * e[:, 1]], axis=-1))
+        self._track.append(slot_errors(self.task))
 
     def result(self) -> tuple[dict | None, np.ndarray | None]:
         """``({name: (steps,) float32}, track (steps + 1, n_vessels, 2) float32)``, each None unless kept."""
