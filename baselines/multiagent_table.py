@@ -8,8 +8,9 @@ A row is a family of training seeds (``NAME_sK``) on one scenario: its late form
 held-out seeds), the paired change against ``eso_dsc_robust`` with its 95 % Student-t interval over the held-out
 seeds (``marine_formation.benchmark.aggregate.paired_families``), the effort change, the collisions over all its
 episodes, and from each training run's own record (``run.json`` of ``torchrl_ppo.py`` / ``rllib_ppo.py``,
-``model.json`` of ``train.py``, found under ``--runs``) the budget in vessel-frames, the wall time per seed and the
-training rate (vessel-frames per second of wall time, however many runs shared the machine: see the notes).
+``model.json`` or ``best_model.json`` of ``train.py``, found under ``--runs``) the budget in vessel-frames, the wall
+time per seed and the training rate (vessel-frames per second of wall time, however many runs shared the machine:
+see the notes).
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ def training_record(folder: Path) -> dict:
         run = json.loads((folder / "run.json").read_text())
         return {"method": f"{run['library']} {run['algorithm']}", "frames": int(run["vessel_frames"]),
                 "wall_s": float(run["wall_s"]), "note": run.get("note", "")}
-    meta = json.loads((folder / "model.json").read_text())
+    saved = folder / "model.json"  # the final model's, or (a run that ships only its selected checkpoint) that one's
+    meta = json.loads((saved if saved.exists() else folder / "best_model.json").read_text())
     import stable_baselines3
 
     return {"method": f"Stable-Baselines3 {stable_baselines3.__version__} PPO (shared policy)",

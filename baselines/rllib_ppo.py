@@ -33,7 +33,7 @@ import sys
 import time
 from pathlib import Path
 
-from multiagent_cli import add_common, check, write_run
+from multiagent_cli import add_common, check, small_action_rows, write_run
 
 
 def parse_args(argv=None):
@@ -65,6 +65,8 @@ def parse_args(argv=None):
 
 
 SINGLE = "default_policy"  # the module id of RLlib's single-agent runner
+# progress.csv column -> RLlib timer (ray.rllib.utils.metrics): where an iteration's time goes
+TIMERS = {"sample_s": "env_runner_sampling_timer", "learn_s": "learner_update_timer", "sync_s": "synch_weights"}
 
 
 def policy_ids(agents: list[str], mode: str) -> dict[str, str]:
@@ -130,15 +132,18 @@ def policy_heads(weights: dict) -> list[str]:
     return list(last.values())
 
 
-def start_at_base(algo, pids, log_std: float) -> None:
-    """Every policy head's mean output exactly zero and its log std ``log_std``, in the learner and every env
-    runner: a residual policy starts as its base controller (as ``baselines/train.py`` does for SB3)."""
+def init_heads(algo, pids, log_std: float, zero_mean: bool) -> None:
+    """Every policy head's log std exactly ``log_std`` on every observation (SB3's ``log_std_init``) and its mean
+    rows exactly zero with ``zero_mean`` (a residual policy then starts as its base controller, as
+    ``baselines/train.py`` does for SB3), otherwise small (``multiagent_cli.small_action_rows``); in the learner
+    and every env runner."""
     weights = algo.learner_group.get_weights()
     for pid in pids:
         for head in policy_heads(weights[pid]):
-            weights[pid][head][...] = 0.0
-            bias = weights[pid][head.removesuffix("weight") + "bias"]
-            bias[:3], bias[3:] = 0.0, log_std
+            weight, bias = weights[pid][head], weights[pid][head.removesuffix("weight") + "bias"]
+            weight[3:], bias[:] = 0.0, 0.0
+            bias[3:] = log_std
+            weight[:3] = 0.0 if zero_mean else small_action_rows(weight[:3].shape).numpy()
     algo.learner_group.set_weights(weights)
     algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group, inference_only=True)
 
@@ -198,8 +203,9 @@ def main(argv=None) -> int:
         algo = build_config(args, agents).build_algo()
         if args.restore is not None:
             algo.restore_from_path(str(args.restore.resolve()))
-        elif args.start_at_base and args.env_options.get("action_mode") == "residual":
-            start_at_base(algo, module_ids(agents, args.policy, args.env), args.log_std_init)
+        elif args.start_at_base:
+            init_heads(algo, module_ids(agents, args.policy, args.env), args.log_std_init,
+                       zero_mean=args.env_options.get("action_mode") == "residual")
         start, rows = time.perf_counter(), []
         for it in range(1, args.iterations + 1):
             result = algo.train()
@@ -209,6 +215,8 @@ def main(argv=None) -> int:
                          # a vessels env step is one vessel's; a multi-agent or fleets one moves a whole fleet
                          "vessel_steps": steps if args.env == "vessels" else steps * len(agents),
                          "episode_return_mean": runners.get("episode_return_mean", float("nan")),
+                         # RLlib's own timers of this iteration's phases (smoothed over iterations by RLlib)
+                         **{name: result.get("timers", {}).get(key, float("nan")) for name, key in TIMERS.items()},
                          "wall_s": round(time.perf_counter() - start, 2)})
             print(f"iteration {it}: env steps {rows[-1]['env_steps']}, "
                   f"episode return {rows[-1]['episode_return_mean']:.4g}, {rows[-1]['wall_s']} s", flush=True)

@@ -13,8 +13,8 @@ Residual mode over ``eso_dsc_robust``, 3 vessels, 600 s episodes, PPO's shared p
 
 *Sampling*: the runners' ``sample()`` in parallel for ``--seconds`` (after a warm-up call), counted in fleet
 decision steps (env steps of the multi-agent env; a vessels env step is one vessel's, so / 3) and vessel-steps.
-*Training*: ``Algorithm.train()`` with the script's PPO settings (10 epochs, minibatch 256) on 12,000
-vessel-steps per iteration, timed after the first. The issue's reference: 625 env (fleet) steps/s of training
+*Training*: ``Algorithm.train()`` with the script's PPO settings (``--epochs`` 10, ``--minibatch`` 256 env steps)
+on 12,000 vessel-steps per iteration, timed after the first, with RLlib's timers of the last iteration's phases. The issue's reference: 625 env (fleet) steps/s of training
 with 2 runners of one env each; the target 10x that.
 """
 
@@ -31,11 +31,12 @@ OPTIONS = '{"scenario": "nominal", "action_mode": "residual", "base_controller":
 N_VESSELS = 3
 
 
-def build(env: str, fleets: int, runners: int, batch: int):
+def build(env: str, fleets: int, runners: int, batch: int, epochs: int = 10, minibatch: int = 256):
     import rllib_ppo
 
     args = rllib_ppo.parse_args(["--env", env, "--envs-per-runner", str(fleets), "--num-env-runners", str(runners),
-                                 "--batch", str(batch), "--env-options", OPTIONS])
+                                 "--batch", str(batch), "--epochs", str(epochs), "--minibatch", str(minibatch),
+                                 "--env-options", OPTIONS])
     agents = [f"vessel_{i}" for i in range(N_VESSELS)]
     return rllib_ppo.build_config(args, agents).build_algo()
 
@@ -52,8 +53,11 @@ def sampling_rate(algo, env: str, seconds: float) -> float:
     return rate / N_VESSELS if env == "vessels" else rate
 
 
-def training_rate(algo, env: str, iterations: int) -> float:
-    """Fleet decision steps per second of ``Algorithm.train()``."""
+def training_rate(algo, env: str, iterations: int) -> tuple[float, dict[str, float]]:
+    """Fleet decision steps per second of ``Algorithm.train()``, and the seconds of each phase of its last
+    iteration by RLlib's own timers (``rllib_ppo.TIMERS``: sampling, learner update, weight sync)."""
+    import rllib_ppo
+
     key = "num_env_steps_sampled_lifetime"
     first = algo.train()
     before = first.get(key, first.get("env_runners", {}).get(key))
@@ -62,7 +66,8 @@ def training_rate(algo, env: str, iterations: int) -> float:
         result = algo.train()
     after = result.get(key, result.get("env_runners", {}).get(key))
     rate = (after - before) / (time.perf_counter() - start)
-    return rate / N_VESSELS if env == "vessels" else rate
+    phases = {name: result.get("timers", {}).get(timer, float("nan")) for name, timer in rllib_ppo.TIMERS.items()}
+    return (rate / N_VESSELS if env == "vessels" else rate), phases
 
 
 def main() -> None:
@@ -70,6 +75,9 @@ def main() -> None:
     p.add_argument("--runners", type=int, default=2)
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--train-iterations", type=int, default=3)
+    p.add_argument("--epochs", type=int, default=10, help="PPO epochs of the training rows")
+    p.add_argument("--minibatch", type=int, default=256, help="minibatch of the training rows, in the formulation's env steps")
+    p.add_argument("--only", default=None, help="one formulation's rows (multi-agent, vessels or fleets)")
     args = p.parse_args()
     import ray
 
@@ -78,14 +86,17 @@ def main() -> None:
     try:
         for env, fleets in (("multi-agent", 1), ("multi-agent", 8), ("vessels", 32), ("vessels", 128), ("fleets", 32),
                             ("fleets", 128)):
+            if args.only not in (None, env):
+                continue
             batch = 12_000 if env == "vessels" else 4_000  # 12,000 vessel-steps either way
-            algo = build(env, fleets, args.runners, batch)
+            algo = build(env, fleets, args.runners, batch, args.epochs, args.minibatch)
             sample = sampling_rate(algo, env, args.seconds)
-            train = training_rate(algo, env, args.train_iterations)
+            train, phases = training_rate(algo, env, args.train_iterations)
             algo.stop()
             rows.append((f"{env}, {fleets} fleets/runner", sample, train))
             print(f"{rows[-1][0]:>32}: sampling {sample:8,.0f} fleet-steps/s ({sample * N_VESSELS:9,.0f} vessel-steps/s)"
-                  f", training {train:7,.0f} fleet-steps/s", flush=True)
+                  f", training {train:7,.0f} fleet-steps/s (an iteration: "
+                  + ", ".join(f"{name} {value:.2f}" for name, value in phases.items()) + ")", flush=True)
     finally:
         ray.shutdown()
     best = max(rows, key=lambda r: r[1])

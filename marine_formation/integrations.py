@@ -24,10 +24,12 @@ compare with other PettingZoo envs trained the same way.
 
 from __future__ import annotations
 
+import gymnasium as gym
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
 from . import parallel_env
 from ._optional import require
+from .metrics import EPISODE_METRICS
 
 RLLIB_ENV_NAME = "marine_formation"
 RLLIB_VESSELS_ENV_NAME = "marine_formation_vessels"
@@ -61,6 +63,25 @@ def rllib_vessel_env(env_config: dict | None = None):
     return VesselVectorEnv(FormationConfig.build(**config).n_vessels if n is None else n, **config)
 
 
+class EpisodeInfos(gym.vector.VectorWrapper):
+    """A vector env whose infos hold only the episode metrics (``marine_formation.metrics.EPISODE_METRICS``), at
+    the step an episode ends, in Gymnasium's masked layout, as :class:`~marine_formation.envs.vector.VesselVectorEnv`
+    gives them: the per-step diagnostics are left out.
+
+    RLlib's single-agent runner splits a vector env's infos into one dict per sub-env and step, keeps them in its
+    episodes and pickles them to the learner's process; with the 8 per-step diagnostics that was 46,000 arrays an
+    iteration of 6,400 fleet-steps, 0.41 s of deserialisation in a 2.1 s iteration (cProfile of
+    ``Algorithm.train()``, docs/learning.md), none of it read by PPO."""
+
+    def reset(self, *, seed=None, options=None):
+        obs, _ = self.env.reset(seed=seed, options=options)
+        return obs, {}
+
+    def step(self, actions):
+        obs, rewards, terminated, truncated, infos = self.env.step(actions)
+        return obs, rewards, terminated, truncated, {k: v for k, v in infos.items() if k.lstrip("_") in EPISODE_METRICS}
+
+
 def rllib_fleet_env(env_config: dict | None = None):
     """RLlib's vector env creator for the fleet formulation: a
     :class:`~marine_formation.envs.MarineFormationVectorEnv` of ``env_config["num_envs"]`` fleets (one sub-env a
@@ -71,7 +92,7 @@ def rllib_fleet_env(env_config: dict | None = None):
     from .envs import MarineFormationVectorEnv
 
     config = dict(env_config or {})
-    return MarineFormationVectorEnv(config.pop("num_envs", 1), **config)
+    return EpisodeInfos(MarineFormationVectorEnv(config.pop("num_envs", 1), **config))
 
 
 def register_rllib(name: str | None = None, formulation: str = "multi-agent") -> str:

@@ -69,3 +69,31 @@ def test_missing_libraries_name_their_extra(monkeypatch):
         integrations.torchrl_env()
     with pytest.raises(ImportError, match=r"marine-formation\[supersuit\]"):
         integrations.supersuit_vec_env()
+
+
+def test_rllibs_fleet_env_keeps_only_the_episode_metrics_in_its_infos():
+    """The RLlib fleet creator's env is the vector env with the per-step diagnostics left out of its infos: the
+    same observations, rewards and episode ends through an autoreset, and at the step an episode ends exactly the
+    episode metrics (Gymnasium's masked layout) of the plain vector env, as the vessel formulation gives them."""
+    from marine_formation.envs import MarineFormationVectorEnv
+    from marine_formation.integrations import rllib_fleet_env
+    from marine_formation.metrics import EPISODE_METRICS
+
+    wrapped, plain = rllib_fleet_env({"num_envs": 2, "max_episode_steps": 4}), MarineFormationVectorEnv(2, max_episode_steps=4)
+    (obs_w, info_w), (obs_p, info_p) = wrapped.reset(seed=3), plain.reset(seed=3)
+    np.testing.assert_array_equal(obs_w, obs_p)
+    assert info_w == {} and {"tau_applied", "position_error"} <= set(info_p)
+    ends = 0
+    for t in range(9):
+        action = np.random.default_rng(t).uniform(-1, 1, plain.action_space.shape).astype(np.float32)
+        *out_w, info_w = wrapped.step(action)
+        *out_p, info_p = plain.step(action)
+        for a, b in zip(out_w, out_p):
+            np.testing.assert_array_equal(a, b)
+        assert "tau_applied" in info_p and "tau_applied" not in info_w
+        episode = {k: v for k, v in info_p.items() if k.lstrip("_") in EPISODE_METRICS}
+        assert info_w.keys() == episode.keys()
+        for k in episode:
+            np.testing.assert_array_equal(info_w[k], episode[k])
+        ends += "formation_rms_settled" in info_w
+    assert ends == 2  # steps 4 and 9 end both fleets' episodes

@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from marine_formation.defaults import DECISION_DT
 from marine_formation.scenarios import ScenarioMixture
 from marine_formation.benchmark import BenchmarkConfig, run
 from marine_formation.benchmark.aggregate import family_of
@@ -77,10 +78,13 @@ def test_a_shipped_multi_agent_policy_states_its_making_and_runs_through_the_ben
     assert meta["command"].startswith(("python baselines/torchrl_ppo.py", "python baselines/rllib_ppo.py"))
     assert meta["vessel_frames"] > 0
     assert meta["wall_s"] > 0 and isinstance(meta["seed"], int)
-    config = BenchmarkConfig((meta["env"]["scenario"],), (f"export:{path.parent / 'export'}",), seeds=1, seconds=30.0,
-                             trust_policy_files=True)
-    record = run(config, quiet=True)["records"][0]
-    assert record["controller"] == path.parent.name and record["formation_rms_settled"] >= 0.0
+    folders = [f for f in (path.parent / "export", path.parent / "best") if f.is_dir()]  # best/: validation-selected
+    assert folders[0].name == "export" and ("selected_at" in meta) == (len(folders) == 2)
+    for folder in folders:
+        config = BenchmarkConfig((meta["env"]["scenario"],), (f"export:{folder}",), seeds=1, seconds=30.0,
+                                 decision_dt=meta["env"].get("decision_dt", DECISION_DT), trust_policy_files=True)
+        record = run(config, quiet=True)["records"][0]
+        assert record["controller"] == path.parent.name and record["formation_rms_settled"] >= 0.0
 
 
 NOMINAL_FAMILIES = {  # family -> the spec of its seed folder's policy (docs/learning.md: better than the base)

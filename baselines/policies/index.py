@@ -25,6 +25,14 @@ def trained(folder, m):
             f"{m['wall_s'] / 60:.1f} min", f"`{m['command']}`"]
 
 
+def multi_agent(folder, m):
+    env = m["env"]
+    mode = (f"residual / {env['base_controller']}" if env.get("action_mode") == "residual" else
+            f"from scratch (`best/` selected at iteration {m['selected_at']})")
+    return [f"`{folder.name}`", f"{m['algorithm']} ({m['library']})", mode, f"`{env['scenario']}`",
+            f"{m['vessel_frames']:,}", str(m["seed"]), f"{m['wall_s'] / 60:.1f} min", f"`{m['command']}`"]
+
+
 def cloned(folder, m):
     s = json.loads((folder / "score.json").read_text())
     return [f"`{folder.name}`", str(m["history"]), f"{s['normalised_score']:.3f}",
@@ -43,13 +51,11 @@ table(["policy", "algorithm", "mode / base", "scenario", "timesteps (selected at
       "best_model.json", trained)
 print("\nMulti-agent policies (TorchRL, `baselines/torchrl_ppo.py` on the batched env; RLlib, `baselines/rllib_ppo.py`")
 print("in the fleet formulation; `export/` scored as `export:baselines/policies/NAME/export` with `--trust-policy-files`,")
-print("`progress.csv` and `run.json` of the run). The SB3 rows `ppo_shared_residual_*` above are the same comparison's")
+print("`progress.csv` and `run.json` of the run; a from-scratch run also ships `best/`, the export of its lowest")
+print("validation late RMS, and `validation.csv`). The SB3 rows `ppo_shared_residual_*` above are the same comparison's")
 print("(docs/learning.md), scored as `sb3:.../model.zip`: the final policy, as the exports are:\n")
 table(["policy", "algorithm (library)", "mode / base", "scenario", "vessel-frames", "seed", "wall time", "command"],
-      "run.json", lambda folder, m: [f"`{folder.name}`", f"{m['algorithm']} ({m['library']})",
-                                     f"residual / {m['env']['base_controller']}", f"`{m['env']['scenario']}`",
-                                     f"{m['vessel_frames']:,}", str(m["seed"]), f"{m['wall_s'] / 60:.1f} min",
-                                     f"`{m['command']}`"])
+      "run.json", multi_agent)
 print("\nClones of the in-loop expert (`policy.pt` + `policy.json`, scored as `torch:PATH`; `score.json`: 10 held-out")
 print("seeds; [docs/datasets.md](../../docs/datasets.md)):\n")
 table(["policy", "history", "normalised score", "late RMS [m] (expert)", "command"], "policy.json", cloned)

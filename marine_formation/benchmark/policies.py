@@ -303,7 +303,8 @@ def _export_spec(spec: str, trust: bool) -> ControllerSpec:
         loaded = {f: torch.export.load(str(folder / f)).module() for f in set(meta["agents"].values())}
         return ExportedPolicies([loaded[meta["agents"][a]] for a in agents], int(meta["obs_dim"]))
 
-    name = folder.parent.name if folder.name == "export" and folder.parent.name else folder.name
+    # a run's final export and its validation-selected one (torchrl_ppo.py's best/) are named after the run
+    name = folder.parent.name if folder.name in ("export", "best") and folder.parent.name else folder.name
     return ControllerSpec(name, env, build)
 
 

@@ -120,6 +120,23 @@ def test_the_vectorised_formulations_start_at_their_base(tmp_path, env, policy):
     assert without_name(base) == without_name(exported)
 
 
+def test_a_force_mode_start_is_small_and_each_vessels_own(tmp_path):
+    """From scratch (force mode) the heads start as SB3's action head: orthogonal rows of norm 0.01 and no bias,
+    so with a zero learning rate each export's action is at most 0.01 x |hidden| <= 0.08 (64 tanh units), not
+    zero, and one vessel's network differs from another's."""
+    out = tmp_path / "force"
+    force = {k: v for k, v in SHORT.items() if k != "base_controller"} | {"action_mode": "force"}
+    assert rllib_ppo.main(["--env", "fleets", "--policy", "per-vessel", "--iterations", "1", "--num-env-runners", "0",
+                           "--envs-per-runner", "2", "--batch", "120", "--minibatch", "60", "--epochs", "1", "--lr",
+                           "0", "--env-options", json.dumps(force), "--out", str(out)]) == 0
+    meta = json.loads((out / "export" / "policy.json").read_text())
+    obs = torch.as_tensor(np.random.default_rng(5).uniform(-3, 3, (8, meta["obs_dim"])), dtype=torch.float32)
+    actions = [torch.export.load(str(out / "export" / f"vessel_{i}.pt2")).module()(obs) for i in range(3)]
+    for a in actions:
+        assert 0 < a.abs().max() <= 0.08
+    assert not torch.allclose(actions[0], actions[1])
+
+
 def test_the_vessels_formulation_refuses_per_vessel_policies():
     with pytest.raises(SystemExit):  # one sub-env a vessel: every vessel is the same RLlib agent
         rllib_ppo.parse_args(["--env", "vessels", "--policy", "per-vessel"])

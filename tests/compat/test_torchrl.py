@@ -3,7 +3,8 @@
 TorchRL's own spec checker on the grouped env and on the batched env, rollouts of both against the PettingZoo
 env stepped directly (the batched env's resets in TorchRL's convention, its episode metrics and state), the
 batched env against the PettingZoo wrapper on the same seeds,
-the MAPPO and IPPO example for two tiny iterations, its export against TorchRL's deterministic action,
+the MAPPO and IPPO example for two tiny iterations, its export against TorchRL's deterministic action, the
+from-scratch recipe's options (reward scaling, KL stop, linear rate, validation and the selected export),
 the export scored by ``marine-formation benchmark``, and an expert dataset read by TorchRL's Minari replay.
 """
 
@@ -195,6 +196,52 @@ def test_a_residual_policy_starts_at_its_base(tmp_path):
     assert torch.equal(torch.export.load(str(out / "export" / "shared.pt2")).module()(obs), torch.zeros(8, 3))
     base, exported = base_and_export(out / "export")
     assert without_name(base) == without_name(exported)
+
+
+FORCE = {"scenario": "nominal", "action_mode": "force", "decision_dt": 2.0, "max_episode_steps": 20}
+
+
+def scratch_run(out, *extra):
+    assert torchrl_ppo.main(["--iterations", "3", "--fleets", "2", "--frames", "40", "--minibatch", "10", "--epochs", "3",
+                             "--env-options", json.dumps(FORCE), "--out", str(out), *extra]) == 0
+    rows = (out / "progress.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    return [dict(zip(header, r.split(","))) for r in rows[1:]]
+
+
+def test_the_from_scratch_options(tmp_path):
+    """A force-mode start explores with the asked std on every observation; the linear rate falls to zero over
+    the iterations; without a KL bound every minibatch steps, with a tiny one an iteration stops at the first
+    minibatch whose KL exceeds 1.5 x the bound; the selected export is the validation's lowest late RMS, and
+    train.py's validation of the exported program gives the same score again."""
+    free = scratch_run(tmp_path / "free", "--lr-schedule", "linear", "--log-std-init", "-1.5")
+    assert float(free[0]["action_std"]) == pytest.approx(np.exp(-1.5), rel=1e-6)
+    assert [float(r["lr"]) for r in free] == pytest.approx([3e-4, 2e-4, 1e-4])
+    assert [int(r["updates"]) for r in free] == [3 * 4] * 3
+    bounded = scratch_run(tmp_path / "kl", "--target-kl", "1e-7", "--norm-reward", "--eval-every", "2",
+                          "--eval-seeds", "1")
+    assert all(int(r["updates"]) < 12 for r in bounded) and all(float(r["kl_max"]) > 1.5e-7 for r in bounded)
+    validation = (tmp_path / "kl" / "validation.csv").read_text().splitlines()
+    scores = {int(r.split(",")[0]): float(r.split(",")[-1]) for r in validation[1:]}
+    assert sorted(scores) == [2, 3]  # every --eval-every iterations, and the last
+    meta = json.loads((tmp_path / "kl" / "best" / "policy.json").read_text())
+    assert meta["selected_at"] == min(scores, key=scores.get)
+    assert json.loads((tmp_path / "kl" / "run.json").read_text())["selected_at"] == meta["selected_at"]
+    from marine_formation.benchmark.policies import resolve
+
+    assert resolve(f"export:{tmp_path / 'kl' / 'best'}", trust=True).name == "kl"  # named after its run
+    from train import validate
+
+    program = torch.export.load(str(tmp_path / "kl" / "best" / "shared.pt2")).module()
+
+    class Exported:
+        def predict(self, obs, deterministic=True):
+            return program(torch.as_tensor(obs, dtype=torch.float32)).detach().numpy(), None
+
+    again = validate(Exported(), {k: v for k, v in FORCE.items() if k != "max_episode_steps"}, 1, 40.0)
+    assert again["formation_rms_settled"] == pytest.approx(meta["validation"]["formation_rms_settled"], rel=1e-5)
+    state = torch.load(tmp_path / "kl" / "checkpoint.pt", weights_only=False)
+    assert state["reward_scaler"]["count"] > 1 and state["reward_scaler"]["var"] > 0
 
 
 def test_torchrl_reads_a_minari_dataset_of_the_expert(tmp_path, monkeypatch):
