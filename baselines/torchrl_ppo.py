@@ -17,8 +17,8 @@ minibatches from a ``ReplayBuffer``. The recipe of the shipped ``mappo_residual_
 The from-scratch recipe's three stabilisers (docs/learning.md, the task ladder), as ``baselines/train.py`` has them
 for SB3: ``--norm-reward`` (rewards divided by the running std of each vessel's discounted return, clipped at 10:
 SB3's ``VecNormalize``, tested against it), ``--target-kl`` (an iteration's epochs stop at the first minibatch whose
-approximate KL to the collecting policy exceeds 1.5 x the target, SB3's rule) and ``--lr-schedule linear`` (the
-rate falls linearly to zero over the iterations). ``--eval-every K`` plays the deterministic policy every K
+approximate KL to the collecting policy exceeds 1.5 x the target: SB3's rule and estimator, :func:`approx_kl`) and
+``--lr-schedule linear`` (the rate falls linearly to zero over the iterations). ``--eval-every K`` plays the deterministic policy every K
 iterations on the validation seeds of ``train.py`` (9000 + k) and exports the lowest late RMS to ``best/``.
 
 Written to ``--out``: ``progress.csv`` (per iteration: frames, vessel-frames, mean reward per vessel-step, the
@@ -167,6 +167,19 @@ class Validation:
             writer.writerows(self.rows)
 
 
+def approx_kl(policy, minibatch) -> float:
+    """SB3's estimate of the KL from the collecting policy to this one, per vessel: Schulman's ``mean((r - 1) -
+    log r)``, ``r`` the ratio of the policy's probability of each vessel's sampled action to the collecting
+    policy's. Low variance and never negative; TorchRL's ``kl_approx`` is the mean of ``-log r``, whose noise on
+    a minibatch of 255 vessel-steps crossed the 0.03 stop in the second epoch while the KL over 2,000 samples was
+    0.007 (docs/learning.md), ending iterations at a quarter of SB3's steps."""
+    import torch
+
+    with torch.no_grad():
+        log_r = policy.get_dist(minibatch).log_prob(minibatch["vessels", "action"]) - minibatch["vessels", "sample_log_prob"]
+        return torch.mean(torch.expm1(log_r) - log_r).item()
+
+
 def build(env, args):
     """The policy (a ``ProbabilisticActor``), the critic and the PPO loss."""
     import torch
@@ -289,8 +302,9 @@ def main(argv=None) -> int:
         updates, kls, stopped = 0, [], False
         for _ in range(args.epochs):
             for _ in range(max(1, args.frames // buffer.batch_size)):
-                parts = loss(buffer.sample())
-                kls.append(parts["kl_approx"].item())
+                minibatch = buffer.sample()
+                parts = loss(minibatch)
+                kls.append(approx_kl(policy, minibatch))
                 if args.target_kl is not None and kls[-1] > 1.5 * args.target_kl:
                     stopped = True  # SB3's rule: this minibatch's step is not taken, nor any after it
                     break

@@ -244,6 +244,28 @@ def test_the_from_scratch_options(tmp_path):
     assert state["reward_scaler"]["count"] > 1 and state["reward_scaler"]["var"] > 0
 
 
+def test_the_kl_estimate_is_the_closed_form_kl_of_a_shifted_mean():
+    """SB3's estimator (torchrl_ppo.approx_kl) on actions sampled by the policy: zero against itself, and with every
+    pre-tanh mean shifted by d at the same std s the KL of the Gaussians, 3 d^2 / (2 s^2) per vessel (the tanh
+    is a bijection, so it leaves the KL unchanged)."""
+    from torchrl.collectors import Collector
+
+    torch.manual_seed(0)
+    args = torchrl_ppo.parse_args(["--fleets", "2", "--frames", "2000"])
+    env = torchrl_batched_env(2, seed=0, **FORCE)
+    policy, _, _ = torchrl_ppo.build(env, args)
+    torchrl_ppo.init_last_layer(policy, -2.0, zero_mean=False)
+    batch = next(iter(Collector(env, policy, frames_per_batch=2000, total_frames=2000))).reshape(-1)
+    assert abs(torchrl_ppo.approx_kl(policy, batch)) < 1e-5
+    params = policy.module[0].module[0].params
+    with torch.no_grad():
+        params[max(params.keys(), key=int), "bias"][:3] += 0.02
+    assert torchrl_ppo.approx_kl(policy, batch) == pytest.approx(3 * 0.02**2 / (2 * np.exp(-4.0)), rel=0.1)
+    # Schulman's (r - 1) - log r is never negative, on any sample: small minibatches cannot cross zero (the mean
+    # log-ratio, TorchRL's kl_approx, does)
+    assert min(torchrl_ppo.approx_kl(policy, batch[k:k + 5]) for k in range(0, 2000, 5)) >= 0.0
+
+
 def test_torchrl_reads_a_minari_dataset_of_the_expert(tmp_path, monkeypatch):
     """``marine-formation dataset``'s Minari format through TorchRL's ``MinariExperienceReplay``."""
     from torchrl.data.datasets import MinariExperienceReplay
