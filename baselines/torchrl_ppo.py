@@ -18,15 +18,18 @@ The from-scratch recipe's three stabilisers (docs/learning.md, the task ladder),
 for SB3: ``--norm-reward`` (rewards divided by the running std of each vessel's discounted return, clipped at 10:
 SB3's ``VecNormalize``, tested against it), ``--target-kl`` (an iteration's epochs stop at the first minibatch whose
 approximate KL to the collecting policy exceeds 1.5 x the target: SB3's rule and estimator, :func:`approx_kl`) and
-``--lr-schedule linear`` (the rate falls linearly to zero over the iterations). ``--eval-every K`` plays the deterministic policy every K
-iterations on the validation seeds of ``train.py`` (9000 + k) and exports the lowest late RMS to ``best/``.
+``--lr-schedule linear`` (the rate falls linearly to zero over the iterations). ``--eval-every K`` plays the
+deterministic policy every K iterations on the validation seeds of ``train.py`` (9000 + k) and exports the lowest
+late RMS to ``best/``.
 
-Written to ``--out``: ``progress.csv`` (per iteration: frames, vessel-frames, mean reward per vessel-step, the
-late formation RMS of the episodes that ended, losses, the critic's explained variance, the policy's std, wall
-time), ``run.json`` (the command, seed, budget and wall time), ``checkpoint.pt`` (policy, critic and optimiser
-state dicts) and ``validation.csv`` and ``best/`` (with ``--eval-every``), and ``export/``: the shared policy's
-deterministic action ``tanh(loc)`` through ``torch.export`` with ``policy.json``, which
-``marine-formation benchmark`` scores as ``export:DIR`` with torch alone.
+Written to ``--out``: ``progress.csv`` (per iteration, rewritten as the run goes: frames, vessel-frames, mean
+reward per vessel-step as the env pays it, the late formation RMS of the episodes that ended, losses, the critic's
+explained variance, the policy's std, the largest KL estimate, the minibatch steps taken, the learning rate, the
+validation's late RMS, wall time), ``run.json`` (the command, seed, budget, wall time and the selected iteration),
+``checkpoint.pt`` (policy, critic and optimiser state dicts, the reward scaler's statistics), ``export/``: the
+shared policy's deterministic action ``tanh(loc)`` through ``torch.export`` with ``policy.json``, which
+``marine-formation benchmark`` scores as ``export:DIR`` with torch alone, and with ``--eval-every``
+``validation.csv`` and ``best/``, the export of the lowest validation late RMS.
 """
 
 from __future__ import annotations
