@@ -45,7 +45,7 @@ def small_action_rows(shape: tuple[int, int]):
     """The mean rows of a from-scratch policy's output layer, ``(actions, hidden)``, from torch's generator:
     orthogonal with gain 0.01, as SB3 starts its action head (Andrychowicz et al. 2021, "What matters in on-policy
     RL", decision C57), so the first actions are near zero (``benchmarks/first_step_kl.py``: with TorchRL's default
-    rows one Adam step moved its from-scratch policy by a KL of 0.02 per vessel, with these 0.0007)."""
+    rows one Adam step moved its from-scratch policy by a KL of 0.020 per vessel, with these 0.0006)."""
     import torch
 
     return torch.nn.init.orthogonal_(torch.empty(shape), gain=0.01)

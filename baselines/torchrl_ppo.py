@@ -173,9 +173,10 @@ class Validation:
 def approx_kl(policy, minibatch) -> float:
     """SB3's estimate of the KL from the collecting policy to this one, per vessel: Schulman's ``mean((r - 1) -
     log r)``, ``r`` the ratio of the policy's probability of each vessel's sampled action to the collecting
-    policy's. Low variance and never negative; TorchRL's ``kl_approx`` is the mean of ``-log r``, whose noise on
-    a minibatch of 255 vessel-steps crossed the 0.03 stop in the second epoch while the KL over 2,000 samples was
-    0.007 (docs/learning.md), ending iterations at a quarter of SB3's steps."""
+    policy's. Low variance and never negative; TorchRL's ``kl_approx`` is the mean of ``-log r``, whose largest
+    value over an epoch's minibatches of 255 vessel-steps was 0.026-0.031 where the KL on 2,000 samples was
+    0.004-0.009 and SB3's estimate 0.009-0.014 (``benchmarks/first_step_kl.py``): as the stop's input it ended the
+    from-scratch iterations at a quarter of SB3's steps (docs/learning.md)."""
     import torch
 
     with torch.no_grad():
