@@ -69,9 +69,8 @@ class EpisodeInfos(gym.vector.VectorWrapper):
     gives them: the per-step diagnostics are left out.
 
     RLlib's single-agent runner splits a vector env's infos into one dict per sub-env and step, keeps them in its
-    episodes and pickles them to the learner's process; with the 8 per-step diagnostics that was 46,000 arrays an
-    iteration of 6,400 fleet-steps, 0.41 s of deserialisation in a 2.1 s iteration (cProfile of
-    ``Algorithm.train()``, docs/learning.md), none of it read by PPO."""
+    episodes and pickles them to the learner's process; with the 8 per-step diagnostics that doubled the time of an
+    iteration of 6,400 fleet-steps (``benchmarks/rllib_iteration.py``, docs/learning.md), none of it read by PPO."""
 
     def reset(self, *, seed=None, options=None):
         obs, _ = self.env.reset(seed=seed, options=options)

@@ -1,0 +1,81 @@
+"""Where one RLlib PPO iteration goes on the multi-agent comparison's recipe, with and without per-step infos.
+
+    .venv-rllib/bin/python benchmarks/rllib_iteration.py [--iterations 3] [--profile]
+
+``baselines/rllib_ppo.py``'s fleet formulation (``FleetModule``, shared policy, residual over ``eso_dsc_robust`` on
+``nominal`` with the base's estimates observed), 1 env runner x 64 fleets, 6,400 fleet-steps an iteration, 5 epochs
+of minibatches of 800: ``Algorithm.train()`` timed over ``--iterations`` iterations after a first, with RLlib's own
+timers of the last one (``rllib_ppo.TIMERS``). Two envs: the creator's (``rllib_fleet_env``, whose
+``EpisodeInfos`` keeps only the episode metrics) and the same vector env with every step's diagnostics in its
+infos, as it was before. ``--profile``: cProfile of one more iteration, the 30 largest cumulative entries.
+"""
+
+import argparse
+import cProfile
+import os
+import pstats
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "baselines"))
+
+OPTIONS = ('{"scenario": "nominal", "action_mode": "residual", "base_controller": "eso_dsc_robust", '
+           '"observe_base_estimates": true}')
+ALL_INFOS = "marine_formation_fleets_all_infos"
+
+
+def every_step_infos(env_config: dict | None = None):
+    """The fleet formulation's vector env without ``EpisodeInfos``: the 8 per-step diagnostics in every step's infos."""
+    from marine_formation.envs import MarineFormationVectorEnv
+
+    config = dict(env_config or {})
+    return MarineFormationVectorEnv(config.pop("num_envs", 1), **config)
+
+
+def measure(infos: str, args) -> None:
+    import rllib_ppo
+    from ray.tune.registry import register_env
+
+    options = rllib_ppo.parse_args(["--env", "fleets", "--envs-per-runner", "64", "--num-env-runners", "1",
+                                    "--batch", "6400", "--minibatch", "800", "--epochs", "5", "--env-options", OPTIONS])
+    config = rllib_ppo.build_config(options, [f"vessel_{i}" for i in range(3)])
+    if infos == "every step":
+        register_env(ALL_INFOS, every_step_infos)
+        config = config.environment(ALL_INFOS)
+    algo = config.build_algo()
+    algo.train()
+    start = time.perf_counter()
+    for _ in range(args.iterations):
+        result = algo.train()
+    rate = args.iterations * 6400 / (time.perf_counter() - start)
+    timers = {name: result["timers"].get(key, float("nan")) for name, key in rllib_ppo.TIMERS.items()}
+    print(f"infos {infos:>14}: train() {rate:7,.0f} fleet-steps/s; an iteration: "
+          + ", ".join(f"{name} {value:.3f}" for name, value in timers.items()), flush=True)
+    if args.profile:
+        profile = cProfile.Profile()
+        profile.enable()
+        algo.train()
+        profile.disable()
+        pstats.Stats(profile).sort_stats("cumulative").print_stats(30)
+    algo.stop()
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--iterations", type=int, default=3)
+    p.add_argument("--profile", action="store_true")
+    args = p.parse_args()
+    import ray
+
+    ray.init(include_dashboard=False, log_to_driver=False, num_cpus=2)
+    try:
+        for infos in ("every step", "episode ends"):
+            measure(infos, args)
+    finally:
+        ray.shutdown()
+
+
+if __name__ == "__main__":
+    main()
