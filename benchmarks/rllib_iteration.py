@@ -15,7 +15,6 @@ import cProfile
 import os
 import pstats
 import sys
-import time
 from pathlib import Path
 
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
@@ -37,6 +36,7 @@ def every_step_infos(env_config: dict | None = None):
 def measure(infos: str, args) -> None:
     import rllib_ppo
     from ray.tune.registry import register_env
+    from rllib_sampling import training_rate  # this folder's: train() timed after a first, RLlib's phase timers
 
     options = rllib_ppo.parse_args(["--env", "fleets", "--envs-per-runner", "64", "--num-env-runners", "1",
                                     "--batch", "6400", "--minibatch", "800", "--epochs", "5", "--env-options", OPTIONS])
@@ -45,12 +45,7 @@ def measure(infos: str, args) -> None:
         register_env(ALL_INFOS, every_step_infos)
         config = config.environment(ALL_INFOS)
     algo = config.build_algo()
-    algo.train()
-    start = time.perf_counter()
-    for _ in range(args.iterations):
-        result = algo.train()
-    rate = args.iterations * 6400 / (time.perf_counter() - start)
-    timers = {name: result["timers"].get(key, float("nan")) for name, key in rllib_ppo.TIMERS.items()}
+    rate, timers = training_rate(algo, "fleets", args.iterations)
     print(f"infos {infos:>14}: train() {rate:7,.0f} fleet-steps/s; an iteration: "
           + ", ".join(f"{name} {value:.3f}" for name, value in timers.items()), flush=True)
     if args.profile:
