@@ -24,8 +24,8 @@ late RMS to ``best/``.
 
 Written to ``--out``: ``progress.csv`` (per iteration, rewritten as the run goes: frames, vessel-frames, mean
 reward per vessel-step as the env pays it, the late formation RMS of the episodes that ended, losses, the critic's
-explained variance, the policy's std, the largest KL estimate, the minibatch steps taken, the learning rate, the
-validation's late RMS, wall time), ``run.json`` (the command, seed, budget, wall time and the selected iteration),
+explained variance, the policy's std, the largest KL estimate (with ``--target-kl``), the minibatch steps taken,
+the learning rate, the validation's late RMS, wall time), ``run.json`` (the command, seed, budget, wall time and the selected iteration),
 ``checkpoint.pt`` (policy, critic and optimiser state dicts, the reward scaler's statistics), ``export/``: the
 shared policy's deterministic action ``tanh(loc)`` through ``torch.export`` with ``policy.json``, which
 ``marine-formation benchmark`` scores as ``export:DIR`` with torch alone, and with ``--eval-every``
@@ -308,8 +308,9 @@ def main(argv=None) -> int:
             for _ in range(max(1, args.frames // buffer.batch_size)):
                 minibatch = buffer.sample()
                 parts = loss(minibatch)
-                kls.append(approx_kl(policy, minibatch))
-                if args.target_kl is not None and kls[-1] > 1.5 * args.target_kl:
+                if args.target_kl is not None:  # one more policy forward a minibatch: only when a stop reads it
+                    kls.append(approx_kl(policy, minibatch))
+                if kls and kls[-1] > 1.5 * args.target_kl:
                     stopped = True  # SB3's rule: this minibatch's step is not taken, nor any after it
                     break
                 total = parts["loss_objective"] + parts["loss_critic"] + parts["loss_entropy"]
@@ -332,7 +333,7 @@ def main(argv=None) -> int:
                      "explained_variance": round(explained, 4),
                      "action_std": batch["vessels", "scale"].mean().item() if ("vessels", "scale") in batch.keys(True)
                      else float("nan"),
-                     "kl_max": max(kls), "updates": updates, "lr": lr,
+                     "kl_max": max(kls, default=float("nan")), "updates": updates, "lr": lr,
                      "wall_s": round(time.perf_counter() - start, 2)})
         rows[-1]["validation_rms"] = float("nan")
         if validation is not None and (it % args.eval_every == 0 or it == args.iterations):
