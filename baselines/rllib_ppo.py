@@ -2,6 +2,7 @@
 
     python baselines/rllib_ppo.py --iterations 20 --num-env-runners 2 --out runs/rllib_ppo
     python baselines/rllib_ppo.py --address auto --num-env-runners 16 ...     # on a running Ray cluster
+    python baselines/rllib_ppo.py --env fleets --num-env-runners 2 --envs-per-runner 32 ...  # 2 cores' fastest
     marine-formation benchmark --controllers eso_dsc_robust,export:runs/rllib_ppo/export --trust-policy-files
 
 Two formulations (``--env``), on RLlib's new API stack (``RLModule``, ``Learner``, ``EnvRunner``):
