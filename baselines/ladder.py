@@ -94,6 +94,12 @@ RUNGS: dict[str, Rung] = {
     "generalist": Rung("a residual over eso_dsc_robust for every suite scenario", GENERALIST_MIXTURE, 3_000_000,
                        decision_dt=0.5, mode="residual", flags=("--observe-estimates", "--gamma", "0.995"),
                        shipped_as="ppo_residual_generalist", eval_every=300_000, eval_seeds=3),
+    # the same with one fleet10-v2 fleet beside the 8 of the mixture (ConcatVecEnv): the wedge's slot geometry and
+    # neighbours in training too (the generalist above, trained on line abreast only, scored +47 % there)
+    "generalist_fleet10": Rung("the generalist with fleet10's wedge trained beside the mixture", GENERALIST_MIXTURE,
+                               2_400_000, decision_dt=0.5, mode="residual",
+                               flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1"),
+                               shipped_as="ppo_residual_generalist_fleet10", eval_every=300_000, eval_seeds=3),
 }
 
 

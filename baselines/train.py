@@ -87,13 +87,14 @@ def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamm
 
 
 def validate(model, options: dict, seeds: int, seconds: float,
-             normalizer: ObservationNormalizer | None = None) -> dict[str, float]:
+             normalizer: ObservationNormalizer | None = None, also: tuple[str, ...] = ()) -> dict[str, float]:
     """Mean return and late formation RMS of ``model`` (None: the base controller alone) on the validation
     seeds, through the benchmark's centralised env, with the observation normalisation it trains under.
 
     A scenario mixture is validated on each member drawn with a positive weight (``rms/NAME``, ``return/NAME``);
     its ``formation_rms_settled`` is then the geometric mean over them (the checkpoint with the lowest has the
-    lowest mean log-ratio to any fixed reference: no scenario's scale dominates)."""
+    lowest mean log-ratio to any fixed reference: no scenario's scale dominates). The scenarios of ``also``
+    (``--also``'s fleets of another size) join the members."""
     from marine_formation.scenarios import ScenarioMixture
 
     config = BenchmarkConfig(("nominal",), ("eso_dsc",), seeds=1, seconds=seconds,
@@ -101,6 +102,7 @@ def validate(model, options: dict, seeds: int, seconds: float,
     opts = {k: v for k, v in options.items() if k not in ("scenario", "decision_dt")}
     mixture = ScenarioMixture.parse(options["scenario"])
     names = [options["scenario"]] if mixture is None else [n for n, w in zip(mixture.names, mixture.weights) if w]
+    names += [name for name in also if name not in names]
     out: dict[str, float] = {}
     for name in names:
         env = make_env(name, {**opts, "scenario": options["scenario"]}, config)
@@ -113,7 +115,7 @@ def validate(model, options: dict, seeds: int, seconds: float,
             errors.append(float(info["formation_rms_settled"]))
         env.close()
         out[f"return/{name}"], out[f"rms/{name}"] = float(np.mean(returns)), float(np.mean(errors))
-    if mixture is None:
+    if len(names) == 1:
         return {"return": out[f"return/{names[0]}"], "formation_rms_settled": out[f"rms/{names[0]}"]}
     return {"return": float(np.mean([out[f"return/{n}"] for n in names])),
             "formation_rms_settled": float(np.exp(np.mean([np.log(out[f"rms/{n}"]) for n in names]))), **out}
@@ -143,7 +145,7 @@ def train(args) -> dict:
     from stable_baselines3.common.logger import configure
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from marine_formation.envs.sb3 import SharedPolicyVecEnv
+    from marine_formation.envs.sb3 import ConcatVecEnv, SharedPolicyVecEnv
 
     import torch
 
@@ -153,10 +155,14 @@ def train(args) -> dict:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     options = env_options(args)
+    also = tuple(name for name, _ in args.also)
     steps = int(round(args.episode_seconds / args.decision_dt))
     fleets = args.fleets or (8 if args.algo == "ppo" else 2)
-    venv = VecMonitor(SharedPolicyVecEnv(n_fleets=fleets, max_episode_steps=steps, **options),
-                      info_keywords=("formation_rms_settled",))
+    venv = SharedPolicyVecEnv(n_fleets=fleets, max_episode_steps=steps, **options)
+    if args.also:  # fleets of other sizes beside the main ones: one SB3 env a vessel either way
+        venv = ConcatVecEnv([venv] + [SharedPolicyVecEnv(n_fleets=n, max_episode_steps=steps,
+                                                         **{**options, "scenario": name}) for name, n in args.also])
+    venv = VecMonitor(venv, info_keywords=("formation_rms_settled",))
     venv.seed(args.seed)
     # VecMonitor inside: the logged episode returns are the env's; the normalised rewards only train
     norm = None
@@ -177,7 +183,7 @@ def train(args) -> dict:
         print("tensorboard is not installed: CSV logs only (pip install tensorboard)", file=sys.stderr)
     model.set_logger(configure(str(out), formats))
     config = {"env": options, "algo": args.algo, "mode": args.mode, "timesteps": args.timesteps, "seed": args.seed,
-              "fleets": fleets, "episode_seconds": args.episode_seconds, "gamma": args.gamma,
+              "fleets": fleets, "also": [f"{name}:{n}" for name, n in args.also], "episode_seconds": args.episode_seconds, "gamma": args.gamma,
               "log_std_init": args.log_std_init, "norm_obs": args.norm_obs, "norm_reward": args.norm_reward,
               "target_kl": args.target_kl, "lr_schedule": args.lr_schedule, "threads": args.threads,
               "validation_seeds":
@@ -185,7 +191,7 @@ def train(args) -> dict:
               " ".join(shlex.quote(a) for a in args.argv)}
     base = validate(None, options if args.mode == "residual" else {**options, "action_mode": "residual",
                                                                    "base_controller": args.base},
-                    args.eval_seeds, args.episode_seconds)
+                    args.eval_seeds, args.episode_seconds, also=also)
     rows: list[dict] = []
     best = {"formation_rms_settled": np.inf}
     start = time.perf_counter()
@@ -200,7 +206,7 @@ def train(args) -> dict:
         (out / f"{name}.json").write_text(json.dumps({**config, **extra}, indent=1))
 
     def evaluate_now(timesteps: int) -> None:
-        score = validate(model, options, args.eval_seeds, args.episode_seconds, normalizer())
+        score = validate(model, options, args.eval_seeds, args.episode_seconds, normalizer(), also)
         rows.append({"timesteps": timesteps, "wall_s": time.perf_counter() - start, **score})
         model.logger.record("validation/return", score["return"])
         model.logger.record("validation/formation_rms_settled", score["formation_rms_settled"])
@@ -255,6 +261,20 @@ def train(args) -> dict:
     return summary
 
 
+def also_fleets(text: str) -> tuple[str, int]:
+    """``--also``'s ``SCENARIO:FLEETS`` (one suite scenario, a positive number of fleets)."""
+    from marine_formation.scenarios import get_scenario
+
+    name, _, count = text.partition(":")
+    if not count.isdigit() or int(count) < 1:
+        raise argparse.ArgumentTypeError(f"--also takes SCENARIO:FLEETS with FLEETS >= 1, got {text!r}")
+    try:
+        get_scenario(name)
+    except (KeyError, ValueError) as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return name, int(count)
+
+
 def parse(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--algo", choices=ALGOS, default="ppo")
@@ -267,6 +287,9 @@ def parse(argv=None):
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--fleets", type=int, default=None, help="fleets of the training VecEnv (default 8 for PPO, 2 "
                    "otherwise)")
+    p.add_argument("--also", type=also_fleets, nargs="+", default=[], metavar="SCENARIO:FLEETS",
+                   help="fleets of a scenario of another fleet size trained beside --scenario's (e.g. fleet10:1), "
+                        "validated as one more member")
     p.add_argument("--kappa", type=float, default=0.2, help="residual gain")
     p.add_argument("--decision-dt", type=float, default=DECISION_DT)
     p.add_argument("--episode-seconds", type=float, default=600.0)

@@ -107,7 +107,10 @@ SUITE: dict[str, SuiteScenario] = {s.name: s for s in (
     # alone exceeds the Northern Clipper's sway thrust: docs/scenarios.md)
     SuiteScenario("hard", 2, "rtk + slow thrusters + mismatch (harmful) + moderate sea",
                   {"sensor": "rtk", "thrusters": "slow", "expert_model": dict(_MISMATCH), "disturbance": "moderate"}),
-    SuiteScenario("fleet10", 1, "10 vessels in a wedge, nominal conditions", {"n_vessels": 10, "formation": "wedge"}),
+    # v2: each vessel observes the vessels of its two nearest slots, not i +- 1 (in the wedge those sat 1.4-9
+    # spacings away, against 1-2 in the 3-vessel line abreast every policy trains in: docs/scenarios.md)
+    SuiteScenario("fleet10", 2, "10 vessels in a wedge, nominal conditions, each observing its nearest slots' "
+                  "vessels", {"n_vessels": 10, "formation": "wedge", "neighbour_rule": "nearest"}),
 )}
 
 

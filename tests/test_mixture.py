@@ -137,3 +137,44 @@ def test_the_benchmark_plays_a_scenario_observing_policy_on_its_member_index():
         assert info["scenario"] == "rtk"
     with pytest.raises(ValueError, match="not a member of the mixture"):
         make_env("dgps", options, config)
+
+
+def test_concat_vec_env_is_its_parts_stepped_side_by_side():
+    """Fleets of two sizes in one SB3 VecEnv: each part gives exactly what it gives alone, seeded as SB3's own
+    seed() would seed the whole, through an episode end and its reset."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from marine_formation.envs.sb3 import ConcatVecEnv, SharedPolicyVecEnv
+
+    def parts():
+        return [SharedPolicyVecEnv(n_fleets=2, scenario="nominal,rtk", **{**RESIDUAL, "max_episode_steps": 4}),
+                SharedPolicyVecEnv(n_fleets=1, scenario="fleet10", **{**RESIDUAL, "max_episode_steps": 3})]
+
+    whole, alone = VecMonitor(ConcatVecEnv(parts())), parts()
+    assert whole.num_envs == 16
+    whole.seed(5)
+    alone[0].seed(5)
+    alone[1].seed(5 + 6)
+    expected = np.concatenate([p.reset() for p in alone])
+    np.testing.assert_array_equal(whole.reset(), expected)
+    rng = np.random.default_rng(0)
+    lengths = {}
+    for _ in range(5):
+        a = rng.uniform(-1, 1, (16, 3))
+        obs, rewards, dones, infos = whole.step(a)
+        steps = [alone[0].step(a[:6]), alone[1].step(a[6:])]
+        np.testing.assert_array_equal(obs, np.concatenate([s[0] for s in steps]))
+        np.testing.assert_array_equal(rewards, np.concatenate([s[1] for s in steps]))
+        np.testing.assert_array_equal(dones, np.concatenate([s[2] for s in steps]))
+        lengths.update({k: info["episode"]["l"] for k, info in enumerate(infos) if "episode" in info})
+    assert lengths == {k: 4 if k < 6 else 3 for k in range(16)}  # each part's own episode length
+    assert whole.get_attr("n_vessels") == [3] * 6 + [10] * 10
+
+
+def test_concat_vec_env_refuses_parts_of_different_spaces():
+    from marine_formation.envs.sb3 import ConcatVecEnv, SharedPolicyVecEnv
+
+    with pytest.raises(ValueError, match="share their spaces"):
+        ConcatVecEnv([SharedPolicyVecEnv(1, **RESIDUAL), SharedPolicyVecEnv(1, action_mode="force")])
+    with pytest.raises(ValueError, match="at least one"):
+        ConcatVecEnv([])

@@ -107,6 +107,36 @@ def test_observation_table_by_hand():
         assert np.allclose(obs[i, 15:18], 0.0)  # no thrust applied before the first step
 
 
+def test_nearest_neighbours_in_a_wedge_by_hand():
+    """fleet10's wedge: vessel 0 at the apex, vessels 2k-1 / 2k k spacings astern and to port / starboard. Its
+    nearest slots are the adjacent ranks on the same side (sqrt 2 spacings), the apex's the first rank's two; the
+    index rule's i +- 1 sit across the wedge (vessel 9's: 0 and 8, sqrt 50 and sqrt 82 spacings)."""
+    wedge = {"n_vessels": 10, "formation": "wedge", "disturbance": "none"}
+    index, nearest = _task(**wedge), _task(**wedge, neighbour_rule="nearest")
+    assert index.neighbours[9].tolist() == [0, 8]
+    assert nearest.neighbours[0].tolist() == [1, 2]  # a tie: the index rule's order
+    for i in range(1, 10):  # same side (same parity), one rank nearer the apex and one further
+        inward, outward = i - 2 if i > 2 else 0, i + 2
+        assert set(nearest.neighbours[i]) == ({inward, outward} if outward < 10 else {inward, i - 4 if i > 4 else 0})
+    # what the observation's distances read at reset (the vessels start near their slots)
+    spacing = nearest.resolved.spacing
+    for task, largest in ((index, np.hypot(1, 9)), (nearest, 2 * np.sqrt(2))):
+        distances = task.observations()[0][:, [11, 14]]
+        assert distances.max() == pytest.approx(largest, rel=0.1)
+        assert np.allclose(distances, [[np.hypot(*(task.sim.eta[0, j, :2] - task.sim.eta[0, i, :2])) / spacing
+                                        for j in task.neighbours[i]] for i in range(10)], rtol=1e-5)
+
+
+def test_the_neighbour_rule_changes_what_is_observed_not_the_motion():
+    tasks = [_task(n_vessels=10, formation="wedge", action_mode="residual", base_controller="eso_dsc_robust",
+                   neighbour_rule=rule) for rule in ("index", "nearest")]
+    for _ in range(20):
+        for task in tasks:
+            task.step(np.zeros((1, 10, 3)))
+    assert np.array_equal(tasks[0].sim.eta, tasks[1].sim.eta)
+    assert not np.allclose(tasks[0].observations(), tasks[1].observations())
+
+
 def test_reward_and_episode_end_by_hand():
     task = _task(n_vessels=2, disturbance="none", max_episode_steps=2,
                  reward_weights={"position": 1.0, "heading": 0.5, "effort": 2.0, "position_floor": 0.01})

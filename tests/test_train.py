@@ -102,3 +102,24 @@ def test_ppo_rollout_minibatch_and_epochs_are_the_flags(tmp_path):
     for flag in ("--n-steps", "--batch-size", "--epochs"):
         with pytest.raises(SystemExit):
             train.parse([flag, "0"])
+
+
+def test_also_trains_fleets_of_another_size_beside_the_mixture_and_validates_them(tmp_path):
+    out = tmp_path / "also"
+    summary = train.train(train.parse(["--algo", "ppo", "--scenario", "nominal,rtk", "--also", "fleet10:1",
+                                       "--timesteps", "64", "--eval-every", "64", "--out", str(out), *TINY]))
+    config = json.loads((out / "model.json").read_text())
+    assert config["also"] == ["fleet10:1"] and config["env"]["scenario"] == "nominal,rtk"
+    base = summary["base"]
+    members = [base[f"rms/{name}"] for name in ("nominal", "rtk", "fleet10")]
+    assert base["formation_rms_settled"] == pytest.approx(np.exp(np.mean(np.log(members))))
+    # fleet10's validation is the benchmark's own episode of it (seed 9000, the same 20 s)
+    alone = train.validate(None, {**config["env"], "scenario": "fleet10"}, 2, 20.0)
+    assert alone["formation_rms_settled"] == pytest.approx(base["rms/fleet10"])
+
+
+@pytest.mark.parametrize("bad", ["fleet10", "fleet10:0", "atlantis:1"])
+def test_also_names_a_scenario_and_a_positive_fleet_count(bad, capsys):
+    with pytest.raises(SystemExit):
+        train.parse(["--also", bad])
+    assert "--also" in capsys.readouterr().err

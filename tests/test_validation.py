@@ -32,6 +32,7 @@ BAD_OPTIONS = [
     ({"init_heading_range": 10.0}, "init_heading_range must be a finite number >= 0 and <= 3.14"),
     ({"thrust_time_constant": 1e9}, "thrust_time_constant must be 3 finite numbers >= 0 and <= 600"),
     ({"n_neighbours": 100}, "n_neighbours must be an integer >= 0 and <= 2"),
+    ({"neighbour_rule": "closest"}, r"neighbour_rule must be one of \['index', 'nearest'\], got 'closest'"),
     ({"settle_after": 700.0}, r"settle_after \(700 s\) must fall inside the episode \(600 s\)"),
     # options that would have no effect in the mode chosen
     ({"expert_model": {"mass": 1.2}}, "no effect here.*expert_model"),

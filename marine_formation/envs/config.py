@@ -21,6 +21,7 @@ from ..sim import PlantVariation
 from ..trajectories import Mission, check_offsets, formation_offsets, make_path
 
 ACTION_MODES = ("force", "residual")
+NEIGHBOUR_RULES = ("index", "nearest")
 BASE_CONTROLLERS = tuple(CONTROLLERS)
 
 # The ranges every option is held to (full scale; lengths, times and speeds are Froude-scaled to the model).
@@ -98,6 +99,7 @@ class FormationConfig:
     settle_after: float | None = None  # s: start of the "settled" window of the episode metrics; default 100 s
     near_miss_distance: float | None = None  # m of hull clearance: a near miss in the metrics; default L / 2
     n_neighbours: int | None = None  # default min(2, n_vessels - 1)
+    neighbour_rule: str = "index"  # which vessels are a vessel's neighbours: "index" (i+1, i-1, ...) or "nearest" slots
     expert_gains: object = None  # ESO + DSC gains; None: the base controller's own (default or robust)
     base_controller: str = "eso_dsc"  # residual mode: the controller the action corrects
     observe_base_estimates: bool = False  # residual mode over eso_dsc: add the observer's v_hat and K_hat
@@ -223,6 +225,7 @@ class ResolvedConfig:
     settle_after: float  # s
     near_miss_distance: float  # m
     n_neighbours: int
+    neighbour_rule: str
     expert_gains: object  # ESO + DSC gains of the base controller
     base_controller: str
     observe_base_estimates: bool
@@ -357,6 +360,7 @@ def resolve(spec: "FormationConfig") -> "ResolvedConfig":
         r.n_neighbours = min(2, r.n_vessels - 1)
     else:
         r.n_neighbours = _checks.integer("n_neighbours", r.n_neighbours, 0, r.n_vessels - 1)
+    _checks.choice("neighbour_rule", r.neighbour_rule, NEIGHBOUR_RULES)
     r.expert_gains = get_gains(r.expert_gains if r.expert_gains is not None else
                                CONTROLLERS[r.base_controller].gains or "default")
     r.expert_model = _expert_model(r, model)

@@ -68,7 +68,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | last 1       | (``observe_time``) elapsed fraction of the episode, ``t / (max_episode_steps decision_dt)`` | - |
 
     Neighbours of vessel i are i+1, i-1, i+2, ... (mod n), ``n_neighbours`` of
-    them (default 2). ``obs_dim = 12 + 3 n_neighbours (+ 3 residual) (+ 6) (+ 1)``. A memoryless policy on
+    them (default 2); with ``neighbour_rule="nearest"`` the vessels of the nearest formation slots. ``obs_dim = 12 + 3 n_neighbours (+ 3 residual) (+ 6) (+ 1)``. A memoryless policy on
     a stateful base sees what the observer has estimated with ``observe_base_estimates``. ``state()`` gives
     the true global state for centralised critics.
 
@@ -141,6 +141,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``reward_weights`` / ``team_reward`` | see Rewards / False | reward |
     | ``max_episode_steps`` | 1200 | episode length in decision steps; ``gym.make(ID, max_episode_steps=N)`` sets it too |
     | ``n_neighbours`` | min(2, n_vessels - 1) | neighbours observed (at most n_vessels - 1) |
+    | ``neighbour_rule`` | ``"index"`` | ``index`` (i+1, i-1, ...) or ``nearest`` (the nearest slots: large formations) |
     | ``base_controller`` | ``"eso_dsc"`` | residual mode's base: ``eso_dsc``, ``eso_dsc_robust`` (docs/tuning.md), ``dsc_no_eso`` or ``pd`` |
     | ``expert_gains`` | None (the base's own) | gains of an ESO + DSC base (``default``, ``paper``, ``robust`` or ``ESODSCGains``) |
     | ``expert_model`` | None (the plant's) | the base controller's vessel model: a preset, a ``VesselModel`` or ``{"mass": f, "damping": f}`` factors on the plant's (model mismatch) |

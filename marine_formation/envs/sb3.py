@@ -115,3 +115,75 @@ class SharedPolicyVecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]
+
+
+class ConcatVecEnv(VecEnv):
+    """SB3 VecEnvs with equal spaces side by side as one: one policy trains on fleets of several sizes at once
+    (``SharedPolicyVecEnv`` of 3-vessel fleets beside one of ``fleet10``'s, each vessel an SB3 env either way).
+
+    Env ``k`` of the whole is env ``k - start`` of the part whose range holds it; ``seed(s)`` seeds part ``p`` with
+    ``s + start_p``, so every env gets the seed it would get from SB3's own ``seed`` on the whole."""
+
+    def __init__(self, parts: list[VecEnv]):
+        if not parts:
+            raise ValueError("ConcatVecEnv needs at least one VecEnv, got none")
+        first = parts[0]
+        for part in parts[1:]:
+            if part.observation_space != first.observation_space or part.action_space != first.action_space:
+                raise ValueError(f"ConcatVecEnv's parts must share their spaces: {first.observation_space}, "
+                                 f"{first.action_space} against {part.observation_space}, {part.action_space}")
+        self.parts = list(parts)
+        self.starts = np.cumsum([0] + [p.num_envs for p in self.parts])
+        self.render_mode = None
+        super().__init__(int(self.starts[-1]), first.observation_space, first.action_space)
+
+    def _slices(self):
+        return [slice(int(a), int(b)) for a, b in zip(self.starts[:-1], self.starts[1:])]
+
+    def seed(self, seed: int | None = None):
+        seeds = super().seed(seed)
+        for part, start in zip(self.parts, self.starts):
+            part.seed(seeds[int(start)])
+        return seeds
+
+    def reset(self):
+        self._reset_seeds()
+        observations = [part.reset() for part in self.parts]
+        self.reset_infos = [info for part in self.parts for info in part.reset_infos]
+        return np.concatenate(observations)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        a = _checks.real_array("actions", actions)
+        if a.shape[0] != self.num_envs:
+            raise ValueError(f"actions must have {self.num_envs} rows, got shape {a.shape}")
+        for part, rows in zip(self.parts, self._slices()):
+            part.step_async(a[rows])
+
+    def step_wait(self):
+        results = [part.step_wait() for part in self.parts]
+        return (np.concatenate([r[0] for r in results]), np.concatenate([r[1] for r in results]),
+                np.concatenate([r[2] for r in results]), [info for r in results for info in r[3]])
+
+    def close(self) -> None:
+        for part in self.parts:
+            part.close()
+
+    def _each(self, indices):
+        """(part, its local index) for each global index."""
+        for k in self._get_indices(indices):
+            p = int(np.searchsorted(self.starts, k, side="right")) - 1
+            yield self.parts[p], k - int(self.starts[p])
+
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        return [part.get_attr(attr_name, [k])[0] for part, k in self._each(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        for part, k in self._each(indices):
+            part.set_attr(attr_name, value, [k])
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        return [part.env_method(method_name, *method_args, indices=[k], **method_kwargs)[0]
+                for part, k in self._each(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [part.env_is_wrapped(wrapper_class, [k])[0] for part, k in self._each(indices)]

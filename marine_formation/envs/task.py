@@ -27,10 +27,23 @@ from .config import FormationConfig, ResolvedConfig
 from .outputs import OBS_CLIP, observation_params, reward_params, task_step
 
 
-def neighbour_indices(n_vessels: int, n_neighbours: int) -> np.ndarray:
-    """``(n_vessels, n_neighbours)``: vessel i's neighbours i+1, i-1, i+2, i-2, ... (mod n)."""
-    steps = [s for k in range(1, n_vessels) for s in (k, -k)][:n_neighbours]
-    return (np.arange(n_vessels)[:, None] + np.array(steps, dtype=np.int64)[None, :]) % n_vessels
+def neighbour_indices(n_vessels: int, n_neighbours: int, rule: str = "index",
+                      offsets: np.ndarray | None = None) -> np.ndarray:
+    """``(n_vessels, n_neighbours)``: vessel i's neighbours.
+
+    ``"index"``: i+1, i-1, i+2, i-2, ... (mod n). ``"nearest"``: the vessels whose formation slots (``offsets``'
+    x, y) are nearest to i's, ties in the index rule's order. In a large formation index neighbours can sit across
+    it (in a 10-vessel wedge vessel 9's are 7 and 9 spacings away, against at most 2 in a line abreast of 3), a
+    range no vessel's own sensors would cover and a policy trained on small fleets never saw."""
+    steps = [s for k in range(1, n_vessels) for s in (k, -k)][:n_vessels - 1]  # every other vessel once
+    order = (np.arange(n_vessels)[:, None] + np.array(steps, dtype=np.int64)[None, :]) % n_vessels
+    if rule == "nearest":
+        slots = np.asarray(offsets, dtype=float)[:, :2]
+        distance = np.linalg.norm(slots[order] - slots[:, None, :], axis=-1)
+        order = np.take_along_axis(order, np.argsort(distance, axis=1, kind="stable"), axis=1)
+    elif rule != "index":
+        raise ValueError(f"neighbour rule must be 'index' or 'nearest', got {rule!r}")
+    return order[:, :n_neighbours]
 
 
 def base_controller(config: ResolvedConfig, n_envs: int):
@@ -58,7 +71,7 @@ class FormationTask:
         self.loop = ClosedLoop(self.sim, c.mission, self.base, Actuator(c.thrust_limit, c.thrust_rate_limit,
                                c.thrust_time_constant), c.sensor, c.control_dt, scale, horizon,
                                threads, shadow=self.labelled and not self.residual)
-        self.neighbours = neighbour_indices(V, c.n_neighbours)
+        self.neighbours = neighbour_indices(V, c.n_neighbours, c.neighbour_rule, c.mission.offsets)
         layout = self.base.state_layout if c.observe_base_estimates else None  # the observer's columns
         self._obs_params, self.obs_dim = observation_params(c, self.neighbours, self.residual, self.loop.ctrl_state,
                                                             layout, self.sim.state.t)
