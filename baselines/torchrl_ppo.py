@@ -68,6 +68,9 @@ def parse_args(argv=None):
                    help="stop an iteration's epochs once a minibatch's approximate KL exceeds 1.5 x this")
     p.add_argument("--lr-schedule", choices=("constant", "linear"), default="constant",
                    help="linear: the learning rate falls to zero over the iterations (SB3's linear schedule)")
+    p.add_argument("--scale", choices=("state", "parameter"), default="state",
+                   help="the Gaussian's std: an output of the policy network for each observation, or one learned "
+                        "parameter per action channel whatever the observation (SB3's log_std)")
     p.add_argument("--eval-every", type=int, default=0,
                    help="iterations between validations on train.py's validation seeds (0: none)")
     p.add_argument("--eval-seeds", type=int, default=5, help="validation episodes")
@@ -187,16 +190,20 @@ def approx_kl(policy, minibatch) -> float:
 def build(env, args):
     """The policy (a ``ProbabilisticActor``), the critic and the PPO loss."""
     import torch
-    from tensordict.nn import NormalParamExtractor, TensorDictModule
+    from tensordict.nn import AddStateIndependentNormalScale, NormalParamExtractor, TensorDictModule
     from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal
     from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
     n_vessels = env.full_action_spec["vessels", "action"].shape[-2]
     obs_dim = env.observation_spec["vessels", "observation"].shape[-1]
+    per_state = args.scale == "state"
     policy_net = torch.nn.Sequential(
-        MultiAgentMLP(n_agent_inputs=obs_dim, n_agent_outputs=2 * 3, n_agents=n_vessels, centralised=False,
-                      share_params=True, depth=args.depth, num_cells=args.hidden, activation_class=torch.nn.Tanh),
-        NormalParamExtractor(scale_mapping="exp"),  # the head's second half is the log std
+        MultiAgentMLP(n_agent_inputs=obs_dim, n_agent_outputs=(2 if per_state else 1) * 3, n_agents=n_vessels,
+                      centralised=False, share_params=True, depth=args.depth, num_cells=args.hidden,
+                      activation_class=torch.nn.Tanh),
+        # the head's second half is the log std; or one log std per channel, shared by every vessel and state
+        NormalParamExtractor(scale_mapping="exp") if per_state else
+        AddStateIndependentNormalScale(3, scale_mapping="exp", init_value=args.log_std_init),
     )
     policy = ProbabilisticActor(
         TensorDictModule(policy_net, in_keys=[("vessels", "observation")],
@@ -221,8 +228,9 @@ def build(env, args):
 
 def init_last_layer(policy, log_std: float, zero_mean: bool) -> None:
     """The shared policy's last layer as ``baselines/train.py`` starts its SB3 policies: log std exactly
-    ``log_std`` on every observation (SB3's ``log_std_init``); the mean's rows exactly zero with ``zero_mean``
-    (``tanh(0) = 0``: the residual's base controller), otherwise small (``multiagent_cli.small_action_rows``)."""
+    ``log_std`` on every observation (SB3's ``log_std_init``; the head's rows, or ``--scale parameter``'s
+    parameter); the mean's rows exactly zero with ``zero_mean`` (``tanh(0) = 0``: the residual's base
+    controller), otherwise small (``multiagent_cli.small_action_rows``)."""
     import torch
 
     params = policy.module[0].module[0].params
@@ -232,6 +240,9 @@ def init_last_layer(policy, log_std: float, zero_mean: bool) -> None:
         weight[3:], bias[:] = 0.0, 0.0
         bias[3:] = log_std
         weight[:3] = 0.0 if zero_mean else small_action_rows(tuple(weight[:3].shape))
+        scale = policy.module[0].module[1]
+        if hasattr(scale, "state_independent_scale"):
+            scale.state_independent_scale.fill_(log_std)
 
 
 def deterministic(policy):

@@ -244,6 +244,26 @@ def test_the_from_scratch_options(tmp_path):
     assert state["reward_scaler"]["count"] > 1 and state["reward_scaler"]["var"] > 0
 
 
+def test_a_state_independent_scale_is_one_std_per_channel_that_training_moves(tmp_path):
+    """--scale parameter: the std is exp(log_std_init) on every observation and vessel at the start (SB3's
+    log_std), the network's outputs are the mean alone, and PPO's updates move the parameter."""
+    args = torchrl_ppo.parse_args(["--fleets", "2", "--scale", "parameter", "--log-std-init", "-1.5"])
+    env = torchrl_batched_env(2, seed=0, **FORCE)
+    policy, _, _ = torchrl_ppo.build(env, args)
+    torchrl_ppo.init_last_layer(policy, -1.5, zero_mean=False)
+    td = env.reset()
+    td["vessels", "observation"] = torch.randn_like(td["vessels", "observation"]) * 3
+    scale = policy(td)["vessels", "scale"]
+    assert scale.shape == (2, 3, 3) and torch.allclose(scale, torch.full_like(scale, np.exp(-1.5)))
+    run = scratch_run(tmp_path / "param", "--scale", "parameter", "--log-std-init", "-1.5")
+    assert float(run[0]["action_std"]) == pytest.approx(np.exp(-1.5), rel=1e-6)
+    state = torch.load(tmp_path / "param" / "checkpoint.pt", weights_only=False)["policy"]
+    (key,) = [k for k in state if k.endswith("state_independent_scale")]
+    assert not torch.allclose(state[key], torch.full((3,), -1.5))
+    program = torch.export.load(str(tmp_path / "param" / "export" / "shared.pt2")).module()
+    assert program(torch.zeros(4, td["vessels", "observation"].shape[-1])).shape == (4, 3)
+
+
 def test_the_kl_estimate_is_the_closed_form_kl_of_a_shifted_mean():
     """SB3's estimator (torchrl_ppo.approx_kl) on actions sampled by the policy: zero against itself, and with every
     pre-tanh mean shifted by d at the same std s the KL of the Gaussians, 3 d^2 / (2 s^2) per vessel (the tanh
