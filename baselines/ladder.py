@@ -100,6 +100,14 @@ RUNGS: dict[str, Rung] = {
                                2_400_000, decision_dt=0.5, mode="residual",
                                flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1"),
                                shipped_as="ppo_residual_generalist_fleet10", eval_every=300_000, eval_seeds=3),
+    # and with dgps (a 1 m error, so its rewards do not swamp the others' as rough_sea's 20 m do) and moderate_sea
+    # at twice the weight: the two scenarios where the previous rung was worse than its base at the 95 % bound
+    "generalist_fleet10_dgps": Rung("the fleet10 generalist with dgps in the mixture and moderate_sea twice",
+                                    "nominal,paper,rtk,dgps,slow_thrusters,mismatch,mismatch_heavy,moderate_sea:2,"
+                                    "hard:3", 2_400_000, decision_dt=0.5, mode="residual",
+                                    flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1"),
+                                    shipped_as="ppo_residual_generalist_fleet10_dgps", eval_every=300_000,
+                                    eval_seeds=3),
 }
 
 

@@ -69,6 +69,24 @@ def test_from_scratch_nominal_policies_hold_the_formation_as_well_as_the_robust_
         assert r["formation_rms_settled"] <= 1.5 * expert[r["seed"]], r
 
 
+WEDGE = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("ppo_residual_generalist_fleet10_s*"))
+
+
+def test_the_generalist_trained_beside_a_wedge_holds_fleet10_better_than_its_base():
+    """The stated result (docs/learning.md): with a fleet10-v2 fleet in its training batch every training seed of
+    the generalist beats eso_dsc_robust on fleet10 (-28 to -53 % over the 10 documented seeds); here each seed on
+    two other held-out seeds, over 300 s."""
+    assert len(WEDGE) >= 3
+    specs = tuple(f"sb3:{p / 'best_model.zip'}" for p in WEDGE)
+    config = BenchmarkConfig(("fleet10",), ("eso_dsc_robust",) + specs, seeds=2, seed_start=10_050, seconds=300.0)
+    records = run(config, quiet=True)["records"]
+    base = {r["seed"]: r["formation_rms_settled"] for r in records if r["controller"] == "eso_dsc_robust"}
+    for r in records:
+        assert not r["terminated"] and r["collisions"] == 0
+        if r["controller"] != "eso_dsc_robust":
+            assert r["formation_rms_settled"] < base[r["seed"]], r
+
+
 EXPORTS = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("*/run.json"))
 
 

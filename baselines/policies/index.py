@@ -20,7 +20,8 @@ def table(columns: list[str], metadata: str, row) -> None:
 def trained(folder, m):
     env = m["env"]
     base = env.get("base_controller", "-") if m["mode"] == "residual" else "from scratch"
-    return [f"`{folder.name}`", m["algo"].upper(), f"{m['mode']} / {base}", f"`{env['scenario']}`",
+    scenario = f"`{env['scenario']}`" + "".join(f" + `{also}` fleets" for also in m.get("also", []))
+    return [f"`{folder.name}`", m["algo"].upper(), f"{m['mode']} / {base}", scenario,
             f"{m['timesteps']:,} ({m.get('selected_at', m['timesteps']):,})", str(m["seed"]),
             f"{m['wall_s'] / 60:.1f} min", f"`{m['command']}`"]
 
