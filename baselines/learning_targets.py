@@ -63,9 +63,8 @@ def main(path: str) -> None:
         print(f"nominal, residual over dsc_no_eso: {res:.3f} m against dsc_no_eso {dsc:.3f} and eso_dsc {eso:.3f}: "
               f"closes {(dsc - res) / (dsc - eso):.0%} of the gap (target >= 50 %; per seed "
               f"{per_seed(records, 'ppo_residual_dsc_no_eso_nominal', 'nominal')} against eso_dsc_robust)")
-    generalist = "ppo_residual_generalist"
     scenarios = list(dict.fromkeys(r["scenario"] for r in records))
-    if any((generalist, s) in rows for s in scenarios):
+    for generalist in sorted({family for family, _ in rows if family.startswith("ppo_residual_generalist")}):
         print(f"\n{generalist} against {REFERENCE} (targets: late RMS no worse than +5 % at the 95 % bound on every "
               "scenario, <= -30 % on hard, effort <= +10 %):\n")
         print("| scenario | late RMS [m] | eso_dsc_robust [m] | change (95 %) | worst bound <= +5 % | effort change | "

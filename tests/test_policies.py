@@ -74,7 +74,7 @@ WEDGE = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").
 
 def test_the_generalist_trained_beside_a_wedge_holds_fleet10_better_than_its_base():
     """The stated result (docs/learning.md): with a fleet10-v2 fleet in its training batch every training seed of
-    the generalist beats eso_dsc_robust on fleet10 (-28 to -53 % over the 10 documented seeds); here each seed on
+    the generalist beats eso_dsc_robust on fleet10 (-27 to -53 % over the 10 documented seeds); here each seed on
     two other held-out seeds, over 300 s."""
     assert len(WEDGE) >= 3
     specs = tuple(f"sb3:{p / 'best_model.zip'}" for p in WEDGE)
