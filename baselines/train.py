@@ -183,7 +183,8 @@ def train(args) -> dict:
         print("tensorboard is not installed: CSV logs only (pip install tensorboard)", file=sys.stderr)
     model.set_logger(configure(str(out), formats))
     config = {"env": options, "algo": args.algo, "mode": args.mode, "timesteps": args.timesteps, "seed": args.seed,
-              "fleets": fleets, "also": [f"{name}:{n}" for name, n in args.also], "episode_seconds": args.episode_seconds, "gamma": args.gamma,
+              "fleets": fleets, "also": [f"{name}:{n}" for name, n in args.also],
+              "episode_seconds": args.episode_seconds, "gamma": args.gamma,
               "log_std_init": args.log_std_init, "norm_obs": args.norm_obs, "norm_reward": args.norm_reward,
               "target_kl": args.target_kl, "lr_schedule": args.lr_schedule, "threads": args.threads,
               "validation_seeds":
@@ -270,7 +271,7 @@ def also_fleets(text: str) -> tuple[str, int]:
         raise argparse.ArgumentTypeError(f"--also takes SCENARIO:FLEETS with FLEETS >= 1, got {text!r}")
     try:
         get_scenario(name)
-    except (KeyError, ValueError) as exc:
+    except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
     return name, int(count)
 

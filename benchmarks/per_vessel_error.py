@@ -18,23 +18,31 @@ import json
 import numpy as np
 
 from marine_formation.benchmark.policies import ZeroAction, resolve
-from marine_formation.benchmark.run import BenchmarkConfig, make_env
+from marine_formation.benchmark.run import BenchmarkConfig, make_env, play
+
+
+class SettledSquares:
+    """A ``play`` recorder: each vessel's squared position error at every decision from ``settle_after`` on."""
+
+    def __init__(self, env):
+        resolved = env.unwrapped.task.resolved
+        self.first = int(np.ceil(resolved.settle_after / resolved.decision_dt - 1e-9))
+        self.step_count, self.squares = 0, []
+
+    def start(self) -> None:
+        self.step_count, self.squares = 0, []
+
+    def step(self, info: dict) -> None:
+        self.step_count += 1
+        if self.step_count >= self.first:
+            self.squares.append(np.asarray(info["position_error"], dtype=float) ** 2)
 
 
 def per_vessel_rms(env, policy, seed: int) -> tuple[np.ndarray, float]:
     """Each vessel's RMS position error from ``settle_after`` on, and the episode's ``formation_rms_settled``."""
-    resolved = env.unwrapped.task.resolved
-    first = int(np.ceil(resolved.settle_after / resolved.decision_dt - 1e-9))
-    obs, _ = env.reset(seed=seed)
-    squares, step, done, info = [], 0, False, {}
-    while not done:
-        action, _ = policy.predict(obs, deterministic=True)
-        obs, _, terminated, truncated, info = env.step(action)
-        step += 1
-        done = terminated or truncated
-        if step >= first:
-            squares.append(np.asarray(info["position_error"], dtype=float) ** 2)
-    return np.sqrt(np.mean(squares, axis=0)), float(info["formation_rms_settled"])
+    recorder = SettledSquares(env)
+    _, _, info = play(env, policy, seed, recorder)
+    return np.sqrt(np.mean(recorder.squares, axis=0)), float(info["formation_rms_settled"])
 
 
 def main(argv=None) -> None:

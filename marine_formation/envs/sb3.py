@@ -134,11 +134,9 @@ class ConcatVecEnv(VecEnv):
                                  f"{first.action_space} against {part.observation_space}, {part.action_space}")
         self.parts = list(parts)
         self.starts = np.cumsum([0] + [p.num_envs for p in self.parts])
+        self.rows = [slice(int(a), int(b)) for a, b in zip(self.starts[:-1], self.starts[1:])]  # each part's envs
         self.render_mode = None
         super().__init__(int(self.starts[-1]), first.observation_space, first.action_space)
-
-    def _slices(self):
-        return [slice(int(a), int(b)) for a, b in zip(self.starts[:-1], self.starts[1:])]
 
     def seed(self, seed: int | None = None):
         seeds = super().seed(seed)
@@ -156,7 +154,7 @@ class ConcatVecEnv(VecEnv):
         a = _checks.real_array("actions", actions)
         if a.shape[0] != self.num_envs:
             raise ValueError(f"actions must have {self.num_envs} rows, got shape {a.shape}")
-        for part, rows in zip(self.parts, self._slices()):
+        for part, rows in zip(self.parts, self.rows):
             part.step_async(a[rows])
 
     def step_wait(self):
