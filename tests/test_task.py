@@ -242,3 +242,51 @@ def test_a_learner_can_observe_the_base_observer_and_the_time():
                                                     observe_time=True, max_episode_steps=30), num_cycles=40)
     with pytest.raises(ValueError, match="observe_base_estimates"):
         marine_formation.parallel_env(observe_base_estimates=True)
+
+
+def test_the_base_history_is_the_base_commands_of_the_last_steps_and_changes_no_motion():
+    """``observe_base_history=k``: after the current base command, the commands of the last k decision steps
+    (newest first), checked against the expert labels the info reported at those steps; a reset fills the history
+    with the first command; the motion is the same as without it."""
+    from pettingzoo.test import parallel_api_test
+
+    k, kw = 3, dict(action_mode="residual", base_controller="eso_dsc_robust", scenario="rtk", max_episode_steps=40)
+    env, plain = marine_formation.parallel_env(observe_base_history=k, **kw), marine_formation.parallel_env(**kw)
+    obs, infos = env.reset(seed=3)
+    plain.reset(seed=3)
+    block = 9 + 3 * env.task.neighbours.shape[1] + 3  # the current base command's three entries start here
+    labels = [np.array([infos[a]["expert_action"] for a in env.possible_agents])]
+    history = np.array([obs[a][block + 3:block + 3 + 3 * k] for a in env.possible_agents]).reshape(3, k, 3)
+    assert np.allclose(np.clip(history, -1, 1), labels[0][:, None, :])  # a fresh episode: the first command, k times
+    rng = np.random.default_rng(0)
+    for step in range(12):
+        actions = {a: rng.uniform(-1, 1, 3) for a in env.agents}
+        obs, _, _, _, infos = env.step(actions)
+        ref, *_ = plain.step(actions)
+        labels.insert(0, np.array([infos[a]["expert_action"] for a in env.possible_agents]))
+        for i, a in enumerate(env.possible_agents):
+            o = obs[a]
+            assert o.shape == (ref[a].shape[0] + 3 * k,)
+            assert np.array_equal(np.delete(o, np.s_[block + 3:block + 3 + 3 * k]), ref[a])  # the rest unchanged
+            past = np.clip(o[block + 3:block + 3 + 3 * k].reshape(k, 3), -1.0, 1.0)
+            want = np.array([labels[min(h, len(labels) - 1)][i] for h in range(1, k + 1)])
+            assert np.allclose(past, want, atol=1e-6), (step, a)
+    assert np.array_equal(env.task.sim.eta, plain.task.sim.eta)
+    parallel_api_test(marine_formation.parallel_env(observe_base_history=2, **kw), num_cycles=30)
+
+
+def test_a_vector_env_refills_the_base_history_of_the_env_it_resets():
+    venv = gym.make_vec("MarineFormationResidual-v4", num_envs=2, base_controller="eso_dsc_robust",
+                        observe_base_history=2, max_episode_steps=5)
+    obs, _ = venv.reset(seed=0)
+    V, D = 3, venv.single_observation_space.shape[0] // 3
+    block = 9 + 6 + 3
+    for _ in range(5):
+        obs, _, terminated, truncated, _ = venv.step(np.zeros(venv.action_space.shape, np.float32))
+    assert truncated.all()  # the last observation of the episode: the history is the steps before
+    o = obs.reshape(2, V, D)
+    assert not np.allclose(o[:, :, block + 3:block + 6], o[:, :, block:block + 3])
+    obs, *_ = venv.step(np.zeros(venv.action_space.shape, np.float32))  # next-step autoreset: a fresh episode
+    o = obs.reshape(2, V, D)
+    for h in range(2):
+        assert np.array_equal(o[:, :, block + 3 + 3 * h:block + 6 + 3 * h], o[:, :, block:block + 3])

@@ -33,6 +33,9 @@ BAD_OPTIONS = [
     ({"thrust_time_constant": 1e9}, "thrust_time_constant must be 3 finite numbers >= 0 and <= 600"),
     ({"n_neighbours": 100}, "n_neighbours must be an integer >= 0 and <= 2"),
     ({"neighbour_rule": "closest"}, r"neighbour_rule must be one of \['index', 'nearest'\], got 'closest'"),
+    ({"observe_base_history": 33, "action_mode": "residual"}, "observe_base_history must be an integer >= 0 and <= 32"),
+    ({"observe_base_history": 1.5, "action_mode": "residual"}, "observe_base_history must be an integer"),
+    ({"observe_base_history": 2}, r"observe_base_history=2 needs action_mode='residual'"),
     ({"settle_after": 700.0}, r"settle_after \(700 s\) must fall inside the episode \(600 s\)"),
     # options that would have no effect in the mode chosen
     ({"expert_model": {"mass": 1.2}}, "no effect here.*expert_model"),

@@ -31,16 +31,19 @@ def _clip(x, bound):
 
 
 @njit(**INNER)
-def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, extras, obs):
+def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, extras, fresh, obs):
     """Observation of each vessel of env ``e`` from its measurement (see the env's Observation Space table):
 
     ``[R^T (p_d - p) / P, wrap(psi_d - psi) / pi, u / U, v / U, r / W, R^T p_d_dot / U, psi_d_dot / W,
     (per neighbour k) R^T ((p_j - p_i) - (p_dj - p_di)) / P and |p_j - p_i| / spacing,
-    tau / tau_max, (residual) tau_base / tau_max, (optional) the base ESO's R^T v_hat / U, W and
-    R^T K_hat / a_max, (optional) t / episode length]``, each clipped to ``[-clip, clip]``.
+    tau / tau_max, (residual) tau_base / tau_max, (optional) the base's commands of the last ``history``
+    decision steps, newest first, (optional) the base ESO's R^T v_hat / U, W and R^T K_hat / a_max,
+    (optional) t / episode length]``, each clipped to ``[-clip, clip]``.
     ``extras = (ctrl_state, v_hat column or -1, K_hat column, a_max (3,), t (E,), 1 / episode seconds or 0)``.
+    The history is the observation's own previous base block, shifted: ``fresh`` (the first observation after a
+    reset) fills it with the current command, as if the base had commanded it all along.
     """
-    neighbours, P, U, W, spacing, bound, action_scale, with_base = params
+    neighbours, P, U, W, spacing, bound, action_scale, with_base, history = params
     ctrl_state, c_v, c_k, a_max, t, inv_episode = extras
     r0 = e * n_vessels
     for v in range(n_vessels):
@@ -66,9 +69,16 @@ def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, ex
             o[k + j] = _clip(tau[i, j] / action_scale[j], bound)
         k += 3
         if with_base:
+            for h in range(history - 1, -1, -1):  # oldest first, so each slot is read before it is written
+                for j in range(3):
+                    o[k + 3 + 3 * h + j] = o[k + 3 * h + j]
             for j in range(3):
                 o[k + j] = _clip(base[i, j] / action_scale[j], bound)
-            k += 3
+            if fresh:
+                for h in range(history):
+                    for j in range(3):
+                        o[k + 3 + 3 * h + j] = o[k + j]
+            k += 3 * (1 + history)
         if c_v >= 0:  # the base observer's velocity and disturbance estimates, in the body frame
             sv = ctrl_state[i]
             x, y = unrotate(c, s, sv[c_v], sv[c_v + 1])
@@ -85,15 +95,16 @@ def observation_params(c, neighbours: np.ndarray, residual: bool, ctrl_state: np
                        t: np.ndarray) -> tuple[tuple, int]:
     """``((params, extras), obs_dim)`` of :func:`observe_env` for a resolved config ``c``: the size is counted from
     the blocks the kernel writes (9 own and slot terms, 3 per neighbour, 3 thrust, 3 base command in residual
-    mode, 6 estimates from the base's state ``layout`` if given, 1 time)."""
+    mode and 3 per past command of ``observe_base_history``, 6 estimates from the base's state ``layout`` if given, 1 time)."""
     sc = c.scales
     c_v, c_k = (layout["v_hat"].start, layout["K_hat"].start) if layout is not None else (-1, -1)
     a_max = c.action_scale / np.diag(c.expert_model.M)  # the acceleration of full thrust [m/s^2, rad/s^2]
     extras = (ctrl_state, c_v, c_k, a_max, t, 1.0 / c.episode_seconds if c.observe_time else 0.0)
+    history = c.observe_base_history if residual else 0
     params = (neighbours, sc["position"], sc["speed"], sc["yaw_rate"], c.spacing, OBS_CLIP, c.action_scale,
-              residual)
-    size = 9 + 3 * neighbours.shape[1] + 3 + (3 if residual else 0) + (6 if layout is not None else 0) + (
-        1 if c.observe_time else 0)
+              residual, history)
+    size = 9 + 3 * neighbours.shape[1] + 3 + (3 * (1 + history) if residual else 0) + (
+        6 if layout is not None else 0) + (1 if c.observe_time else 0)
     return (params, extras), size
 
 
@@ -189,7 +200,8 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
                 meas[i, 1 + j], meas[i, 4 + j], meas[i, 7 + j] = eta_m[i, j], nu_m[i, j], tau[i, j]
                 meas[i, 10 + j], meas[i, 13 + j] = eta_t[i, j], nu_t[i, j]
                 label[i, j] = min(max(base[i, j] / action_scale[j], -1.0), 1.0)  # the expert's action label
-        observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, obs_params[0], obs_params[1], obs)
+        observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, obs_params[0], obs_params[1], not add,
+                    obs)
         reward_env(e, n_vessels, eta, tau, slot, reward_params, pos_err, head_err, collided, separation, rew)
         end_env(e, n_vessels, steps, end_params, pos_err, collided, diverged, lost, terminated, truncated)
         if add:
