@@ -108,6 +108,36 @@ RUNGS: dict[str, Rung] = {
                                     flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1"),
                                     shipped_as="ppo_residual_generalist_fleet10_dgps", eval_every=300_000,
                                     eval_seeds=3),
+    # memory for hard: with thrusters ramping 30 s to full thrust the base's wave-frequency command (68-91 % of its
+    # sway power at periods under 10 s) spends the rate limit 30-62 % of the time; a 2 s moving average of the base's
+    # command, which a policy can compute from its last commands, takes hard -20 % at the residual's 0.2 authority
+    # and -31 % at 1.0 (docs/learning.md, "Memory for hard"; benchmarks/command_shaping.py)
+    "generalist_memory": Rung("the fleet10 generalist observing the base's last 6 commands",
+                              GENERALIST_MIXTURE, 2_400_000, decision_dt=0.5, mode="residual",
+                              env={"observe_base_history": 6},
+                              flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1"),
+                              shipped_as="ppo_residual_generalist_memory", eval_every=300_000, eval_seeds=3),
+    "generalist_memory_k05": Rung("the memory generalist with the residual's authority 0.5 of full thrust (the "
+                                  "same exploration in newtons: log std -2.9)", GENERALIST_MIXTURE, 2_400_000,
+                                  decision_dt=0.5, mode="residual", env={"observe_base_history": 6},
+                                  flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1",
+                                         "--kappa", "0.5", "--log-std-init", "-2.9"),
+                                  shipped_as="ppo_residual_generalist_memory_k05", eval_every=300_000,
+                                  eval_seeds=3),
+    # does PPO find the filter when hard is the whole task? hard alone, 1.5 M steps, with and without the memory
+    "residual_hard_short": Rung("the hard residual, 1.5 M steps (the memory rungs' control)", "hard", 1_500_000,
+                                decision_dt=0.5, mode="residual", flags=("--observe-estimates", "--gamma", "0.995"),
+                                shipped_as="ppo_residual_hard_short", eval_every=150_000),
+    "residual_hard_memory": Rung("the hard residual observing the base's last 6 commands, 1.5 M steps", "hard",
+                                 1_500_000, decision_dt=0.5, mode="residual", env={"observe_base_history": 6},
+                                 flags=("--observe-estimates", "--gamma", "0.995"),
+                                 shipped_as="ppo_residual_hard_memory", eval_every=150_000),
+    "residual_hard_memory_k1": Rung("the same with the residual's authority full thrust (log std -3.6: the same "
+                                    "exploration in newtons)", "hard", 1_500_000, decision_dt=0.5, mode="residual",
+                                    env={"observe_base_history": 6},
+                                    flags=("--observe-estimates", "--gamma", "0.995", "--kappa", "1.0",
+                                           "--log-std-init", "-3.6"),
+                                    shipped_as="ppo_residual_hard_memory_k1", eval_every=150_000),
 }
 
 

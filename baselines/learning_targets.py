@@ -64,7 +64,7 @@ def main(path: str) -> None:
               f"closes {(dsc - res) / (dsc - eso):.0%} of the gap (target >= 50 %; per seed "
               f"{per_seed(records, 'ppo_residual_dsc_no_eso_nominal', 'nominal')} against eso_dsc_robust)")
     scenarios = list(dict.fromkeys(r["scenario"] for r in records))
-    for generalist in sorted({family for family, _ in rows if family.startswith("ppo_residual_generalist")}):
+    for generalist in sorted({family for family, _ in rows if "generalist" in family}):  # shipped or a run
         print(f"\n{generalist} against {REFERENCE} (targets: late RMS no worse than +5 % at the 95 % bound on every "
               "scenario, <= -30 % on hard, effort <= +10 %):\n")
         print("| scenario | late RMS [m] | eso_dsc_robust [m] | change (95 %) | worst bound <= +5 % | effort change | "

@@ -10,7 +10,8 @@ the fraction of decision steps whose applied sway or yaw thrust moved by the rat
 seeds, residuals that replace the base's sway and yaw command by the mean of its last ``w`` commands (the
 current one included): ``a = (mean - tau_base) / (kappa tau_max)`` clipped to [-1, 1], for each residual gain
 ``kappa`` (the env's ``residual_gain``; 0.2 is every shipped residual's). A policy that observes the base's last
-commands (``observe_base_history``) can compute exactly this.
+commands (``observe_base_history``) can compute exactly this. ``--lowpass T ...`` adds first-order low-passes of the
+same command (time constants in seconds).
 """
 
 from __future__ import annotations
@@ -53,9 +54,23 @@ class MovingAverage:
         return np.clip(action, -1.0, 1.0).astype(np.float32).reshape(-1), None
 
 
-def factory(window: int, gain: float):
+class LowPass(MovingAverage):
+    """The same with a first-order low-pass of time constant ``window`` seconds instead of the average."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        base = np.asarray(observation, dtype=float).reshape(self.n, self.dim)[:, self.base]
+        self.filtered = base if not self.past else self.filtered + self.dt / self.window * (base - self.filtered)
+        self.past = [base]
+        action = np.zeros((self.n, 3))
+        action[:, SWAY_YAW] = ((self.filtered - base) / self.gain)[:, SWAY_YAW]
+        return np.clip(action, -1.0, 1.0).astype(np.float32).reshape(-1), None
+
+
+def factory(window: float, gain: float, shaper=MovingAverage):
     def build(env):
-        return MovingAverage(env, window)
+        policy = shaper(env, window)
+        policy.dt = env.unwrapped.config.resolved.decision_dt
+        return policy
 
     build.env_options = {**OPTIONS, "residual_gain": gain}
     return build
@@ -101,6 +116,8 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--windows", type=int, nargs="+", default=[2, 4, 8])
     p.add_argument("--gains", type=float, nargs="+", default=[0.2, 1.0])
+    p.add_argument("--lowpass", type=float, nargs="*", default=[], help="time constants [s] of first-order "
+                   "low-passes to score beside the averages")
     args = p.parse_args(argv)
     from marine_formation.benchmark import BenchmarkConfig, run
     from marine_formation.benchmark.report import interval
@@ -110,18 +127,20 @@ def main(argv=None) -> int:
     module = sys.modules[__name__]
     cells = {}
     for gain in args.gains:
-        for window in args.windows:
-            name = f"average_{window}_k{gain:g}".replace(".", "p")
-            setattr(module, name, factory(window, gain))
-            cells[(gain, window)] = f"{__name__}:{name}"
+        for shaper, windows in ((MovingAverage, args.windows), (LowPass, args.lowpass)):
+            for window in windows:
+                name = f"{shaper.__name__}_{window:g}_k{gain:g}".replace(".", "p")
+                setattr(module, name, factory(window, gain, shaper))
+                cells[(gain, shaper, window)] = f"{__name__}:{name}"
     records = run(BenchmarkConfig((args.scenario,), ("eso_dsc_robust", *cells.values()), seeds=args.seeds),
                   quiet=True)["records"]
     base = {r["seed"]: r["formation_rms_settled"] for r in records if r["controller"] == "eso_dsc_robust"}
     print(f"{args.scenario}, {args.seeds} held-out seeds: eso_dsc_robust late RMS {np.mean(list(base.values())):.3g} m")
-    for (gain, window), spec in cells.items():
+    for (gain, shaper, window), spec in cells.items():
         mine = {r["seed"]: r["formation_rms_settled"] for r in records if r["controller"] == spec}
         change, half, _ = interval(np.array([mine[s] - base[s] for s in base]) / np.mean(list(base.values())))
-        print(f"  residual gain {gain:g}, mean of the last {window} commands: late RMS "
+        what = f"mean of the last {window:g} commands" if shaper is MovingAverage else f"{window:g} s low-pass"
+        print(f"  residual gain {gain:g}, {what}: late RMS "
               f"{np.mean(list(mine.values())):.3g} m, change {100 * change:+.1f} ± {100 * half:.1f} % (95 % "
               f"Student-t; {sum(mine[s] < base[s] for s in base)}/{len(base)} seeds better)")
     return 0
