@@ -138,6 +138,18 @@ RUNGS: dict[str, Rung] = {
                                     flags=("--observe-estimates", "--gamma", "0.995", "--kappa", "1.0",
                                            "--log-std-init", "-3.6"),
                                     shipped_as="ppo_residual_hard_memory_k1", eval_every=150_000),
+    # ... and starting at the average (the policy's mean fitted to it before PPO: train.py --start-average)
+    "residual_hard_average": Rung("the hard residual started at the 4-command average, full authority", "hard",
+                                  1_500_000, decision_dt=0.5, mode="residual", env={"observe_base_history": 6},
+                                  flags=("--observe-estimates", "--gamma", "0.995", "--kappa", "1.0",
+                                         "--log-std-init", "-3.6", "--start-average", "4"),
+                                  shipped_as="ppo_residual_hard_average", eval_every=150_000),
+    "generalist_average": Rung("the memory generalist (authority 0.5) started at the 4-command average",
+                               GENERALIST_MIXTURE, 1_800_000, decision_dt=0.5, mode="residual",
+                               env={"observe_base_history": 6},
+                               flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1",
+                                      "--kappa", "0.5", "--log-std-init", "-2.9", "--start-average", "4"),
+                               shipped_as="ppo_residual_generalist_average", eval_every=300_000, eval_seeds=3),
 }
 
 

@@ -61,6 +61,44 @@ def zero_init_residual(model, algo: str) -> None:
             layer.bias.zero_()
 
 
+def average_targets(observations: np.ndarray, window: int, options: dict) -> np.ndarray:
+    """The residual actions that replace the base's sway and yaw command by the mean of its last ``window``
+    commands (``benchmarks/command_shaping.py``'s ``MovingAverage``), from vessel observations that hold the base's
+    command and at least ``window - 1`` past ones (``observe_base_history``): ``(n, obs_dim) -> (n, 3)``."""
+    from marine_formation.envs.config import FormationConfig
+
+    c = FormationConfig.build(**options).resolved
+    first = 9 + 3 * c.n_neighbours + 3  # the base's current command, then its past ones, newest first
+    commands = observations[:, first:first + 3 * window].reshape(len(observations), window, 3)
+    actions = np.zeros((len(observations), 3), dtype=np.float32)
+    actions[:, 1:] = (commands.mean(axis=1) - commands[:, 0])[:, 1:] / c.residual_gain
+    return np.clip(actions, -1.0, 1.0)
+
+
+def start_at_average(model, venv, window: int, options: dict, steps: int, epochs: int = 400) -> float:
+    """Fit the PPO policy's mean to :func:`average_targets` on ``steps`` decision steps of the base alone (zero
+    residual) before PPO starts; the value network and log std stay as they are. Returns the fit's RMS error."""
+    import torch
+
+    observations = [venv.reset()]
+    zero = np.zeros((venv.num_envs, 3), dtype=np.float32)
+    for _ in range(steps - 1):
+        observations.append(venv.step(zero)[0])
+    obs = np.concatenate(observations).astype(np.float32)
+    target = torch.as_tensor(average_targets(obs, window, options))
+    x = torch.as_tensor(obs)
+    policy = model.policy
+    params = list(policy.mlp_extractor.policy_net.parameters()) + list(policy.action_net.parameters())
+    optimiser = torch.optim.Adam(params, lr=1e-3)
+    for _ in range(epochs):
+        optimiser.zero_grad()
+        mean = policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(x)))
+        loss = torch.nn.functional.mse_loss(mean, target)
+        loss.backward()
+        optimiser.step()
+    return float(loss.detach()) ** 0.5
+
+
 def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamma: float = 0.99,
                learning_starts: int = 10_000, target_kl: float | None = None, lr_schedule: str = "constant",
                n_steps: int | None = None, batch_size: int | None = None, n_epochs: int = 10):
@@ -174,6 +212,10 @@ def train(args) -> dict:
                        args.epochs)
     if args.mode == "residual":
         zero_init_residual(model, args.algo)
+    if args.start_average:
+        fit = start_at_average(model, venv, args.start_average, options, steps=args.start_average_steps)
+        if not args.quiet:
+            print(f"policy mean fitted to the {args.start_average}-command average: RMS error {fit:.4f}")
     formats = ["csv"]
     try:
         import tensorboard  # noqa: F401
@@ -187,6 +229,7 @@ def train(args) -> dict:
               "episode_seconds": args.episode_seconds, "gamma": args.gamma,
               "log_std_init": args.log_std_init, "norm_obs": args.norm_obs, "norm_reward": args.norm_reward,
               "target_kl": args.target_kl, "lr_schedule": args.lr_schedule, "threads": args.threads,
+              "start_average": args.start_average,
               "validation_seeds":
               [VALIDATION_SEED, VALIDATION_SEED + args.eval_seeds - 1], "command": "python baselines/train.py " +
               " ".join(shlex.quote(a) for a in args.argv)}
@@ -317,6 +360,11 @@ def parse(argv=None):
     p.add_argument("--observe-estimates", action="store_true", help="observe the base ESO's estimates")
     p.add_argument("--env-options", type=json.loads, default={}, help="more env options as a JSON object, e.g. "
                    "'{\"reward_weights\": {\"effort\": 20}}' (saved with the model, so the benchmark rebuilds them)")
+    p.add_argument("--start-average", type=int, default=0, metavar="K", help="PPO residual: start the policy's "
+                   "mean at the average of the base's last K sway and yaw commands (needs observe_base_history >= "
+                   "K - 1 in --env-options; benchmarks/command_shaping.py) instead of zero")
+    p.add_argument("--start-average-steps", type=int, default=600, help="decision steps of the base alone the "
+                   "--start-average fit sees")
     p.add_argument("--eval-every", type=int, default=20_000, help="timesteps between validations")
     p.add_argument("--eval-seeds", type=int, default=5)
     p.add_argument("--threads", type=int, default=1, help="torch's intra-op threads (default 1: one run per core)")
@@ -327,6 +375,11 @@ def parse(argv=None):
     if not isinstance(args.env_options, dict) or owned & set(args.env_options):
         p.error(f"--env-options must be a JSON object without the options set by other flags ({sorted(owned)}), "
                 f"got {args.env_options!r}")
+    if args.start_average and (args.algo != "ppo" or args.mode != "residual" or args.norm_obs or
+                               args.env_options.get("observe_base_history", 0) < args.start_average - 1):
+        p.error(f"--start-average {args.start_average} needs --algo ppo, --mode residual, no --norm-obs and "
+                f"observe_base_history >= {args.start_average - 1} in --env-options, got --algo {args.algo}, "
+                f"--mode {args.mode}, --env-options {json.dumps(args.env_options)}")
     if args.gamma is not None and args.horizon is not None:
         p.error("give --gamma or --horizon, not both")
     if args.horizon is not None:

@@ -123,3 +123,46 @@ def test_also_names_a_scenario_and_a_positive_fleet_count(bad, capsys):
     with pytest.raises(SystemExit):
         train.parse(["--also", bad])
     assert "--also" in capsys.readouterr().err
+
+
+def test_start_average_fits_the_policy_mean_to_the_average_of_the_base_commands(tmp_path):
+    """``--start-average K``: before PPO, the policy's mean is the residual that averages the base's last K sway and
+    yaw commands (``benchmarks/command_shaping.py``'s), checked on observations of episodes it did not fit."""
+    from stable_baselines3 import PPO
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import command_shaping
+
+    import gymnasium as gym
+
+    out = tmp_path / "average"
+    options = '{"observe_base_history": 3}'
+    train.train(train.parse(["--algo", "ppo", "--scenario", "hard", "--timesteps", "0", "--start-average", "4",
+                             "--env-options", options, "--out", str(out), *TINY]))
+    model = PPO.load(out / "model.zip", device="cpu")
+    env = gym.make("MarineFormationResidual-v4", scenario="hard", base_controller="eso_dsc_robust",
+                   observe_base_history=3, max_episode_steps=80)
+    obs, _ = env.reset(seed=123)
+    average = command_shaping.MovingAverage(env, 4)
+    errors, scale = [], []
+    for _ in range(80):
+        want, _ = average.predict(obs)
+        got, _ = model.predict(obs.reshape(3, -1), deterministic=True)
+        errors.append(got.reshape(-1) - want)
+        scale.append(want)
+        obs, _, terminated, truncated, _ = env.step(want)
+        if terminated or truncated:
+            break
+    errors, scale = np.array(errors).reshape(-1, 3), np.array(scale).reshape(-1, 3)
+    assert np.sqrt((errors[:, 1:] ** 2).mean()) < 0.25 * np.sqrt((scale[:, 1:] ** 2).mean())
+    assert np.abs(errors[:, 0]).max() < 0.1  # surge: left to the base
+
+
+@pytest.mark.parametrize("bad", [["--start-average", "4"], ["--start-average", "4", "--env-options",
+                                                              '{"observe_base_history": 2}'],
+                                 ["--start-average", "2", "--mode", "force", "--env-options",
+                                  '{"observe_base_history": 2}']])
+def test_start_average_needs_the_history_it_averages(bad, capsys):
+    with pytest.raises(SystemExit):
+        train.parse(["--algo", "ppo", "--scenario", "hard", *bad])
+    assert "--start-average" in capsys.readouterr().err
