@@ -99,17 +99,24 @@ def start_at_average(model, venv, window: int, options: dict, steps: int, epochs
     return float(loss.detach()) ** 0.5
 
 
+def actor_parameters(model) -> list:
+    """The parameters of a PPO policy's action distribution (its network, mean layer and log std), not its critic's."""
+    policy = model.policy
+    return [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters(), policy.log_std]
+
+
 def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamma: float = 0.99,
                learning_starts: int = 10_000, target_kl: float | None = None, lr_schedule: str = "constant",
-               n_steps: int | None = None, batch_size: int | None = None, n_epochs: int = 10):
+               n_steps: int | None = None, batch_size: int | None = None, n_epochs: int = 10,
+               learning_rate: float = 3e-4):
     """PPO with rollouts of up to 512 steps per env (or ``n_steps``), minibatches of up to 256 (or
     ``batch_size``), ``n_epochs`` epochs (``target_kl``: its epochs stop early past 1.5 x that KL);
     SAC and TD3 with one gradient step per vector step (a replay ratio of 1 / num_envs: 6 vessel-envs on the
     default 2 fleets) after ``learning_starts`` vessel-steps. ``lr_schedule="linear"`` anneals the learning rate
-    from 3e-4 to 0 over the run."""
+    from ``learning_rate`` to 0 over the run."""
     from stable_baselines3 import PPO, SAC, TD3
 
-    lr = 3e-4 if lr_schedule == "constant" else (lambda progress_remaining: 3e-4 * progress_remaining)
+    lr = learning_rate if lr_schedule == "constant" else (lambda remaining: learning_rate * remaining)
     if algo == "ppo":
         n_steps = n_steps or max(16, min(512, steps // venv.num_envs))
         batch = batch_size or max(16, min(256, n_steps * venv.num_envs // 4))
@@ -209,7 +216,7 @@ def train(args) -> dict:
                                    clip_obs=10.0)
     model = make_model(args.algo, venv, args.seed, max(args.timesteps, 1), args.log_std_init, args.gamma,
                        args.learning_starts, args.target_kl, args.lr_schedule, args.n_steps, args.batch_size,
-                       args.epochs)
+                       args.epochs, args.learning_rate)
     if args.mode == "residual":
         zero_init_residual(model, args.algo)
     if args.start_average:
@@ -228,8 +235,9 @@ def train(args) -> dict:
               "fleets": fleets, "also": [f"{name}:{n}" for name, n in args.also],
               "episode_seconds": args.episode_seconds, "gamma": args.gamma,
               "log_std_init": args.log_std_init, "norm_obs": args.norm_obs, "norm_reward": args.norm_reward,
-              "target_kl": args.target_kl, "lr_schedule": args.lr_schedule, "threads": args.threads,
-              "start_average": args.start_average,
+              "target_kl": args.target_kl, "lr_schedule": args.lr_schedule, "learning_rate": args.learning_rate,
+              "threads": args.threads,
+              "start_average": args.start_average, "critic_warmup": args.critic_warmup,
               "validation_seeds":
               [VALIDATION_SEED, VALIDATION_SEED + args.eval_seeds - 1], "command": "python baselines/train.py " +
               " ".join(shlex.quote(a) for a in args.argv)}
@@ -277,6 +285,11 @@ def train(args) -> dict:
                 evaluate_now(self.num_timesteps)
                 self.next_eval += args.eval_every
             return True
+
+        def _on_rollout_end(self):  # before each update: the actor learns only after the critic's warm-up
+            if args.critic_warmup:
+                for parameter in actor_parameters(self.model):
+                    parameter.requires_grad_(self.num_timesteps > args.critic_warmup)
 
         def _on_training_end(self):
             if self.bar is not None:
@@ -353,7 +366,9 @@ def parse(argv=None):
                    "the benchmark")
     p.add_argument("--target-kl", type=float, default=None, help="PPO: stop an update's epochs once the KL to the "
                    "rollout's policy passes 1.5 x this (from scratch: 0.02; without it PPO's late updates collapsed)")
-    p.add_argument("--lr-schedule", choices=("constant", "linear"), default="constant", help="learning rate 3e-4 "
+    p.add_argument("--learning-rate", type=float, default=3e-4, help="the optimiser's learning rate (the start of "
+                   "a linear schedule)")
+    p.add_argument("--lr-schedule", choices=("constant", "linear"), default="constant", help="the learning rate "
                    "constant, or annealed linearly to 0")
     p.add_argument("--learning-starts", type=int, default=10_000, help="SAC/TD3: vessel-steps of random actions "
                    "before the first update")
@@ -365,6 +380,9 @@ def parse(argv=None):
                    "K - 1 in --env-options; benchmarks/command_shaping.py) instead of zero")
     p.add_argument("--start-average-steps", type=int, default=600, help="decision steps of the base alone the "
                    "--start-average fit sees")
+    p.add_argument("--critic-warmup", type=int, default=0, metavar="STEPS", help="PPO: update only the critic "
+                   "for the first STEPS timesteps (the policy as it starts: a residual's base, or --start-average's "
+                   "fit), so the first policy updates follow a fitted value")
     p.add_argument("--eval-every", type=int, default=20_000, help="timesteps between validations")
     p.add_argument("--eval-seeds", type=int, default=5)
     p.add_argument("--threads", type=int, default=1, help="torch's intra-op threads (default 1: one run per core)")
@@ -380,6 +398,11 @@ def parse(argv=None):
         p.error(f"--start-average {args.start_average} needs --algo ppo, --mode residual, no --norm-obs and "
                 f"observe_base_history >= {args.start_average - 1} in --env-options, got --algo {args.algo}, "
                 f"--mode {args.mode}, --env-options {json.dumps(args.env_options)}")
+    if not (0 < args.learning_rate <= 1):
+        p.error(f"--learning-rate must be in (0, 1], got {args.learning_rate}")
+    if args.critic_warmup and (args.algo != "ppo" or not 0 < args.critic_warmup < max(args.timesteps, 1)):
+        p.error(f"--critic-warmup needs --algo ppo and fewer steps than --timesteps ({args.timesteps}), got "
+                f"{args.critic_warmup} with --algo {args.algo}")
     if args.gamma is not None and args.horizon is not None:
         p.error("give --gamma or --horizon, not both")
     if args.horizon is not None:

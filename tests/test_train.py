@@ -166,3 +166,27 @@ def test_start_average_needs_the_history_it_averages(bad, capsys):
     with pytest.raises(SystemExit):
         train.parse(["--algo", "ppo", "--scenario", "hard", *bad])
     assert "--start-average" in capsys.readouterr().err
+
+
+def test_critic_warmup_keeps_the_policy_until_its_step_then_lets_it_learn(tmp_path):
+    out = tmp_path / "warm"
+    train.train(train.parse(["--algo", "ppo", "--scenario", "rtk", "--timesteps", "288", "--n-steps", "16",
+                             "--batch-size", "48", "--critic-warmup", "150", "--eval-every", "1000", "--out",
+                             str(out), *TINY]))
+    rows = [r for r in csv.DictReader(open(out / "progress.csv")) if r.get("train/approx_kl")]
+    # SB3 logs an update at the next rollout's end: the first two of three (at 96 timesteps, the critic alone; 192)
+    assert len(rows) == 2
+    first, second = rows
+    assert float(first["train/approx_kl"]) == 0.0 and float(first["train/clip_fraction"]) == 0.0
+    assert float(first["train/value_loss"]) > 0.0
+    assert float(second["train/approx_kl"]) > 0.0
+
+
+@pytest.mark.parametrize("bad", [["--learning-rate", "0"], ["--learning-rate", "-1e-4"],
+                                 ["--critic-warmup", "500", "--timesteps", "100"],
+                                 ["--critic-warmup", "10", "--algo", "sac"]])
+def test_learning_rate_and_critic_warmup_are_checked(bad, capsys):
+    with pytest.raises(SystemExit):
+        train.parse(["--scenario", "hard", *bad])
+    err = capsys.readouterr().err
+    assert bad[0] in err
