@@ -170,6 +170,15 @@ RUNGS: dict[str, Rung] = {
                                flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1",
                                       "--kappa", "0.5", "--log-std-init", "-2.9", "--start-average", "4"),
                                shipped_as="ppo_residual_generalist_average", eval_every=300_000, eval_seeds=3),
+    # the specialists' lesson on the mixture: start at the average (full authority) and learn at 3e-5
+    "generalist_average_lr": Rung("the memory generalist started at the 4-command average, full authority, "
+                                  "learning rate 3e-5", GENERALIST_MIXTURE, 1_800_000, decision_dt=0.5,
+                                  mode="residual", env={"observe_base_history": 6},
+                                  flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1",
+                                         "--kappa", "1.0", "--log-std-init", "-3.6", "--start-average", "4",
+                                         "--learning-rate", "3e-5"),
+                                  shipped_as="ppo_residual_generalist_average_lr", eval_every=300_000,
+                                  eval_seeds=3),
 }
 
 
