@@ -61,14 +61,21 @@ def zero_init_residual(model, algo: str) -> None:
             layer.bias.zero_()
 
 
+def actor_parameters(model) -> list:
+    """The parameters of a PPO policy's action distribution (its network, mean layer and log std), not its critic's."""
+    policy = model.policy
+    return [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters(), policy.log_std]
+
+
 def average_targets(observations: np.ndarray, window: int, options: dict) -> np.ndarray:
     """The residual actions that replace the base's sway and yaw command by the mean of its last ``window``
     commands (``benchmarks/command_shaping.py``'s ``MovingAverage``), from vessel observations that hold the base's
     command and at least ``window - 1`` past ones (``observe_base_history``): ``(n, obs_dim) -> (n, 3)``."""
     from marine_formation.envs.config import FormationConfig
+    from marine_formation.envs.outputs import thrust_column
 
     c = FormationConfig.build(**options).resolved
-    first = 9 + 3 * c.n_neighbours + 3  # the base's current command, then its past ones, newest first
+    first = thrust_column(c.n_neighbours) + 3  # the base's current command, then its past ones, newest first
     commands = observations[:, first:first + 3 * window].reshape(len(observations), window, 3)
     actions = np.zeros((len(observations), 3), dtype=np.float32)
     actions[:, 1:] = (commands.mean(axis=1) - commands[:, 0])[:, 1:] / c.residual_gain
@@ -88,8 +95,7 @@ def start_at_average(model, venv, window: int, options: dict, steps: int, epochs
     target = torch.as_tensor(average_targets(obs, window, options))
     x = torch.as_tensor(obs)
     policy = model.policy
-    params = list(policy.mlp_extractor.policy_net.parameters()) + list(policy.action_net.parameters())
-    optimiser = torch.optim.Adam(params, lr=1e-3)
+    optimiser = torch.optim.Adam(actor_parameters(model), lr=1e-3)  # the log std gets no gradient from the mean
     for _ in range(epochs):
         optimiser.zero_grad()
         mean = policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(x)))
@@ -97,12 +103,6 @@ def start_at_average(model, venv, window: int, options: dict, steps: int, epochs
         loss.backward()
         optimiser.step()
     return float(loss.detach()) ** 0.5
-
-
-def actor_parameters(model) -> list:
-    """The parameters of a PPO policy's action distribution (its network, mean layer and log std), not its critic's."""
-    policy = model.policy
-    return [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters(), policy.log_std]
 
 
 def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamma: float = 0.99,

@@ -29,9 +29,11 @@ WAVE_PERIOD_S = 10.0
 
 def _blocks(env) -> tuple[int, int, slice, slice]:
     """``(n_vessels, obs_dim, applied thrust, base command)`` of the centralised env's flat observation."""
+    from marine_formation.envs.outputs import thrust_column
+
     task = env.unwrapped.task
     n, dim = task.n_vessels, task.obs_dim
-    k = 9 + 3 * task.neighbours.shape[1]
+    k = thrust_column(task.neighbours.shape[1])
     return n, dim, slice(k, k + 3), slice(k + 3, k + 6)
 
 

@@ -91,6 +91,12 @@ def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, ex
             o[k] = _clip(t[e] * inv_episode, bound)
 
 
+def thrust_column(n_neighbours: int) -> int:
+    """Where a vessel's observation holds the applied thrust (3 entries); in residual mode the base's command
+    follows, then its ``observe_base_history`` past commands, newest first."""
+    return 9 + 3 * n_neighbours
+
+
 def observation_params(c, neighbours: np.ndarray, residual: bool, ctrl_state: np.ndarray, layout: dict | None,
                        t: np.ndarray) -> tuple[tuple, int]:
     """``((params, extras), obs_dim)`` of :func:`observe_env` for a resolved config ``c``: the size is counted from
@@ -103,7 +109,7 @@ def observation_params(c, neighbours: np.ndarray, residual: bool, ctrl_state: np
     history = c.observe_base_history if residual else 0
     params = (neighbours, sc["position"], sc["speed"], sc["yaw_rate"], c.spacing, OBS_CLIP, c.action_scale,
               residual, history)
-    size = 9 + 3 * neighbours.shape[1] + 3 + (3 * (1 + history) if residual else 0) + (
+    size = thrust_column(neighbours.shape[1]) + 3 + (3 * (1 + history) if residual else 0) + (
         6 if layout is not None else 0) + (1 if c.observe_time else 0)
     return (params, extras), size
 
