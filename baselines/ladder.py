@@ -179,6 +179,14 @@ RUNGS: dict[str, Rung] = {
                                          "--learning-rate", "3e-5"),
                                   shipped_as="ppo_residual_generalist_average_lr", eval_every=300_000,
                                   eval_seeds=3),
+    "generalist_gated": Rung("the memory generalist started at the 4-command average on hard only (the base's "
+                             "command elsewhere), full authority, learning rate 3e-5", GENERALIST_MIXTURE, 1_800_000,
+                             decision_dt=0.5, mode="residual", env={"observe_base_history": 6},
+                             flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1",
+                                    "--kappa", "1.0", "--log-std-init", "-3.6", "--start-average", "4",
+                                    "--start-average-on", "hard", "--start-average-steps", "4800",
+                                    "--learning-rate", "3e-5"),
+                             shipped_as="ppo_residual_generalist_gated", eval_every=300_000, eval_seeds=3),
 }
 
 

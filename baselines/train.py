@@ -26,6 +26,7 @@ import shlex
 import sys
 import time
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
@@ -82,17 +83,28 @@ def average_targets(observations: np.ndarray, window: int, options: dict) -> np.
     return np.clip(actions, -1.0, 1.0)
 
 
-def start_at_average(model, venv, window: int, options: dict, steps: int, epochs: int = 400) -> float:
+def start_at_average(model, venv, window: int, options: dict, steps: int, epochs: int = 400,
+                     on: Sequence[str] | None = None) -> dict:
     """Fit the PPO policy's mean to :func:`average_targets` on ``steps`` decision steps of the base alone (zero
-    residual) before PPO starts; the value network and log std stay as they are. Returns the fit's RMS error."""
+    residual) before PPO starts; the value network and log std stay as they are. ``on``: the scenarios whose
+    steps get the average as their target, the others zero (the base's own command), so the policy has to tell
+    them apart from what it observes; ``None``: every step. Returns the fit's RMS error and, per scenario, the
+    share of the average the fitted mean applies (the least-squares slope of its sway/yaw actions on the
+    average's: 1 = the average, 0 = the base)."""
     import torch
 
-    observations = [venv.reset()]
+    def scenarios():
+        return np.asarray(venv.unwrapped.scenarios(), dtype=object)
+
+    observations, names = [venv.reset()], [scenarios()]
     zero = np.zeros((venv.num_envs, 3), dtype=np.float32)
     for _ in range(steps - 1):
         observations.append(venv.step(zero)[0])
-    obs = np.concatenate(observations).astype(np.float32)
-    target = torch.as_tensor(average_targets(obs, window, options))
+        names.append(scenarios())
+    obs, names = np.concatenate(observations).astype(np.float32), np.concatenate(names)
+    average = average_targets(obs, window, options)
+    chosen = np.ones(len(obs), dtype=bool) if on is None else np.isin(names.astype(str), list(on))
+    target = torch.as_tensor(np.where(chosen[:, None], average, 0.0).astype(np.float32))
     x = torch.as_tensor(obs)
     policy = model.policy
     optimiser = torch.optim.Adam(actor_parameters(model), lr=1e-3)  # the log std gets no gradient from the mean
@@ -102,7 +114,13 @@ def start_at_average(model, venv, window: int, options: dict, steps: int, epochs
         loss = torch.nn.functional.mse_loss(mean, target)
         loss.backward()
         optimiser.step()
-    return float(loss.detach()) ** 0.5
+    fitted = mean.detach().numpy()[:, 1:]
+    share = {}
+    for name in sorted(set(names.astype(str))):
+        rows = names.astype(str) == name
+        a = average[rows, 1:]
+        share[name] = float(np.sum(fitted[rows] * a) / max(np.sum(a * a), 1e-12))
+    return {"rms_error": float(loss.detach()) ** 0.5, "share_of_average": share}
 
 
 def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamma: float = 0.99,
@@ -220,9 +238,12 @@ def train(args) -> dict:
     if args.mode == "residual":
         zero_init_residual(model, args.algo)
     if args.start_average:
-        fit = start_at_average(model, venv, args.start_average, options, steps=args.start_average_steps)
+        fit = start_at_average(model, venv, args.start_average, options, steps=args.start_average_steps,
+                               on=args.start_average_on)
         if not args.quiet:
-            print(f"policy mean fitted to the {args.start_average}-command average: RMS error {fit:.4f}")
+            print(f"policy mean fitted to the {args.start_average}-command average"
+                  f"{'' if args.start_average_on is None else ' on ' + ','.join(args.start_average_on)}: "
+                  f"RMS error {fit['rms_error']:.4f}, share of the average applied {fit['share_of_average']}")
     formats = ["csv"]
     try:
         import tensorboard  # noqa: F401
@@ -238,6 +259,7 @@ def train(args) -> dict:
               "target_kl": args.target_kl, "lr_schedule": args.lr_schedule, "learning_rate": args.learning_rate,
               "threads": args.threads,
               "start_average": args.start_average, "critic_warmup": args.critic_warmup,
+              "start_average_on": args.start_average_on, "start_fit": fit if args.start_average else None,
               "validation_seeds":
               [VALIDATION_SEED, VALIDATION_SEED + args.eval_seeds - 1], "command": "python baselines/train.py " +
               " ".join(shlex.quote(a) for a in args.argv)}
@@ -378,6 +400,9 @@ def parse(argv=None):
     p.add_argument("--start-average", type=int, default=0, metavar="K", help="PPO residual: start the policy's "
                    "mean at the average of the base's last K sway and yaw commands (needs observe_base_history >= "
                    "K - 1 in --env-options; benchmarks/command_shaping.py) instead of zero")
+    p.add_argument("--start-average-on", type=lambda t: t.split(","), default=None, metavar="A,B",
+                   help="--start-average's target only on these scenarios of the mixture (zero, the base's command, "
+                        "on the others): the start has to tell them apart from its observation")
     p.add_argument("--start-average-steps", type=int, default=600, help="decision steps of the base alone the "
                    "--start-average fit sees")
     p.add_argument("--critic-warmup", type=int, default=0, metavar="STEPS", help="PPO: update only the critic "
@@ -398,6 +423,18 @@ def parse(argv=None):
         p.error(f"--start-average {args.start_average} needs --algo ppo, --mode residual, no --norm-obs and "
                 f"observe_base_history >= {args.start_average - 1} in --env-options, got --algo {args.algo}, "
                 f"--mode {args.mode}, --env-options {json.dumps(args.env_options)}")
+    if args.start_average_on is not None:
+        from marine_formation.scenarios import ScenarioMixture
+
+        try:
+            mixture = ScenarioMixture.parse(args.scenario)
+        except ValueError:
+            mixture = None  # train() reports a bad --scenario itself
+        played = [*(mixture.names if mixture else [args.scenario]), *(name for name, _ in args.also)]
+        unknown = [name for name in args.start_average_on if name not in played]
+        if not args.start_average or unknown:
+            p.error(f"--start-average-on needs --start-average and names among the scenarios trained on "
+                    f"({played}), got {','.join(args.start_average_on)}")
     if not (0 < args.learning_rate <= 1):
         p.error(f"--learning-rate must be in (0, 1], got {args.learning_rate}")
     if args.critic_warmup and (args.algo != "ppo" or not 0 < args.critic_warmup < max(args.timesteps, 1)):

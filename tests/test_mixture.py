@@ -104,11 +104,24 @@ def test_shared_policy_vec_env_draws_per_fleet_and_reports_it_at_the_episode_end
     venv.reset()
     first = venv.task.scenarios().tolist()
     assert len(set(first)) > 1
+    assert venv.scenarios().tolist() == [s for s in first for _ in range(3)]  # per SB3 env (vessel)
     for _ in range(8):
         _, _, dones, infos = venv.step(np.zeros((18, 3)))
     assert dones.all()
-    # every vessel of fleet f reports the scenario fleet f just finished
+    # every vessel of fleet f reports the scenario fleet f just finished, and scenarios() has moved on to the next
     assert [infos[3 * f + v]["scenario"] for f in range(6) for v in range(3)] == [s for s in first for _ in range(3)]
+    assert venv.scenarios().tolist() == [s for s in venv.task.scenarios().tolist() for _ in range(3)]
+
+
+def test_concatenated_vec_envs_report_each_parts_scenarios():
+    from marine_formation.envs.sb3 import ConcatVecEnv, SharedPolicyVecEnv
+
+    mixed = SharedPolicyVecEnv(n_fleets=2, scenario="nominal,rtk", **RESIDUAL)
+    plain = SharedPolicyVecEnv(n_fleets=1, scenario="mismatch", **RESIDUAL)
+    venv = ConcatVecEnv([mixed, plain])
+    venv.seed(3)
+    venv.reset()
+    assert venv.scenarios().tolist() == [*mixed.scenarios().tolist(), "mismatch", "mismatch", "mismatch"]
 
 
 def test_single_envs_report_the_drawn_scenario_and_observe_its_index_when_asked():

@@ -158,6 +158,21 @@ def test_start_average_fits_the_policy_mean_to_the_average_of_the_base_commands(
     assert np.abs(errors[:, 0]).max() < 0.1  # surge: left to the base
 
 
+def test_start_average_on_a_scenario_fits_the_average_there_and_the_base_elsewhere(tmp_path):
+    """``--start-average-on hard`` over a mixture: the fit's target is the average on ``hard``'s episodes and zero
+    (the base's command) on ``nominal``'s, which the policy tells apart from its observation (hard's slow
+    thrusters lag the command): it applies most of the average on one and little of it on the other."""
+    out = tmp_path / "gated"
+    train.train(train.parse(["--algo", "ppo", "--scenario", "nominal,hard", "--timesteps", "0", "--start-average",
+                             "4", "--start-average-on", "hard", "--start-average-steps", "120", "--env-options",
+                             '{"observe_base_history": 3}', "--out", str(out), *TINY[:-1], "--fleets", "6",
+                             "--quiet"]))
+    fit = json.loads((out / "model.json").read_text())["start_fit"]
+    assert set(fit["share_of_average"]) == {"nominal", "hard"}
+    assert fit["share_of_average"]["hard"] > 0.6
+    assert abs(fit["share_of_average"]["nominal"]) < 0.3
+
+
 @pytest.mark.parametrize("bad", [["--start-average", "4"], ["--start-average", "4", "--env-options",
                                                               '{"observe_base_history": 2}'],
                                  ["--start-average", "2", "--mode", "force", "--env-options",
@@ -166,6 +181,16 @@ def test_start_average_needs_the_history_it_averages(bad, capsys):
     with pytest.raises(SystemExit):
         train.parse(["--algo", "ppo", "--scenario", "hard", *bad])
     assert "--start-average" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("bad", [["--start-average-on", "hard"],  # without --start-average
+                                 ["--start-average", "4", "--start-average-on", "rough_sea"]])  # not trained on
+def test_start_average_on_names_scenarios_trained_on(bad, capsys):
+    history = ["--env-options", '{"observe_base_history": 3}']
+    with pytest.raises(SystemExit):
+        train.parse(["--algo", "ppo", "--scenario", "nominal,hard", "--also", "fleet10:1", *history, *bad])
+    err = capsys.readouterr().err
+    assert "--start-average-on" in err and "'fleet10'" in err
 
 
 def test_critic_warmup_keeps_the_policy_until_its_step_then_lets_it_learn(tmp_path):

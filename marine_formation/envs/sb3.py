@@ -70,6 +70,11 @@ class SharedPolicyVecEnv(VecEnv):
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return self.task.observations().reshape(self.num_envs, -1)
 
+    def scenarios(self) -> np.ndarray:
+        """``(num_envs,)`` the suite scenario each SB3 env (vessel) plays this episode: a mixture's draw per fleet
+        (the per-step twin of the ``info["scenario"]`` an episode's end reports), ``None`` outside the suite."""
+        return np.repeat(np.asarray(self.task.scenarios(), dtype=object), self.n_vessels)
+
     def step_async(self, actions: np.ndarray) -> None:
         a = _checks.real_array("actions", actions)
         if a.shape != (self.num_envs, 3):
@@ -149,6 +154,10 @@ class ConcatVecEnv(VecEnv):
         observations = [part.reset() for part in self.parts]
         self.reset_infos = [info for part in self.parts for info in part.reset_infos]
         return np.concatenate(observations)
+
+    def scenarios(self) -> np.ndarray:
+        """``(num_envs,)`` each env's scenario this episode, from its part's ``scenarios()``."""
+        return np.concatenate([np.asarray(part.scenarios(), dtype=object) for part in self.parts])
 
     def step_async(self, actions: np.ndarray) -> None:
         a = _checks.real_array("actions", actions)

@@ -108,6 +108,10 @@ class FormationTask:
         """The suite scenario env ``env`` plays (one for the whole batch here; a mixture draws per episode)."""
         return self.resolved.scenario
 
+    def scenarios(self) -> np.ndarray:
+        """``(n_envs,)`` the scenario each env plays (:class:`~.mixture.MixtureTask`'s draw; here one for all)."""
+        return np.full(self.n_envs, self.resolved.scenario, dtype=object)
+
     @property
     def diverged(self) -> np.ndarray:
         """``(n_envs,)``: the simulation of the env diverged (non-finite or runaway state) in its last step."""
