@@ -68,6 +68,13 @@ SINGLE_CS2 = {"n_vessels": 1, "model": "cybership2"}
 # rough_sea (beyond the vessels: every controller loses the formation) are scored, not trained on: with all ten at
 # equal shares no seed improved its validation error in 0.9 M steps (docs/attempts/generalist_all10_s0_progress.csv)
 GENERALIST_MIXTURE = "nominal,paper,rtk,slow_thrusters,mismatch,mismatch_heavy,moderate_sea,hard:3"
+SUITE_MIXTURE = GENERALIST_MIXTURE + ",dgps,rough_sea"  # every 3-vessel scenario: for fits that see no return
+# the gated generalist (docs/learning.md): a residual fitted to the 4-command average on hard's steps, zero elsewhere
+GATED = ("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1", "--kappa", "1.0", "--log-std-init", "-3.6",
+         "--start-average", "4", "--start-average-on", "hard")
+GATED_FIT = GATED + ("--start-average-steps", "9600", "--start-average-balance", "0.5", "--policy-width", "128")
+GATED_MIXTURE = SUITE_MIXTURE.replace("rough_sea", "rough_sea:3")  # its saturated thrust looks slow: see it more
+SEEING_THRUST = {"observe_base_history": 6, "observe_thrust_history": 4}
 RUNGS: dict[str, Rung] = {
     "tracking_cybership2": Rung("one CyberShip II (1:70 model ship) tracking the paper's path", "nominal", 1_000_000,
                                 decision_dt=0.5, episode_seconds=300.0, env=SINGLE_CS2),
@@ -182,16 +189,45 @@ RUNGS: dict[str, Rung] = {
     "generalist_gated": Rung("the memory generalist started at the 4-command average on hard only (the base's "
                              "command elsewhere), full authority, learning rate 3e-5", GENERALIST_MIXTURE, 1_800_000,
                              decision_dt=0.5, mode="residual", env={"observe_base_history": 6},
-                             flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1",
-                                    "--kappa", "1.0", "--log-std-init", "-3.6", "--start-average", "4",
-                                    "--start-average-on", "hard", "--start-average-steps", "4800",
-                                    "--learning-rate", "3e-5"),
+                             flags=GATED + ("--start-average-steps", "4800", "--learning-rate", "3e-5"),
                              shipped_as="ppo_residual_generalist_gated", eval_every=300_000, eval_seeds=3),
+    "generalist_gated_start": Rung("generalist_gated's start alone (no PPO), fitted on 9600 decision steps",
+                                   GENERALIST_MIXTURE, 0, decision_dt=0.5, mode="residual",
+                                   env={"observe_base_history": 6}, flags=GATED + ("--start-average-steps", "9600"),
+                                   shipped_as="ppo_residual_generalist_gated_start", eval_seeds=3),
+    "generalist_gated_thrust_start": Rung("the start fitted on the whole 3-vessel suite and fleet10 seeing the thrust "
+                                          "of the last 4 decision steps (no PPO)", SUITE_MIXTURE, 0,
+                                          decision_dt=0.5, mode="residual", env=SEEING_THRUST,
+                                          flags=GATED + ("--start-average-steps", "9600"),
+                                          shipped_as="ppo_residual_generalist_gated_thrust_start", eval_seeds=3),
+    "generalist_gated_balanced": Rung("the thrust-seeing start with each scenario's steps weighted by the inverse "
+                                      "square root of its average's power and a 128-unit actor (no PPO)",
+                                      SUITE_MIXTURE, 0, decision_dt=0.5, mode="residual", env=SEEING_THRUST,
+                                      flags=GATED_FIT, shipped_as="ppo_residual_generalist_gated_balanced",
+                                      eval_seeds=3),
+    "generalist_gated_rough": Rung("generalist_gated_balanced with rough_sea drawn three times as often (its thrust "
+                                   "saturates, held like a slow thruster's: the gate must learn that it is not)",
+                                   GATED_MIXTURE, 0, decision_dt=0.5, mode="residual", env=SEEING_THRUST,
+                                   flags=GATED_FIT, shipped_as="residual_generalist_gated", eval_seeds=3),
+    "generalist_gated_ppo": Rung("generalist_gated_rough's start, then PPO at learning rate 3e-5", GATED_MIXTURE,
+                                 1_800_000, decision_dt=0.5, mode="residual", env=SEEING_THRUST,
+                                 flags=GATED_FIT + ("--learning-rate", "3e-5"),
+                                 shipped_as="ppo_residual_generalist_gated", eval_every=300_000, eval_seeds=3),
 }
 
 
 def run_folder(root: Path, rung: str, seed: int) -> Path:
     return root / f"{rung}_s{seed}"
+
+
+def record_process_wall(folder: Path, seconds: float) -> None:
+    """Add the whole training process's wall time (compiling, validating the base, a --start-average fit, PPO)
+    to the run's checkpoint sidecars, which the policy index reports."""
+    for name in ("model.json", "best_model.json"):
+        path = folder / name
+        if path.exists():
+            path.write_text(json.dumps({**json.loads(path.read_text()), "process_wall_s": round(seconds, 1)},
+                                       indent=1))
 
 
 def train(rung: str, seeds: list[int], jobs: int, root: Path) -> None:
@@ -212,10 +248,12 @@ def train(rung: str, seeds: list[int], jobs: int, root: Path) -> None:
             seed, proc, start = item
             if proc.poll() is not None:
                 running.remove(item)
-                print(f"{rung} seed {seed}: exit {proc.returncode} after {time.perf_counter() - start:.0f} s",
-                      flush=True)
+                wall = time.perf_counter() - start
+                print(f"{rung} seed {seed}: exit {proc.returncode} after {wall:.0f} s", flush=True)
                 if proc.returncode:
                     failed.append(seed)
+                else:
+                    record_process_wall(run_folder(root, rung, seed), wall)
     if failed:
         raise SystemExit(f"{rung}: seeds {failed} failed")
 

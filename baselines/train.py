@@ -83,14 +83,19 @@ def average_targets(observations: np.ndarray, window: int, options: dict) -> np.
     return np.clip(actions, -1.0, 1.0)
 
 
-def start_at_average(model, venv, window: int, options: dict, steps: int, epochs: int = 400,
-                     on: Sequence[str] | None = None) -> dict:
+def start_at_average(model, venv, window: int, options: dict, steps: int, epochs: int = 100, batch: int = 512,
+                     on: Sequence[str] | None = None, balance: float = 0.0) -> dict:
     """Fit the PPO policy's mean to :func:`average_targets` on ``steps`` decision steps of the base alone (zero
     residual) before PPO starts; the value network and log std stay as they are. ``on``: the scenarios whose
     steps get the average as their target, the others zero (the base's own command), so the policy has to tell
-    them apart from what it observes; ``None``: every step. Returns the fit's RMS error and, per scenario, the
-    share of the average the fitted mean applies (the least-squares slope of its sway/yaw actions on the
-    average's: 1 = the average, 0 = the base)."""
+    them apart from what it observes; ``None``: every step. Adam over ``epochs`` passes of minibatches of
+    ``batch``, its rate annealed from 1e-3 to 1e-5 (the gate of ``on`` needs it: 400 full-batch steps left
+    errors of 0.1 of full thrust on ``moderate_sea``'s held-out steps, 100 passes 0.06; docs/learning.md).
+    ``balance``: each scenario's steps weighted by ``(P_on / P_s) ** balance``, ``P_s`` the power of the average's
+    correction on scenario ``s`` and ``P_on`` on the ``on`` scenarios, so a share of it applied where it is small
+    (slow thrusters alone: the scenario most hurt by the average's delay) costs more than its size says.
+    Returns the fit's RMS error and, per scenario, the share of the average the fitted mean applies (the
+    least-squares slope of its sway/yaw actions on the average's: 1 = the average, 0 = the base)."""
     import torch
 
     def scenarios():
@@ -101,23 +106,43 @@ def start_at_average(model, venv, window: int, options: dict, steps: int, epochs
     for _ in range(steps - 1):
         observations.append(venv.step(zero)[0])
         names.append(scenarios())
-    obs, names = np.concatenate(observations).astype(np.float32), np.concatenate(names)
+    obs, names = np.concatenate(observations).astype(np.float32), np.concatenate(names).astype(str)
     average = average_targets(obs, window, options)
-    chosen = np.ones(len(obs), dtype=bool) if on is None else np.isin(names.astype(str), list(on))
+    chosen = np.ones(len(obs), dtype=bool) if on is None else np.isin(names, list(on))
     target = torch.as_tensor(np.where(chosen[:, None], average, 0.0).astype(np.float32))
     x = torch.as_tensor(obs)
+    weight = np.ones(len(obs), dtype=np.float32)
+    if balance and on is not None and chosen.any():
+        power = {name: float(np.mean(average[names == name, 1:] ** 2)) + 1e-12 for name in set(names)}
+        target_power = float(np.mean(average[chosen, 1:] ** 2))
+        weight = np.array([(target_power / power[name]) ** balance for name in names], dtype=np.float32)
+        weight /= weight.mean()
+    weight = torch.as_tensor(weight)[:, None]
     policy = model.policy
+
+    def mean_of(rows):
+        return policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(rows)))
+
     optimiser = torch.optim.Adam(actor_parameters(model), lr=1e-3)  # the log std gets no gradient from the mean
+    batch = min(batch, len(x))
+    per_epoch = len(x) // batch
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, epochs * per_epoch, eta_min=1e-5)
+    shuffle = torch.Generator().manual_seed(int(model.seed or 0))
     for _ in range(epochs):
-        optimiser.zero_grad()
-        mean = policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(x)))
+        order = torch.randperm(len(x), generator=shuffle)
+        for k in range(per_epoch):
+            rows = order[k * batch:(k + 1) * batch]
+            optimiser.zero_grad()
+            (weight[rows] * (mean_of(x[rows]) - target[rows]) ** 2).mean().backward()
+            optimiser.step()
+            schedule.step()
+    with torch.no_grad():
+        mean = mean_of(x)
         loss = torch.nn.functional.mse_loss(mean, target)
-        loss.backward()
-        optimiser.step()
     fitted = mean.detach().numpy()[:, 1:]
     share = {}
-    for name in sorted(set(names.astype(str))):
-        rows = names.astype(str) == name
+    for name in sorted(set(names)):
+        rows = names == name
         a = average[rows, 1:]
         share[name] = float(np.sum(fitted[rows] * a) / max(np.sum(a * a), 1e-12))
     return {"rms_error": float(loss.detach()) ** 0.5, "share_of_average": share}
@@ -126,7 +151,7 @@ def start_at_average(model, venv, window: int, options: dict, steps: int, epochs
 def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamma: float = 0.99,
                learning_starts: int = 10_000, target_kl: float | None = None, lr_schedule: str = "constant",
                n_steps: int | None = None, batch_size: int | None = None, n_epochs: int = 10,
-               learning_rate: float = 3e-4):
+               learning_rate: float = 3e-4, policy_width: int = 64):
     """PPO with rollouts of up to 512 steps per env (or ``n_steps``), minibatches of up to 256 (or
     ``batch_size``), ``n_epochs`` epochs (``target_kl``: its epochs stop early past 1.5 x that KL);
     SAC and TD3 with one gradient step per vector step (a replay ratio of 1 / num_envs: 6 vessel-envs on the
@@ -140,7 +165,8 @@ def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamm
         batch = batch_size or max(16, min(256, n_steps * venv.num_envs // 4))
         return PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=batch, n_epochs=n_epochs, learning_rate=lr,
                    gamma=gamma,
-                   target_kl=target_kl, seed=seed, device="cpu", policy_kwargs=dict(log_std_init=log_std_init),
+                   target_kl=target_kl, seed=seed, device="cpu", policy_kwargs=dict(log_std_init=log_std_init, **(
+                       {} if policy_width == 64 else {"net_arch": dict(pi=[policy_width] * 2, vf=[64, 64])})),
                    verbose=0)
     off_policy = dict(learning_starts=min(learning_starts, steps // 2), gamma=gamma, train_freq=1, gradient_steps=1,
                       batch_size=256, seed=seed, device="cpu", verbose=0)
@@ -234,12 +260,14 @@ def train(args) -> dict:
                                    clip_obs=10.0)
     model = make_model(args.algo, venv, args.seed, max(args.timesteps, 1), args.log_std_init, args.gamma,
                        args.learning_starts, args.target_kl, args.lr_schedule, args.n_steps, args.batch_size,
-                       args.epochs, args.learning_rate)
+                       args.epochs, args.learning_rate, args.policy_width)
     if args.mode == "residual":
         zero_init_residual(model, args.algo)
     if args.start_average:
+        fit_start = time.perf_counter()
         fit = start_at_average(model, venv, args.start_average, options, steps=args.start_average_steps,
-                               on=args.start_average_on)
+                               on=args.start_average_on, balance=args.start_average_balance)
+        fit["wall_s"] = time.perf_counter() - fit_start  # collecting the base's steps and fitting them
         if not args.quiet:
             print(f"policy mean fitted to the {args.start_average}-command average"
                   f"{'' if args.start_average_on is None else ' on ' + ','.join(args.start_average_on)}: "
@@ -259,7 +287,8 @@ def train(args) -> dict:
               "target_kl": args.target_kl, "lr_schedule": args.lr_schedule, "learning_rate": args.learning_rate,
               "threads": args.threads,
               "start_average": args.start_average, "critic_warmup": args.critic_warmup,
-              "start_average_on": args.start_average_on, "start_fit": fit if args.start_average else None,
+              "start_average_on": args.start_average_on, "start_average_balance": args.start_average_balance,
+              "policy_width": args.policy_width, "start_fit": fit if args.start_average else None,
               "validation_seeds":
               [VALIDATION_SEED, VALIDATION_SEED + args.eval_seeds - 1], "command": "python baselines/train.py " +
               " ".join(shlex.quote(a) for a in args.argv)}
@@ -403,6 +432,11 @@ def parse(argv=None):
     p.add_argument("--start-average-on", type=lambda t: t.split(","), default=None, metavar="A,B",
                    help="--start-average's target only on these scenarios of the mixture (zero, the base's command, "
                         "on the others): the start has to tell them apart from its observation")
+    p.add_argument("--start-average-balance", type=float, default=0.0, metavar="B", help="weight each scenario's "
+                   "steps in the --start-average-on fit by (P_on / P_s) ** B, P the power of the average's correction "
+                   "(0: plain least squares; 0.5: a share applied where the correction is small costs more)")
+    p.add_argument("--policy-width", type=int, default=64, help="PPO: units in each of the actor's two hidden "
+                   "layers (the critic keeps 64)")
     p.add_argument("--start-average-steps", type=int, default=600, help="decision steps of the base alone the "
                    "--start-average fit sees")
     p.add_argument("--critic-warmup", type=int, default=0, metavar="STEPS", help="PPO: update only the critic "
@@ -435,6 +469,11 @@ def parse(argv=None):
         if not args.start_average or unknown:
             p.error(f"--start-average-on needs --start-average and names among the scenarios trained on "
                     f"({played}), got {','.join(args.start_average_on)}")
+    if args.policy_width != 64 and args.algo != "ppo" or not 1 <= args.policy_width <= 4096:
+        p.error(f"--policy-width must be 1-4096 and needs --algo ppo, got {args.policy_width} with --algo {args.algo}")
+    if not (0 <= args.start_average_balance <= 2) or (args.start_average_balance and args.start_average_on is None):
+        p.error(f"--start-average-balance must be in [0, 2] and needs --start-average-on, got "
+                f"{args.start_average_balance}")
     if not (0 < args.learning_rate <= 1):
         p.error(f"--learning-rate must be in (0, 1], got {args.learning_rate}")
     if args.critic_warmup and (args.algo != "ppo" or not 0 < args.critic_warmup < max(args.timesteps, 1)):

@@ -22,7 +22,7 @@ NON_DEFAULT = {
     "init_position_range": 5.0, "init_heading_range": 0.1, "init_speed_range": 0.05, "safety_distance": 1.0,
     "max_position_error": 500.0, "reward_weights": {"position": 2.0}, "team_reward": True, "settle_after": 50.0,
     "near_miss_distance": 3.0, "n_neighbours": 1, "neighbour_rule": "nearest", "expert_gains": "robust", "base_controller": "eso_dsc_robust",
-    "observe_base_estimates": True, "observe_base_history": 2, "observe_time": True, "expert_labels": True, "expert_model": {"mass": 1.2},
+    "observe_base_estimates": True, "observe_base_history": 2, "observe_thrust_history": 3, "observe_time": True, "expert_labels": True, "expert_model": {"mass": 1.2},
     "thrust_time_constant": [2.0, 2.0, 2.0], "thrusters": "dp", "sensor": "rtk", "plant_variation":
     {"mass": (0.9, 1.1), "damping": (0.8, 1.2)}, "scenario": "nominal", "render_mode": "rgb_array",
     "observe_scenario": True,

@@ -1,6 +1,7 @@
 """Every shipped policy carries the command that made it, loads, and runs through the benchmark."""
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,8 @@ def test_policies_are_shipped():
 @pytest.mark.parametrize("path", POLICIES, ids=[p.parent.name for p in POLICIES])
 def test_a_shipped_policy_states_its_making_and_runs_through_the_benchmark(path):
     meta = json.loads(path.with_suffix(".json").read_text())
-    assert meta["command"].startswith("python baselines/train.py") and meta["timesteps"] > 0
+    assert meta["command"].startswith("python baselines/train.py")
+    assert meta["timesteps"] > 0 or meta["start_average"] > 0  # PPO, or a policy fitted to its start alone
     assert meta["wall_s"] > 0 and isinstance(meta["seed"], int) and "scenario" in meta["env"]
     mixture = ScenarioMixture.parse(meta["env"]["scenario"])  # a generalist trained on several: its last member
     scenario = meta["env"]["scenario"] if mixture is None else mixture.names[-1]
@@ -85,6 +87,42 @@ def test_the_generalist_trained_beside_a_wedge_holds_fleet10_better_than_its_bas
         assert not r["terminated"] and r["collisions"] == 0
         if r["controller"] != "eso_dsc_robust":
             assert r["formation_rms_settled"] < base[r["seed"]], r
+
+
+GATED = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("residual_generalist_gated_s*"))
+
+
+@pytest.mark.parametrize("scenario, share", [("hard", (0.7, 1.3)), ("slow_thrusters", (-0.25, 0.25)),
+                                             ("moderate_sea", (-0.25, 0.25))])
+def test_the_gated_generalist_filters_its_base_on_hard_alone(scenario, share):
+    """What docs/learning.md says the shipped gated generalist learned, without being told the scenario: on `hard`
+    its residual is the average of the base's last 4 sway/yaw commands (``benchmarks/command_shaping.py``'s
+    ``MovingAverage``), on the slow thrusters alone and the moderate sea (the two halves of `hard`) close to zero,
+    measured as the least-squares share of the average's correction it applies, on an episode of a seed it was
+    neither fitted nor scored on."""
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import command_shaping
+
+    assert len(GATED) >= 3
+    meta = json.loads((GATED[0] / "best_model.json").read_text())
+    env = gym.make("MarineFormationResidual-v4", **{**meta["env"], "scenario": scenario}, max_episode_steps=240)
+    average = command_shaping.MovingAverage(env, 4)
+    models = [PPO.load(p / "best_model.zip", device="cpu") for p in GATED]
+    obs, _ = env.reset(seed=77_001)
+    got, want = [], []
+    for _ in range(240):
+        target, _ = average.predict(obs)
+        got.append(np.mean([m.predict(obs.reshape(3, -1), deterministic=True)[0].reshape(-1) for m in models], 0))
+        want.append(target)
+        obs, _, terminated, truncated, _ = env.step(np.zeros(9, np.float32))  # the base alone drives
+        if terminated or truncated:
+            break
+    got, want = np.array(got).reshape(-1, 3)[:, 1:], np.array(want).reshape(-1, 3)[:, 1:]
+    applied = float((got * want).sum() / (want * want).sum())
+    assert share[0] < applied < share[1], applied
 
 
 EXPORTS = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("*/run.json"))

@@ -9,6 +9,7 @@ import pytest
 
 import marine_formation
 from marine_formation.envs.sb3 import SharedPolicyVecEnv
+from marine_formation.envs.task import OBS_CLIP
 
 EPISODE = 600.0  # s
 
@@ -290,3 +291,40 @@ def test_a_vector_env_refills_the_base_history_of_the_env_it_resets():
     o = obs.reshape(2, V, D)
     for h in range(2):
         assert np.array_equal(o[:, :, block + 3 + 3 * h:block + 6 + 3 * h], o[:, :, block:block + 3])
+
+
+@pytest.mark.parametrize("mode", ["residual", "force"])
+def test_the_thrust_history_is_the_thrust_applied_over_the_last_steps_and_changes_no_motion(mode):
+    """``observe_thrust_history=k``: the thrust applied over each of the k decision steps before the current one
+    (newest first), checked against ``info["tau_applied"]`` of those steps on slow thrusters (whose thrust
+    lags its command, so every step differs); a reset fills it with the first; the rest of the observation and
+    the motion are the same as without it."""
+    from pettingzoo.test import parallel_api_test
+
+    k = 3
+    kw = dict(action_mode=mode, scenario="slow_thrusters", max_episode_steps=40,
+              **({"base_controller": "eso_dsc_robust"} if mode == "residual" else {}))
+    env, plain = marine_formation.parallel_env(observe_thrust_history=k, **kw), marine_formation.parallel_env(**kw)
+    obs, _ = env.reset(seed=5)
+    plain.reset(seed=5)
+    scale = env.task.resolved.action_scale
+    first = np.array([obs[a][-3 * k:] for a in env.possible_agents]).reshape(3, k, 3)
+    thrust = 9 + 3 * env.task.neighbours.shape[1]
+    now = np.array([obs[a][thrust:thrust + 3] for a in env.possible_agents])
+    assert np.array_equal(first, np.repeat(now[:, None], k, axis=1))  # a fresh episode: the first thrust, k times
+    applied = []
+    rng = np.random.default_rng(1)
+    for step in range(10):
+        actions = {a: rng.uniform(-1, 1, 3) for a in env.agents}
+        obs, _, _, _, infos = env.step(actions)
+        ref, *_ = plain.step(actions)
+        applied.insert(0, np.array([infos[a]["tau_applied"] for a in env.possible_agents]) / scale)
+        for i, a in enumerate(env.possible_agents):
+            assert np.array_equal(obs[a][:-3 * k], ref[a])
+            past = obs[a][-3 * k:].reshape(k, 3)
+            want = np.array([applied[h][i] if h < len(applied) else now[i] for h in range(1, k + 1)])
+            assert np.allclose(past, np.clip(want, -OBS_CLIP, OBS_CLIP), atol=1e-5), (step, a)
+            assert np.allclose(obs[a][thrust:thrust + 3], applied[0][i], atol=1e-5)
+    assert np.abs(np.diff(np.array(applied), axis=0)).max() > 1e-3  # the lagging thrust moved between steps
+    assert np.array_equal(env.task.sim.eta, plain.task.sim.eta)
+    parallel_api_test(marine_formation.parallel_env(observe_thrust_history=2, **kw), num_cycles=30)

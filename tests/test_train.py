@@ -161,16 +161,23 @@ def test_start_average_fits_the_policy_mean_to_the_average_of_the_base_commands(
 def test_start_average_on_a_scenario_fits_the_average_there_and_the_base_elsewhere(tmp_path):
     """``--start-average-on hard`` over a mixture: the fit's target is the average on ``hard``'s episodes and zero
     (the base's command) on ``nominal``'s, which the policy tells apart from its observation (hard's slow
-    thrusters lag the command): it applies most of the average on one and little of it on the other."""
+    thrusters lag the command): it applies most of the average on one and little of it on the other; here with
+    ``--start-average-balance`` weighting the steps and a 32-unit actor (``--policy-width``)."""
+    from stable_baselines3 import PPO
+
     out = tmp_path / "gated"
     train.train(train.parse(["--algo", "ppo", "--scenario", "nominal,hard", "--timesteps", "0", "--start-average",
-                             "4", "--start-average-on", "hard", "--start-average-steps", "120", "--env-options",
-                             '{"observe_base_history": 3}', "--out", str(out), *TINY[:-1], "--fleets", "6",
-                             "--quiet"]))
+                             "4", "--start-average-on", "hard", "--start-average-steps", "120",
+                             "--start-average-balance", "0.5", "--policy-width", "32", "--env-options",
+                             '{"observe_base_history": 3, "observe_thrust_history": 2}', "--out", str(out),
+                             *TINY[:-1], "--fleets", "6", "--quiet"]))
     fit = json.loads((out / "model.json").read_text())["start_fit"]
     assert set(fit["share_of_average"]) == {"nominal", "hard"}
     assert fit["share_of_average"]["hard"] > 0.6
     assert abs(fit["share_of_average"]["nominal"]) < 0.3
+    assert fit["wall_s"] > 0
+    actor = PPO.load(out / "model.zip", device="cpu").policy.mlp_extractor.policy_net
+    assert [layer.out_features for layer in actor if hasattr(layer, "out_features")] == [32, 32]
 
 
 @pytest.mark.parametrize("bad", [["--start-average", "4"], ["--start-average", "4", "--env-options",
@@ -184,13 +191,22 @@ def test_start_average_needs_the_history_it_averages(bad, capsys):
 
 
 @pytest.mark.parametrize("bad", [["--start-average-on", "hard"],  # without --start-average
-                                 ["--start-average", "4", "--start-average-on", "rough_sea"]])  # not trained on
+                                 ["--start-average", "4", "--start-average-on", "rough_sea"],  # not trained on
+                                 ["--start-average", "4", "--start-average-balance", "0.5"],  # balance without on
+                                 ["--start-average", "4", "--start-average-on", "hard", "--start-average-balance",
+                                  "-1"]])
 def test_start_average_on_names_scenarios_trained_on(bad, capsys):
     history = ["--env-options", '{"observe_base_history": 3}']
     with pytest.raises(SystemExit):
         train.parse(["--algo", "ppo", "--scenario", "nominal,hard", "--also", "fleet10:1", *history, *bad])
     err = capsys.readouterr().err
-    assert "--start-average-on" in err and "'fleet10'" in err
+    assert "--start-average-on" in err and "'fleet10'" in err or "--start-average-balance" in err
+
+
+def test_policy_width_is_checked(capsys):
+    with pytest.raises(SystemExit):
+        train.parse(["--algo", "sac", "--policy-width", "128"])
+    assert "--policy-width" in capsys.readouterr().err
 
 
 def test_critic_warmup_keeps_the_policy_until_its_step_then_lets_it_learn(tmp_path):

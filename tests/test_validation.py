@@ -36,6 +36,8 @@ BAD_OPTIONS = [
     ({"observe_base_history": 33, "action_mode": "residual"}, "observe_base_history must be an integer >= 0 and <= 32"),
     ({"observe_base_history": 1.5, "action_mode": "residual"}, "observe_base_history must be an integer"),
     ({"observe_base_history": 2}, r"observe_base_history=2 needs action_mode='residual'"),
+    ({"observe_thrust_history": -1}, "observe_thrust_history must be an integer >= 0 and <= 32"),
+    ({"observe_thrust_history": "2"}, "observe_thrust_history must be an integer"),
     ({"settle_after": 700.0}, r"settle_after \(700 s\) must fall inside the episode \(600 s\)"),
     # options that would have no effect in the mode chosen
     ({"expert_model": {"mass": 1.2}}, "no effect here.*expert_model"),

@@ -21,9 +21,15 @@ def trained(folder, m):
     env = m["env"]
     base = env.get("base_controller", "-") if m["mode"] == "residual" else "from scratch"
     scenario = f"`{env['scenario']}`" + "".join(f" + `{also}` fleets" for also in m.get("also", []))
-    return [f"`{folder.name}`", m["algo"].upper(), f"{m['mode']} / {base}", scenario,
+    algorithm = m["algo"].upper()
+    if m.get("start_average"):
+        algorithm = (f"fit to the {m['start_average']}-command average" +
+                     (f" on {', '.join(m['start_average_on'])} (the base elsewhere)" if m.get("start_average_on") else "")
+                     + (f", then {algorithm}" if m["timesteps"] else f" (an SB3 {algorithm} policy, no {algorithm} update)"))
+    wall = m.get("process_wall_s") or m["wall_s"] + (m.get("start_fit") or {}).get("wall_s", 0.0)
+    return [f"`{folder.name}`", algorithm, f"{m['mode']} / {base}", scenario,
             f"{m['timesteps']:,} ({m.get('selected_at', m['timesteps']):,})", str(m["seed"]),
-            f"{m['wall_s'] / 60:.1f} min", f"`{m['command']}`"]
+            f"{wall / 60:.1f} min", f"`{m['command']}`"]
 
 
 def multi_agent(folder, m):

@@ -32,7 +32,7 @@ MAX_DISTANCE = 1.0e4  # m: spacing, clearances and start boxes up to 10 km
 MAX_POSITION_ERROR = 1.0e5  # m
 MAX_DT = {"physics_dt": 1.0, "control_dt": 10.0, "decision_dt": 60.0}  # s: RK4, controller, decision periods
 FULL_SCALE_DT = {"physics_dt": PHYSICS_DT, "control_dt": CONTROL_DT, "decision_dt": DECISION_DT}  # s, defaults
-MAX_BASE_HISTORY = 32  # past base commands observed (observe_base_history): 16 s at the 0.5 s decision step
+MAX_BASE_HISTORY = 32  # past base commands (observe_base_history) or thrusts observed: 16 s at the 0.5 s decision step
 MAX_EPISODE_STEPS = 10**9  # memory does not grow with the episode (ReferenceTable); 16 years at 0.5 s
 MAX_TIME_CONSTANT = 600.0  # s: thruster lag
 MAX_START_SPEED = 5.0  # m/s added to the slot's velocity at reset
@@ -105,6 +105,7 @@ class FormationConfig:
     base_controller: str = "eso_dsc"  # residual mode: the controller the action corrects
     observe_base_estimates: bool = False  # residual mode over eso_dsc: add the observer's v_hat and K_hat
     observe_base_history: int = 0  # residual mode: add the base's commands of the last k decision steps (memory)
+    observe_thrust_history: int = 0  # add the thrust applied over the last k decision steps (the thrusters' course)
     observe_time: bool = False  # add the elapsed fraction of the episode
     expert_labels: bool = False  # force mode: run base_controller in shadow, its action in info["expert_action"]
     expert_model: object = None  # the base controller's vessel model (None: the plant's)
@@ -232,6 +233,7 @@ class ResolvedConfig:
     base_controller: str
     observe_base_estimates: bool
     observe_base_history: int
+    observe_thrust_history: int
     observe_time: bool
     expert_labels: bool
     expert_model: VesselModel
@@ -358,6 +360,8 @@ def resolve(spec: "FormationConfig") -> "ResolvedConfig":
     if r.observe_base_history and r.action_mode != "residual":
         raise ValueError(f"observe_base_history={r.observe_base_history} needs action_mode='residual' (the base's "
                          f"commands are residual mode's), got {r.action_mode!r}")
+    r.observe_thrust_history = _checks.integer("observe_thrust_history", r.observe_thrust_history, 0,
+                                               MAX_BASE_HISTORY)
     r.settle_after = _checks.number(
         "settle_after", 100.0 * time_scale if r.settle_after is None else r.settle_after, 0.0)
     r.near_miss_distance = _checks.number(

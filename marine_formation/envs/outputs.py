@@ -38,12 +38,13 @@ def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, ex
     (per neighbour k) R^T ((p_j - p_i) - (p_dj - p_di)) / P and |p_j - p_i| / spacing,
     tau / tau_max, (residual) tau_base / tau_max, (optional) the base's commands of the last ``history``
     decision steps, newest first, (optional) the base ESO's R^T v_hat / U, W and R^T K_hat / a_max,
+    (optional) the applied thrust of the last ``thrust_history`` decision steps / tau_max, newest first,
     (optional) t / episode length]``, each clipped to ``[-clip, clip]``.
     ``extras = (ctrl_state, v_hat column or -1, K_hat column, a_max (3,), t (E,), 1 / episode seconds or 0)``.
-    The history is the observation's own previous base block, shifted: ``fresh`` (the first observation after a
-    reset) fills it with the current command, as if the base had commanded it all along.
+    The histories are the observation's own previous blocks, shifted: ``fresh`` (the first observation after a
+    reset) fills them with the current command or thrust, as if it had held all along.
     """
-    neighbours, P, U, W, spacing, bound, action_scale, with_base, history = params
+    neighbours, P, U, W, spacing, bound, action_scale, with_base, history, thrust_history = params
     ctrl_state, c_v, c_k, a_max, t, inv_episode = extras
     r0 = e * n_vessels
     for v in range(n_vessels):
@@ -65,8 +66,10 @@ def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, ex
             o[k], o[k + 1] = _clip(x / P, bound), _clip(y / P, bound)
             o[k + 2] = _clip(math.sqrt(dn * dn + de * de) / spacing, bound)
             k += 3
+        last = (o[k], o[k + 1], o[k + 2])  # the thrust the previous observation held (thrust_history's newest)
         for j in range(3):
             o[k + j] = _clip(tau[i, j] / action_scale[j], bound)
+        now = k
         k += 3
         if with_base:
             for h in range(history - 1, -1, -1):  # oldest first, so each slot is read before it is written
@@ -87,6 +90,17 @@ def observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, params, ex
             o[k + 3], o[k + 4] = _clip(x / a_max[0], bound), _clip(y / a_max[1], bound)
             o[k + 5] = _clip(sv[c_k + 2] / a_max[2], bound)
             k += 6
+        if thrust_history > 0:
+            for h in range(thrust_history - 1, 0, -1):
+                for j in range(3):
+                    o[k + 3 * h + j] = o[k + 3 * (h - 1) + j]
+            for j in range(3):
+                o[k + j] = o[now + j] if fresh else last[j]
+            if fresh:
+                for h in range(1, thrust_history):
+                    for j in range(3):
+                        o[k + 3 * h + j] = o[now + j]
+            k += 3 * thrust_history
         if inv_episode > 0.0:
             o[k] = _clip(t[e] * inv_episode, bound)
 
@@ -101,16 +115,17 @@ def observation_params(c, neighbours: np.ndarray, residual: bool, ctrl_state: np
                        t: np.ndarray) -> tuple[tuple, int]:
     """``((params, extras), obs_dim)`` of :func:`observe_env` for a resolved config ``c``: the size is counted from
     the blocks the kernel writes (9 own and slot terms, 3 per neighbour, 3 thrust, 3 base command in residual
-    mode and 3 per past command of ``observe_base_history``, 6 estimates from the base's state ``layout`` if given, 1 time)."""
+    mode and 3 per past command of ``observe_base_history``, 6 estimates from the base's state ``layout`` if given, 3
+    per past thrust of ``observe_thrust_history``, 1 time)."""
     sc = c.scales
     c_v, c_k = (layout["v_hat"].start, layout["K_hat"].start) if layout is not None else (-1, -1)
     a_max = c.action_scale / np.diag(c.expert_model.M)  # the acceleration of full thrust [m/s^2, rad/s^2]
     extras = (ctrl_state, c_v, c_k, a_max, t, 1.0 / c.episode_seconds if c.observe_time else 0.0)
     history = c.observe_base_history if residual else 0
     params = (neighbours, sc["position"], sc["speed"], sc["yaw_rate"], c.spacing, OBS_CLIP, c.action_scale,
-              residual, history)
+              residual, history, c.observe_thrust_history)
     size = thrust_column(neighbours.shape[1]) + 3 + (3 * (1 + history) if residual else 0) + (
-        6 if layout is not None else 0) + (1 if c.observe_time else 0)
+        6 if layout is not None else 0) + 3 * c.observe_thrust_history + (1 if c.observe_time else 0)
     return (params, extras), size
 
 

@@ -66,12 +66,14 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | next 3       | (residual mode) the base controller's next command ``tau_base / tau_max`` | - |
     | next 3k      | (``observe_base_history=k``) its commands of the last k decision steps, newest first (a reset fills them with the first) | - |
     | next 6       | (``observe_base_estimates``) the base ESO's ``R^T v_hat`` (n, e; heading rate) and ``R^T K_hat``, its disturbance estimate | m/s / U, rad/s / W; ``/ a_max = tau_max / diag(M)`` |
+    | next 3k      | (``observe_thrust_history=k``) the thrust applied over each of the k decision steps before, newest first (a reset fills them with the first) | - |
     | last 1       | (``observe_time``) elapsed fraction of the episode, ``t / (max_episode_steps decision_dt)`` | - |
 
     Neighbours of vessel i are i+1, i-1, i+2, ... (mod n), ``n_neighbours`` of
-    them (default 2); with ``neighbour_rule="nearest"`` the vessels of the nearest formation slots. ``obs_dim = 12 + 3 n_neighbours (+ 3 residual) (+ 3k) (+ 6) (+ 1)``. A memoryless policy on
+    them (default 2); with ``neighbour_rule="nearest"`` the vessels of the nearest formation slots. ``obs_dim = 12 + 3 n_neighbours (+ 3 residual) (+ 3k) (+ 6) (+ 3k') (+ 1)``. A memoryless policy on
     a stateful base sees what the observer has estimated with ``observe_base_estimates``, and the base command's
-    recent course (what a filter on it needs) with ``observe_base_history``. ``state()`` gives
+    recent course (what a filter on it needs) with ``observe_base_history``, and how the thrusters have
+    followed (their rate limits and lags) with ``observe_thrust_history``. ``state()`` gives
     the true global state for centralised critics.
 
     ## Rewards
@@ -150,6 +152,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``thrust_time_constant`` | None | first-order thruster lag ``[s, s, s]`` |
     | ``observe_base_estimates`` / ``observe_time`` | False / False | observation options (see the table) |
     | ``observe_base_history`` | 0 | residual mode: the base's commands of the last k decision steps observed (0-32) |
+    | ``observe_thrust_history`` | 0 | the thrust applied over the last k decision steps observed (0-32) |
     | ``expert_labels`` | False | force mode: ``base_controller`` runs in shadow and labels every step (see Info) |
     | ``settle_after`` / ``near_miss_distance`` | 100 s / half a hull length of clearance | episode metrics (see Info) |
     | ``render_mode`` | None | ``"human"`` or ``"rgb_array"`` |
