@@ -89,8 +89,8 @@ def start_at_average(model, venv, window: int, options: dict, steps: int, epochs
     residual) before PPO starts; the value network and log std stay as they are. ``on``: the scenarios whose
     steps get the average as their target, the others zero (the base's own command), so the policy has to tell
     them apart from what it observes; ``None``: every step. Adam over ``epochs`` passes of minibatches of
-    ``batch``, its rate annealed from 1e-3 to 1e-5 (the gate of ``on`` needs it: 400 full-batch steps left
-    errors of 0.1 of full thrust on ``moderate_sea``'s held-out steps, 100 passes 0.06; docs/learning.md).
+    ``batch``, its rate annealed from 1e-3 to 1e-5 (400 full-batch steps, the first version, fitted the gate of
+    ``on`` too coarsely: docs/learning.md, "The gated generalist").
     ``balance``: each scenario's steps weighted by ``(P_on / P_s) ** balance``, ``P_s`` the power of the average's
     correction on scenario ``s`` and ``P_on`` on the ``on`` scenarios, so a share of it applied where it is small
     (slow thrusters alone: the scenario most hurt by the average's delay) costs more than its size says.
