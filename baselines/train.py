@@ -98,24 +98,22 @@ def start_at_average(model, venv, window: int, options: dict, steps: int, epochs
     least-squares slope of its sway/yaw actions on the average's: 1 = the average, 0 = the base)."""
     import torch
 
-    def scenarios():
-        return np.asarray(venv.unwrapped.scenarios(), dtype=object)
-
-    observations, names = [venv.reset()], [scenarios()]
+    observations, names = [venv.reset()], [venv.unwrapped.scenarios()]
     zero = np.zeros((venv.num_envs, 3), dtype=np.float32)
     for _ in range(steps - 1):
         observations.append(venv.step(zero)[0])
-        names.append(scenarios())
+        names.append(venv.unwrapped.scenarios())
     obs, names = np.concatenate(observations).astype(np.float32), np.concatenate(names).astype(str)
     average = average_targets(obs, window, options)
+    rows_of = {name: names == name for name in sorted(set(names))}
     chosen = np.ones(len(obs), dtype=bool) if on is None else np.isin(names, list(on))
     target = torch.as_tensor(np.where(chosen[:, None], average, 0.0).astype(np.float32))
     x = torch.as_tensor(obs)
     weight = np.ones(len(obs), dtype=np.float32)
     if balance and on is not None and chosen.any():
-        power = {name: float(np.mean(average[names == name, 1:] ** 2)) + 1e-12 for name in set(names)}
         target_power = float(np.mean(average[chosen, 1:] ** 2))
-        weight = np.array([(target_power / power[name]) ** balance for name in names], dtype=np.float32)
+        for rows in rows_of.values():
+            weight[rows] = (target_power / (float(np.mean(average[rows, 1:] ** 2)) + 1e-12)) ** balance
         weight /= weight.mean()
     weight = torch.as_tensor(weight)[:, None]
     policy = model.policy
@@ -138,14 +136,11 @@ def start_at_average(model, venv, window: int, options: dict, steps: int, epochs
             schedule.step()
     with torch.no_grad():
         mean = mean_of(x)
-        loss = torch.nn.functional.mse_loss(mean, target)
-    fitted = mean.detach().numpy()[:, 1:]
-    share = {}
-    for name in sorted(set(names)):
-        rows = names == name
-        a = average[rows, 1:]
-        share[name] = float(np.sum(fitted[rows] * a) / max(np.sum(a * a), 1e-12))
-    return {"rms_error": float(loss.detach()) ** 0.5, "share_of_average": share}
+        loss = float(torch.nn.functional.mse_loss(mean, target))
+    fitted = mean.numpy()[:, 1:]
+    share = {name: float(np.sum(fitted[rows] * average[rows, 1:]) / max(np.sum(average[rows, 1:] ** 2), 1e-12))
+             for name, rows in rows_of.items()}
+    return {"rms_error": loss ** 0.5, "share_of_average": share}
 
 
 def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamma: float = 0.99,
@@ -263,6 +258,7 @@ def train(args) -> dict:
                        args.epochs, args.learning_rate, args.policy_width)
     if args.mode == "residual":
         zero_init_residual(model, args.algo)
+    fit = None
     if args.start_average:
         fit_start = time.perf_counter()
         fit = start_at_average(model, venv, args.start_average, options, steps=args.start_average_steps,
@@ -288,7 +284,7 @@ def train(args) -> dict:
               "threads": args.threads,
               "start_average": args.start_average, "critic_warmup": args.critic_warmup,
               "start_average_on": args.start_average_on, "start_average_balance": args.start_average_balance,
-              "policy_width": args.policy_width, "start_fit": fit if args.start_average else None,
+              "policy_width": args.policy_width, "start_fit": fit,
               "validation_seeds":
               [VALIDATION_SEED, VALIDATION_SEED + args.eval_seeds - 1], "command": "python baselines/train.py " +
               " ".join(shlex.quote(a) for a in args.argv)}
