@@ -38,7 +38,7 @@ PUBLIC_MODULES = [
     "marine_formation.runner", "marine_formation.reproduce", "marine_formation.benchmark",
     "marine_formation.benchmark.run", "marine_formation.benchmark.policies", "marine_formation.benchmark.report",
     "marine_formation.benchmark.aggregate", "marine_formation.benchmark.series", "marine_formation.benchmark.figures",
-    "marine_formation.benchmark.html",
+    "marine_formation.benchmark.html", "marine_formation.benchmark.schema", "marine_formation.benchmark.escape",
     "marine_formation.datasets", "marine_formation.imitation", "marine_formation.integrations",
     "marine_formation.rllib_modules", "marine_formation.plotting", "marine_formation.bench", "marine_formation.cli",
 ]

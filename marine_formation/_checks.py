@@ -3,11 +3,21 @@
 from __future__ import annotations
 
 import math
+import os
 import tempfile
 from numbers import Integral, Real
 from pathlib import Path
 
 import numpy as np
+
+
+MAX_SEED = 2**32 - 1  # the largest seed a command takes (numpy's legacy seeding bound, which SB3's VecEnv.seed inherits)
+
+
+def short(value, limit: int = 60) -> str:
+    """``repr(value)`` on one line, cut to ``limit`` characters: a message never echoes a megabyte of user input."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def integer(name: str, value, minimum: int | None = None, maximum: int | None = None) -> int:
@@ -34,7 +44,7 @@ def _bounds(minimum: float, strict: bool, maximum: float) -> str:
     return text + ("" if maximum == math.inf else f"{' and' if text else ''} <= {maximum:g}")
 
 
-def _is_bool(value) -> bool:
+def is_bool(value) -> bool:
     return isinstance(value, (bool, np.bool_)) or (isinstance(value, np.ndarray) and value.dtype == bool)
 
 
@@ -45,7 +55,7 @@ def number(name: str, value, minimum: float = -math.inf, strict: bool = False, a
     if value is None and allow_none:
         return None
     try:
-        ok = not isinstance(value, (bool, str, np.bool_)) and math.isfinite(float(value))
+        ok = not isinstance(value, (bool, str, np.bool_, complex, np.complexfloating)) and math.isfinite(float(value))
     except (TypeError, ValueError):
         ok = False
     if ok:
@@ -60,13 +70,13 @@ def positive(name: str, value, allow_none: bool = False, maximum: float = math.i
     return number(name, value, 0.0, strict=True, allow_none=allow_none, maximum=maximum)
 
 
-def vector(name: str, value, n: int, minimum: float = -math.inf, strict: bool = False, unit: str = "",
+def vector(name: str, value, n: int, minimum=-math.inf, strict: bool = False, unit: str = "",
            maximum=math.inf) -> np.ndarray:
-    """``n`` finite real numbers (a scalar is broadcast) above ``minimum`` and at most ``maximum`` (a number or
+    """``n`` finite real numbers (a scalar is broadcast) above ``minimum`` and at most ``maximum`` (each a number or
     ``n`` numbers), as a new float64 array; booleans, strings and complex numbers refused."""
     try:
-        if isinstance(value, str) or _is_bool(value) or (isinstance(value, (list, tuple)) and any(
-                _is_bool(x) or isinstance(x, (str, complex)) for x in value)):
+        if isinstance(value, str) or is_bool(value) or (isinstance(value, (list, tuple)) and any(
+                is_bool(x) or isinstance(x, (str, complex)) for x in value)):
             raise ValueError
         raw = np.asarray(value)
         if raw.dtype.kind not in "iuf":
@@ -77,10 +87,17 @@ def vector(name: str, value, n: int, minimum: float = -math.inf, strict: bool = 
     except (TypeError, ValueError):
         ok = False
     if not ok:
+        def listed(x):
+            return " [" + ", ".join(f"{v:.4g}" for v in np.ravel(x)) + "]"
+
+        low = minimum if np.ndim(minimum) == 0 else -math.inf
         top = maximum if np.ndim(maximum) == 0 else math.inf
-        bound = _bounds(minimum, strict, top) + ("" if np.ndim(maximum) == 0 else
-                                                 f" and <= {np.round(np.asarray(maximum), 6).tolist()}")
-        raise ValueError(f"{name} must be {n} finite numbers{bound}{' ' + unit if unit else ''}, got {value!r}")
+        bound = _bounds(low, strict, top)
+        if np.ndim(minimum):
+            bound += f"{' and' if bound else ''} {'>' if strict else '>='}{listed(minimum)}"
+        if np.ndim(maximum):
+            bound += f"{' and' if bound else ''} <={listed(maximum)}"
+        raise ValueError(f"{name} must be {n} finite numbers{bound}{' ' + unit if unit else ''}, got {short(value)}")
     return arr
 
 
@@ -94,7 +111,7 @@ def value_range(owner: str, name: str, value, low=-math.inf, high=math.inf,
                 allow_inf: bool = False) -> tuple[float, float]:
     """A ``(low, high)`` pair inside ``[low, high]`` (with ``allow_inf``, ``high`` may be infinite)."""
     try:
-        if isinstance(value, str) or any(_is_bool(x) or isinstance(x, str) for x in value):
+        if isinstance(value, str) or any(is_bool(x) or isinstance(x, str) for x in value):
             raise ValueError
         lo, hi = (float(x) for x in value)
     except (TypeError, ValueError):
@@ -105,11 +122,9 @@ def value_range(owner: str, name: str, value, low=-math.inf, high=math.inf,
 
 
 def finite_array(value, shape: tuple[int, ...], name: str) -> np.ndarray:
-    """``value`` as a finite float64 array of ``shape``."""
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an array of numbers with shape {shape}, got {value!r}") from None
+    """``value`` as a finite float64 array of ``shape``: real numbers only (booleans, complex numbers and strings
+    are refused, not cast)."""
+    arr = real_array(name, value)
     if arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
     if not np.isfinite(arr).all():
@@ -140,15 +155,37 @@ class UsageError(ValueError):
     """A user error found by a command-line tool: printed as one line naming the flag, without a traceback."""
 
 
+def path_flag(flag: str, value) -> Path:
+    """``value`` as a path the system can look up, or a :class:`UsageError` naming ``flag`` (a name longer than
+    the file system takes, ENAMETOOLONG, or a NUL byte); whether it exists is the caller's question."""
+    path = Path(value)
+    try:
+        os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        pass
+    except (OSError, ValueError) as exc:
+        raise UsageError(f"{flag} {short(str(value))}: {getattr(exc, 'strerror', None) or exc}") from None
+    return path
+
+
 def writable_folder(flag: str, folder) -> Path:
-    """``folder`` made if missing and tried with a file, or a :class:`UsageError` naming ``flag``."""
-    folder = Path(folder)
+    """``folder`` if files can be written there (tried with a file, in the folder made if missing), or a
+    :class:`UsageError` naming ``flag``. The folders the try made are removed again: a refused run leaves
+    nothing behind, and the run makes its output folder when it writes."""
+    folder = path_flag(flag, folder)
+    made = [p for p in (folder, *folder.parents) if not os.path.lexists(p)]
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=folder):
             pass
     except OSError as exc:
-        raise UsageError(f"{flag} {folder}: cannot write there ({exc.strerror or exc})") from None
+        raise UsageError(f"{flag} {short(str(folder))}: cannot write there ({exc.strerror or exc})") from None
+    finally:
+        for p in made:  # innermost first
+            try:
+                p.rmdir()
+            except OSError:
+                break
     return folder
 
 
@@ -161,7 +198,7 @@ def real_array(name: str, value) -> np.ndarray:
         raw = None
     if raw is None or raw.dtype.kind not in "iuf":
         kind = "nothing" if value is None else type(value).__name__ if raw is None else f"dtype {raw.dtype}"
-        raise ValueError(f"{name} must hold real numbers (int or float), got {kind}: {value!r:.80}")
+        raise ValueError(f"{name} must hold real numbers (int or float), got {kind}: {short(value, 80)}")
     return raw.astype(np.float64)
 
 
@@ -173,10 +210,16 @@ def flags_at_least(**flags: tuple[int, int]) -> None:
             raise UsageError(f"--{name.replace('_', '-')} must be at least {low}, got {value}")
 
 
-def episode_flags(seconds: float, decision_dt: float) -> None:
-    """``--seconds`` and ``--decision-dt``: finite and positive, an episode at least one decision long."""
+def episode_flags(seconds: float, decision_dt: float, max_steps: int | None = None) -> None:
+    """``--seconds`` and ``--decision-dt``: finite and positive, an episode at least one decision long and at
+    most ``max_steps`` decisions (the env's ``max_episode_steps`` bound by default)."""
+    if max_steps is None:
+        from .envs.config import MAX_EPISODE_STEPS as max_steps
     for flag, value in (("--seconds", seconds), ("--decision-dt", decision_dt)):
         if not (math.isfinite(value) and value > 0):
             raise UsageError(f"{flag} must be a finite number of seconds > 0, got {value}")
     if seconds < decision_dt:
         raise UsageError(f"--seconds ({seconds:g}) must be at least --decision-dt ({decision_dt:g})")
+    if seconds / decision_dt > max_steps:
+        raise UsageError(f"--seconds ({seconds:g}) over --decision-dt ({decision_dt:g}) makes "
+                         f"{seconds / decision_dt:.3g} decision steps; at most {max_steps:g} are allowed")

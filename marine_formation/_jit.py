@@ -60,7 +60,8 @@ def _is_private(folder: Path) -> bool:
 
 def private_cache_folder(tmp: str | Path | None = None) -> tuple[Path, bool]:
     """``(folder, shared across processes)``: this user's cache folder under the temporary directory, made
-    with mode 0700 if missing and used only if :func:`_is_private`; else a fresh ``mkdtemp`` folder (False)."""
+    with mode 0700 if missing and used only if :func:`_is_private`; else a fresh ``mkdtemp`` folder (False),
+    removed when the process exits (it caches nothing another process could use)."""
     tmp = Path(tmp or tempfile.gettempdir())
     folder = tmp / f"marine_formation-numba-cache-{_uid()}"
     try:
@@ -68,10 +69,19 @@ def private_cache_folder(tmp: str | Path | None = None) -> tuple[Path, bool]:
     except FileExistsError:
         pass
     except OSError:
-        return Path(tempfile.mkdtemp(prefix="marine_formation-numba-", dir=tmp)), False
+        return _own_folder(tmp), False
     if _is_private(folder):
         return folder, True
-    return Path(tempfile.mkdtemp(prefix="marine_formation-numba-", dir=tmp)), False
+    return _own_folder(tmp), False
+
+
+def _own_folder(tmp: Path) -> Path:
+    import atexit
+    import shutil
+
+    folder = Path(tempfile.mkdtemp(prefix="marine_formation-numba-", dir=tmp))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
+    return folder
 
 
 def _choose_cache() -> tuple[bool, str | None]:

@@ -15,9 +15,14 @@ import re
 import sys
 from pathlib import Path
 
-from ._checks import UsageError, episode_flags, flags_at_least, writable_folder
+from ._checks import MAX_SEED, UsageError, episode_flags, flags_at_least, path_flag, writable_folder
 from ._optional import MissingExtra
 from .defaults import DECISION_DT
+
+MAX_EPISODES = 100_000  # episodes of a dataset or behind its reference scores
+# fleet transitions of one dataset: it is held in memory until written (776 bytes a 3-vessel transition of the
+# default observation with its infos, measured on nominal with the robust expert: 1e7 is 7.8 GB)
+MAX_TRANSITIONS = 10_000_000
 
 #: Minari's ``(namespace/)name-vN``, with namespaces of plain names only: nothing can escape the datasets root
 DATASET_ID = re.compile(r"(?:[A-Za-z0-9_][A-Za-z0-9_.\-]*/)*[A-Za-z0-9_][A-Za-z0-9_.\-]*-v\d+")
@@ -74,14 +79,33 @@ def _dataset_plan(args) -> dict:
         raise UsageError(f"--scenario: unknown {args.scenario!r}; choose from {scenario_names()}")
     if args.controller not in BUILTIN:
         raise UsageError(f"--controller must be one of {list(BUILTIN)} (an in-loop expert), got {args.controller!r}")
+    from .envs.config import MAX_ENVS
+
     flags_at_least(episodes=(args.episodes, 1), reference_episodes=(args.reference_episodes, 1),
                    envs=(args.envs, 1), seed=(args.seed, 0))
+    for flag, value, top in (("--episodes", args.episodes, MAX_EPISODES), ("--reference-episodes",
+                             args.reference_episodes, MAX_EPISODES), ("--envs", args.envs, MAX_ENVS),
+                             ("--seed", args.seed, MAX_SEED - args.episodes)):
+        if value > top:
+            raise UsageError(f"{flag} must be at most {top}, got {value}")
     episode_flags(args.seconds, args.decision_dt)
+    if args.episodes * args.seconds / args.decision_dt > MAX_TRANSITIONS:
+        raise UsageError(f"--episodes ({args.episodes}) x --seconds ({args.seconds:g}) / --decision-dt "
+                         f"({args.decision_dt:g}) makes {args.episodes * args.seconds / args.decision_dt:.3g} fleet "
+                         f"transitions, held in memory until written; at most {MAX_TRANSITIONS:.0e} are allowed")
     if not (math.isfinite(args.action_noise) and args.action_noise >= 0):
         raise UsageError(f"--action-noise must be a finite std >= 0, got {args.action_noise}")
+    from .datasets import env_options
+    from .envs.config import FormationConfig
+
+    try:  # the env the dataset is collected in, checked as the env checks it (decision_dt's bounds and multiple)
+        FormationConfig.build(**env_options(args.scenario, args.controller, args.decision_dt, args.seconds))
+    except ValueError as exc:
+        raise UsageError(f"--scenario {args.scenario} with --decision-dt {args.decision_dt:g} and --seconds "
+                         f"{args.seconds:g}: {exc}") from None
     plan = {"npz": None, "dataset_id": None}
     if args.npz is not None:
-        npz = Path(args.npz)
+        npz = path_flag("--npz", args.npz)
         npz = npz if npz.suffix == ".npz" else npz.with_name(npz.name + ".npz")  # numpy's own rule, made visible
         if not npz.name or npz.is_dir():
             raise UsageError(f"--npz {args.npz!r}: must name a file")
@@ -97,7 +121,7 @@ def _dataset_plan(args) -> dict:
         from minari.storage.datasets_root_dir import get_dataset_path
 
         root = get_dataset_path().resolve()
-        target = (root / args.dataset_id).resolve()
+        target = path_flag("--dataset-id", root / args.dataset_id).resolve()
         if root not in target.parents:
             raise UsageError(f"--dataset-id {args.dataset_id!r}: resolves outside the datasets root {root}")
         if target.exists() and not args.overwrite:

@@ -131,7 +131,12 @@ def load_policy(path, n_vessels: int) -> HistoryPolicy:
     path = Path(path)
     meta = json.loads(path.with_suffix(".json").read_text())
     history, obs_dim = int(meta["history"]), int(meta["obs_dim"])
+    try:
+        weights = torch.load(str(path), map_location="cpu", weights_only=True)
+    except Exception as exc:  # noqa: BLE001 - torch raises several kinds for a file that is not its own
+        raise ValueError(f"{path}: not a torch file of weights ({type(exc).__name__}; loaded with "
+                         "weights_only=True, which runs nothing in the file)") from None
     network = mlp(history * obs_dim, int(meta["hidden"]))
-    network.load_state_dict(torch.load(str(path), map_location="cpu", weights_only=True))
+    network.load_state_dict(weights)
     network.eval()
     return HistoryPolicy(network, n_vessels, obs_dim, history)

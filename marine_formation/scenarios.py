@@ -13,10 +13,14 @@ Assumptions (docs/reproduction.md gives the measurements behind them):
 
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass, field
+from numbers import Real
 
 import numpy as np
 
+from ._checks import short
 from .params import VesselModel, northern_clipper
 from .trajectories import Mission, PaperPath, StraightLine
 
@@ -121,8 +125,25 @@ def scenario_names() -> list[str]:
 
 def get_scenario(name: str) -> SuiteScenario:
     if not isinstance(name, str) or name not in SUITE:
-        raise ValueError(f"unknown scenario {name!r}; choose one of {scenario_names()}")
+        raise ValueError(f"unknown scenario {short(name)}; choose one of {scenario_names()}")
     return SUITE[name]
+
+
+_DECIMAL = re.compile(r"(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def _weight(w, name: str, spec) -> float:
+    """A mixture weight: a finite real number >= 0 (a decimal string in the string form)."""
+    if isinstance(w, str):
+        value = float(w) if isinstance(spec, str) and _DECIMAL.fullmatch(w) else math.nan
+    elif isinstance(w, (Real, np.floating, np.integer)) and not isinstance(w, (bool, np.bool_)):
+        value = float(w)
+    else:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ValueError(f"scenario mixture {short(spec)}: the weight of {name!r} must be a finite number >= 0 "
+                         f"(a decimal such as 0.5 or 3), got {short(w)}")
+    return value
 
 
 def scenario_table() -> str:
@@ -152,40 +173,36 @@ class ScenarioMixture:
 
     @staticmethod
     def parse(spec) -> "ScenarioMixture | None":
-        """The mixture ``spec`` names, or None where it names one scenario (``"nominal"``, ``["nominal"]``)."""
+        """The mixture ``spec`` names, or None where it names one scenario (``"nominal"``, ``["nominal"]``).
+        A weight is a real number >= 0: a decimal in the string form (``"nominal:0.75"``), an int or a float in
+        the dict form; booleans, other strings and ``1_000`` are refused."""
         if isinstance(spec, ScenarioMixture):
             return spec
         if isinstance(spec, str):
             parts = [p.strip() for p in spec.split(",")]
-            pairs = [(p.split(":", 1)[0].strip(), p.split(":", 1)[1]) if ":" in p else (p, 1.0) for p in parts]
+            pairs = [(p.split(":", 1)[0].strip(), p.split(":", 1)[1].strip()) if ":" in p else (p, 1.0)
+                     for p in parts]
         elif isinstance(spec, dict):
             pairs = list(spec.items())
         elif isinstance(spec, (list, tuple)):
             pairs = [(p, 1.0) for p in spec]
         else:
             raise ValueError(f"scenario must be a suite name, 'a,b', 'a:w,b:w', a list of names or a dict of "
-                             f"name -> weight, got {spec!r}")
+                             f"name -> weight, got {short(spec)}")
         names = tuple(name for name, _ in pairs)
         for name in names:
             get_scenario(name)
         if len(set(names)) != len(names):
-            raise ValueError(f"scenario mixture {spec!r} names a scenario twice")
-        weights = []
-        for name, w in pairs:
-            try:
-                w = float(w)
-            except (TypeError, ValueError):
-                w = float("nan")
-            if not (w >= 0.0 and np.isfinite(w)):
-                raise ValueError(f"scenario mixture {spec!r}: the weight of {name!r} must be a finite number >= 0, "
-                                 f"got {dict(pairs)[name]!r}")
-            weights.append(w)
-        if sum(weights) <= 0.0:
-            raise ValueError(f"scenario mixture {spec!r}: at least one weight must be positive")
+            raise ValueError(f"scenario mixture {short(spec)} names a scenario twice")
+        weights = [_weight(w, name, spec) for name, w in pairs]
+        top = max(weights)
+        if top <= 0.0:
+            raise ValueError(f"scenario mixture {short(spec)}: at least one weight must be positive")
         if len(names) == 1:
             return None
-        total = sum(weights)
-        return ScenarioMixture(names, tuple(w / total for w in weights))
+        scaled = [w / top for w in weights]  # over the largest first: weights of 1e308 do not overflow the sum
+        total = sum(scaled)
+        return ScenarioMixture(names, tuple(w / total for w in scaled))
 
     @property
     def spec(self) -> str:

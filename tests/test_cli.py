@@ -65,7 +65,7 @@ def test_a_bad_torch_sidecar_and_bad_json_name_the_file(capsys, tmp_path):
     (tmp_path / "p.pt").write_bytes(b"")
     (tmp_path / "p.json").write_text(json.dumps({"env": {}, "history": 4}))
     _one_line_error(capsys, ["benchmark", *FAST, "--controllers", f"torch:{tmp_path / 'p.pt'}", "--out",
-                             str(tmp_path / "o")], "'obs_dim' must be a positive integer")
+                             str(tmp_path / "o")], "'obs_dim' must be an integer from 1 to 10000")
     (tmp_path / "p.json").write_text("{not json")
     _one_line_error(capsys, ["benchmark", *FAST, "--controllers", f"torch:{tmp_path / 'p.pt'}", "--out",
                              str(tmp_path / "o")], f"{tmp_path / 'p.json'}: not a readable JSON file")

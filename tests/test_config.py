@@ -25,7 +25,7 @@ NON_DEFAULT = {
     "observe_base_estimates": True, "observe_base_history": 2, "observe_thrust_history": 3, "observe_time": True, "expert_labels": True, "expert_model": {"mass": 1.2},
     "thrust_time_constant": [2.0, 2.0, 2.0], "thrusters": "dp", "sensor": "rtk", "plant_variation":
     {"mass": (0.9, 1.1), "damping": (0.8, 1.2)}, "scenario": "nominal", "render_mode": "rgb_array",
-    "observe_scenario": True,
+    "observe_scenario": True, "explicit": ("spacing",),
 }
 # Options that a NON_DEFAULT of another option rules out, tried with a compatible partner instead.
 PARTNERS = {
@@ -117,3 +117,48 @@ def test_the_spec_is_frozen_and_the_record_is_resolved_once():
     assert isinstance(config.resolved, ResolvedConfig) and config.resolved is config.resolved
     with pytest.raises(ValueError, match="spacing"):
         dataclasses.replace(config, spacing=-1.0)  # a bad replacement fails at construction
+
+
+def _resolved_or_error(**options):
+    try:
+        return FormationConfig.build(**options).resolved
+    except ValueError as exc:
+        return exc
+
+
+@pytest.mark.parametrize("given", ["non-default", "default"])
+def test_mixture_members_honour_every_explicit_option_as_the_single_scenario_form_does(given):
+    defaults = {f.name: (f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default)
+                for f in dataclasses.fields(FormationConfig)}
+    checked = 0
+    for option in sorted(set(NON_DEFAULT) - {"scenario", "observe_scenario", "explicit", "render_mode"}):
+        options = {**PARTNERS.get(option, {}), option: NON_DEFAULT[option] if given == "non-default" else
+                   defaults[option]}
+        for member in SUITE:
+            other = "paper" if member == "nominal" else "nominal"
+            single = _resolved_or_error(scenario=member, **options)
+            if isinstance(_resolved_or_error(scenario=other, **options), ValueError):
+                continue  # the mixture cannot be built for the partner's sake
+            try:
+                mixed = FormationConfig.build(scenario=f"{member}:1,{other}:1", **options).members()[0].resolved
+            except ValueError as exc:
+                mixed = exc
+            if isinstance(single, ValueError):
+                assert isinstance(mixed, ValueError), (option, member)
+                continue
+            assert not isinstance(mixed, ValueError), (option, member, mixed)
+            differing = [f.name for f in dataclasses.fields(ResolvedConfig)
+                         if f.name not in ("scenario", "mixture")
+                         and not same(getattr(mixed, f.name), getattr(single, f.name))]
+            assert not differing, (option, member, differing)
+            checked += 1
+    assert checked > 400
+
+
+def test_a_mixture_keeps_an_explicit_default_over_a_members_own_value():
+    hard = mf.parallel_env(scenario="hard:1,nominal:0", sensor=None).config.members()[0].resolved
+    assert same(hard.sensor, FormationConfig.build(sensor=None).resolved.sensor)  # not hard's rtk
+    light = mf.parallel_env(scenario="mismatch:1,nominal:0", action_mode="residual", expert_model=None)
+    assert light.config.members()[0].resolved.expert_model.name == light.config.resolved.model.name
+    fleets = mf.parallel_env(scenario="fleet10,nominal", n_vessels=3)
+    assert [m.n_vessels for m in fleets.config.members()] == [3, 3]

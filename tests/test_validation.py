@@ -26,7 +26,7 @@ BAD_OPTIONS = [
     ({"sensor": {"dropout": 0.999999}}, "sensor dropout must be 4 finite numbers >= 0 and <= 0.99"),
     ({"sensor": {"noise_std": 1e300}}, "sensor noise_std must be 4 finite numbers >= 0"),
     ({"measurement_noise": (1e300, 0, 0, 0)}, "measurement_noise must be 4 finite numbers >= 0"),
-    ({"decision_dt": 1e7}, "decision_dt must be a finite number > 0 and <= 60"),
+    ({"decision_dt": 1e7}, "decision_dt must be a finite number >= 0.001 and <= 60"),
     ({"n_vessels": 10**30}, "n_vessels must be an integer >= 1 and <= 100"),
     ({"residual_gain": 5.0, "action_mode": "residual"}, "residual_gain must be a finite number > 0 and <= 1"),
     ({"init_heading_range": 10.0}, "init_heading_range must be a finite number >= 0 and <= 3.14"),

@@ -20,12 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .._checks import UsageError, episode_flags, flags_at_least, writable_folder
+from .._checks import UsageError, episode_flags, flags_at_least, path_flag, short, writable_folder
 from ..defaults import DECISION_DT
 from ..scenarios import scenario_names
 from .policies import BUILTIN, MPC, expand, resolve
 from .report import clear, load, machine, summarize, versions, write
-from .run import SEED_START, BenchmarkConfig, check_controllers, default_controllers, run, run_cell
+from .run import MAX_SEEDS, SEED_START, BenchmarkConfig, Journal, check_controllers, default_controllers, run, run_cell
 
 DEFAULT_REFERENCE = "eso_dsc_robust"
 
@@ -88,6 +88,8 @@ def _flags(args: argparse.Namespace) -> tuple[BenchmarkConfig, str | None]:
     except ValueError as exc:
         raise UsageError(f"--controllers: {exc}") from None
     flags_at_least(seeds=(args.seeds, 1), seed_start=(args.seed_start, 0), workers=(args.workers, 1))
+    if args.seeds > MAX_SEEDS:
+        raise UsageError(f"--seeds must be at most {MAX_SEEDS}, got {args.seeds}")
     episode_flags(args.seconds, args.decision_dt)
     try:
         config = BenchmarkConfig(scenarios, controllers, args.seeds, args.seed_start, args.seconds, args.decision_dt,
@@ -106,11 +108,14 @@ def _flags(args: argparse.Namespace) -> tuple[BenchmarkConfig, str | None]:
 
 def prepare(args: argparse.Namespace) -> dict:
     """Every check of the command before any episode runs: flags, controllers (each built and asked for one
-    action), the output folder and ``--doc`` writable, and ``--resume``'s journal."""
+    action), the output folder and ``--doc`` writable, and ``--resume``'s journal (every line checked). A refused
+    command leaves nothing behind."""
     config, reference = _flags(args)
     out = writable_folder("--out", args.out)
-    doc = Path(args.doc) if args.doc else None
+    doc = path_flag("--doc", args.doc) if args.doc else None
     if doc is not None:
+        if doc.is_dir() or not doc.name:
+            raise UsageError(f"--doc {short(str(doc))}: names a folder; give a Markdown file")
         writable_folder("--doc", doc.parent)
     try:
         check_controllers(config)
@@ -119,21 +124,22 @@ def prepare(args: argparse.Namespace) -> dict:
     journal = out / "results.jsonl"
     if args.resume and not journal.exists():
         raise UsageError(f"--resume: no {journal} to resume (a run writes it as its cells finish)")
-    if not args.resume:
+    if args.resume:
+        try:
+            log = Journal(journal, config, resume=True)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+    else:
         clear(out)
-    return {"config": config, "reference": reference, "out": out, "doc": doc, "journal": journal}
+        log = Journal(journal, config, resume=False)
+    return {"config": config, "reference": reference, "out": out, "doc": doc, "journal": log}
 
 
 def main(args: argparse.Namespace, argv: list[str] | None = None) -> dict:
     plan = prepare(args)
     config, reference = plan["config"], plan["reference"]
-    try:
-        result = run(config, workers=args.workers, ray_address=args.ray or None, use_ray=args.ray is not None,
-                     quiet=args.quiet, journal=plan["journal"], resume=args.resume)
-    except ValueError as exc:  # the journal of --resume belongs to other settings
-        if args.resume and "--resume" in str(exc):
-            raise UsageError(str(exc)) from None
-        raise
+    result = run(config, workers=args.workers, ray_address=args.ray or None, use_ray=args.ray is not None,
+                 quiet=args.quiet, journal=plan["journal"], resume=args.resume)
     rows = summarize(result["records"], reference)
     solve = {}
     for name, times in result["solve_times"].items():
@@ -159,12 +165,12 @@ def main(args: argparse.Namespace, argv: list[str] | None = None) -> dict:
 def redraw(args: argparse.Namespace) -> list[Path]:
     """``marine-formation report DIR``: the summaries, figures and report page of a finished run again, from its
     ``results.json`` alone (into ``--out``, default the run's own folder)."""
-    folder = Path(args.folder)
+    folder = path_flag("FOLDER", args.folder)
     try:
         result, header = load(folder)
     except (FileNotFoundError, ValueError) as exc:
         raise UsageError(str(exc)) from None
-    out = writable_folder("--out", args.out) if args.out else folder
+    out = writable_folder("--out", args.out if args.out else folder)
     reference = header.get("reference")
     rows = summarize(result["records"], reference)
     files = write(out, result, rows, reference, header, html=True)

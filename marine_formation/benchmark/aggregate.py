@@ -29,6 +29,8 @@ import re
 
 import numpy as np
 
+from .escape import md_code, md_text
+
 METRIC = "formation_rms_settled"
 TAUS = np.round(np.geomspace(0.1, 10.0, 41), 6)  # the profiles' thresholds: a tenth to ten times the reference
 _SEED_SUFFIX = re.compile(r"^(.*)_s\d+$")
@@ -204,7 +206,7 @@ def markdown(agg: dict) -> str:
     """The aggregate section of ``summary.md``."""
     scen = agg["scenarios"]
     lines = ["## Aggregate scores", "",
-             f"Normalised score = late formation RMS of `{agg['reference']}` / the controller's, paired by seed "
+             f"Normalised score = late formation RMS of {md_code(agg['reference'])} / the controller's, paired by seed "
              "(1 = the reference, 2 = half its error, 0 = unbounded error). A family is a policy's training seeds "
              "(names differing in `_sN`); its runs are every training seed x evaluation seed. IQM over all runs, "
              "the median and mean of the per-scenario means over the "
@@ -218,12 +220,12 @@ def markdown(agg: dict) -> str:
         return f"{d['point']:.3g} [{d['low']:.3g}, {d['high']:.3g}]"
 
     for family, e in agg["families"].items():
-        lines.append(f"| {family} | {e['runs_per_scenario']} | {ci(e['iqm'])} | {ci(e['median'])} | {ci(e['mean'])} "
+        lines.append(f"| {md_text(family)} | {e['runs_per_scenario']} | {ci(e['iqm'])} | {ci(e['median'])} | {ci(e['mean'])} "
                      f"| {ci(e['probability_of_improvement'])} |")
     lines += ["", "Per-scenario IQM of the normalised score:", "",
-              "| family | " + " | ".join(scen) + " |", "|---|" + "---|" * len(scen)]
+              "| family | " + " | ".join(md_text(s) for s in scen) + " |", "|---|" + "---|" * len(scen)]
     for family, e in agg["families"].items():
-        lines.append(f"| {family} | " + " | ".join(f"{e['per_scenario_iqm'][s]:.3g}" for s in scen) + " |")
+        lines.append(f"| {md_text(family)} | " + " | ".join(f"{e['per_scenario_iqm'][s]:.3g}" for s in scen) + " |")
     if agg.get("paired"):
         lines += ["", "Families of several training seeds against the reference, paired by evaluation seed (the "
                   "family's mean over its training seeds on each seed; change as a fraction of the reference's mean, "
@@ -231,7 +233,8 @@ def markdown(agg: dict) -> str:
                   "| family | scenario | late RMS [m] | reference [m] | change | effort change |", "|---|---|---|---|---|---|"]
         for row in agg["paired"]:
             rms, eff = row[METRIC], row["effort"]
-            lines.append(f"| {row['family']} ({row['training_seeds']} seeds) | {row['scenario']} | {rms['mean']:.3g} | "
+            lines.append(f"| {md_text(row['family'])} ({row['training_seeds']} seeds) | {md_text(row['scenario'])} | "
+                         f"{rms['mean']:.3g} | "
                          f"{rms['reference']:.3g} | {100 * rms['change']:+.1f} ± {100 * rms['half_width']:.1f} % | "
                          f"{100 * eff['change']:+.1f} ± {100 * eff['half_width']:.1f} % |")
     return "\n".join(lines) + "\n"

@@ -37,8 +37,15 @@ FIGURES = ("heatmap_rms.png", "heatmap_score.png", "heatmap_effort.png", "error_
 
 
 def _style(plt) -> dict:
-    return {"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "xtick.labelsize": MIN_FONT,
+    return {"text.usetex": False, "font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "xtick.labelsize": MIN_FONT,
             "ytick.labelsize": MIN_FONT, "legend.fontsize": 10, "figure.dpi": DPI, "savefig.dpi": DPI}
+
+
+def literal(name) -> str:
+    """A name from the run (a controller spec, a scenario) as matplotlib text that draws exactly these characters:
+    its dollar signs escaped, so ``$...$`` is never parsed as mathtext (a spec like ``m:$\\frac$`` would raise
+    after the whole run). The axes' own tick labels keep their mathtext (``10^{-1}`` on a log scale)."""
+    return str(name).replace("$", r"\$")
 
 
 def families(names, reference: str | None) -> list[str]:
@@ -98,7 +105,7 @@ def _grid(plt, n: int, fams: list[str], cols: dict, bottom: float = 0.0, panel: 
     handles, labels = [Line2D([], [], alpha=0)] * (rows * per_row), [""] * (rows * per_row)
     for k, f in enumerate(fams):
         slot = (k % per_row) * rows + k // per_row
-        handles[slot], labels[slot] = Line2D([], [], color=cols[f], lw=2.5 if k == 0 else 1.8), f
+        handles[slot], labels[slot] = Line2D([], [], color=cols[f], lw=2.5 if k == 0 else 1.8), literal(f)
     fig.legend(handles, labels, loc="upper center", ncol=per_row, frameon=False, bbox_to_anchor=(0.5, 1.0))
     rect = (0, bottom / height, 1, 1 - legend / height)
     return fig, axes.flat[:n], rect
@@ -117,9 +124,9 @@ def heatmap(plt, values: np.ndarray, labels: list[list[str]], scenarios, fams, r
             dark = np.dot(rgba[i, j, :3], (0.299, 0.587, 0.114)) < 0.5 if np.isfinite(values[i, j]) else False
             ax.text(j, i, labels[i][j], ha="center", va="center", fontsize=MIN_FONT,
                     color="white" if dark else "black")
-    ax.set_xticks(range(n_f), [f"{f}\n(reference)" if f == reference else f for f in fams], rotation=30,
+    ax.set_xticks(range(n_f), [literal(f) + ("\n(reference)" if f == reference else "") for f in fams], rotation=30,
                   ha="right", rotation_mode="anchor")
-    ax.set_yticks(range(n_s), scenarios)
+    ax.set_yticks(range(n_s), [literal(s) for s in scenarios])
     if reference in fams:
         j = fams.index(reference)
         ax.add_patch(plt.Rectangle((j - 0.5, -0.5), 1, n_s, fill=False, lw=2.5, ec="black"))
@@ -152,7 +159,7 @@ def heatmaps(plt, records, agg, scenarios, fams, reference) -> dict:
         if ok.size:
             span = max(2.0, 10 ** float(np.max(np.abs(np.log10(ok)))))  # symmetric about 1 on the log scale
             figs[FIGURES[1]] = heatmap(plt, np.where(score > 0, score, np.nan), [[_fmt(x) for x in row] for row in score], scenarios,
-                    fams, reference, f"Normalised score (IQM; higher is better)\n{agg['reference']}'s late RMS / the controller's", "RdBu", LogNorm(vmin=1 / span, vmax=span), "normalised score")
+                    fams, reference, f"Normalised score (IQM; higher is better)\n{literal(agg['reference'])}'s late RMS / the controller's", "RdBu", LogNorm(vmin=1 / span, vmax=span), "normalised score")
     effort = _cell_means(records, "effort", scenarios, fams)
     sat = _cell_means(records, "saturation", scenarios, fams)
     if np.isfinite(effort).any():
@@ -197,7 +204,7 @@ def over_time(plt, series, meta, scenarios, fams, cols, name: str, ylabel: str, 
         ax.axvspan(settle, end, color="0.9", zorder=0)
         if log:
             ax.set_yscale("log")
-        ax.set_title(s)
+        ax.set_title(literal(s))
         ax.set_xlabel("time [s]")
         ax.set_ylabel(ylabel)
     fig.tight_layout(rect=rect)
@@ -230,7 +237,7 @@ def tracks_figure(plt, tracks, meta, scenarios, fams, cols):
         ax.set_aspect("equal")
         ax.axhline(0, color="0.6", lw=0.8)
         ax.axvline(0, color="0.6", lw=0.8)
-        ax.set_title(s + (f" ({len(beyond)} off scale)" if beyond else ""))
+        ax.set_title(literal(s) + (f" ({len(beyond)} off scale)" if beyond else ""))
         ax.set_xlabel("cross-track error [m]")
         ax.set_ylabel("along-track error [m]")
     fig.text(0.5, 0.01, f"Worst vessel's slot error after {settle:g} s, seed {meta.get('seed', '')}", ha="center",
@@ -248,13 +255,13 @@ def aggregate_figure(plt, agg: dict, cols: dict):
         c = cols.get(f, f"C{k}")
         a.errorbar(e["point"], k, xerr=[[e["point"] - e["low"]], [e["high"] - e["point"]]], fmt="o", color=c)
         p = agg["families"][f]["profile"]
-        b.plot(p["tau"], p["fraction"], color=c, label=f)
+        b.plot(p["tau"], p["fraction"], color=c, label=literal(f))
         b.fill_between(p["tau"], p["low"], p["high"], color=c, alpha=0.2)
     a.axvline(1.0, color="k", lw=0.8, ls="--")
-    a.set_yticks(range(len(fams)), fams)
+    a.set_yticks(range(len(fams)), [literal(f) for f in fams])
     a.invert_yaxis()
     a.set_xscale("log")
-    a.set_xlabel(f"IQM normalised score (1 = {agg['reference']})")
+    a.set_xlabel(f"IQM normalised score (1 = {literal(agg['reference'])})")
     b.set_xscale("log")
     b.set_xlabel("normalised score tau")
     b.set_ylabel("fraction of runs with score > tau")

@@ -11,7 +11,7 @@ from __future__ import annotations
 import base64
 import math
 import re
-from html import escape
+from .escape import escape
 from pathlib import Path
 
 from .aggregate import METRIC
@@ -89,6 +89,11 @@ window.addEventListener('hashchange', openTarget);
 """
 
 
+def _h(value) -> str:
+    """Any value as HTML text: every string from a run (results.json is untrusted input) goes through here."""
+    return escape(str(value))
+
+
 def anchor(scenario: str, controller: str) -> str:
     """The id of a (scenario, controller)'s records section."""
     return "rec-" + re.sub(r"[^A-Za-z0-9_.-]", "-", f"{scenario}--{controller}")
@@ -134,11 +139,11 @@ def _summary(rows: list[dict], reference: str | None) -> str:
     body = []
     for r in rows:
         link = f'href="#{anchor(r["scenario"], r["controller"])}"'
-        cells = [f'<td class="name"><a {link}>{escape(r["scenario"])}-v{r["scenario_version"]}</a></td>',
+        cells = [f'<td class="name"><a {link}>{_h(r["scenario"])}-v{_h(r["scenario_version"])}</a></td>',
                  f'<td class="name"><a {link}>{escape(r["controller"])}</a></td>']
         cells += [_stat_td(r[key], spec) for key, _, spec in SUMMARY_COLUMNS]
         cells += [_td(r["collisions_total"], "d"), _td(r["min_clearance"], ".3g"),
-                  f'<td data-sort="{r["terminated"]}">{r["terminated"]}/{r["seeds"]}</td>']
+                  f'<td data-sort="{_h(r["terminated"])}">{_h(r["terminated"])}/{_h(r["seeds"])}</td>']
         if reference:
             cells.append(_stat_td(r[f"{METRIC}_diff"], ".3g") if f"{METRIC}_diff" in r else
                          '<td data-sort="0">(reference)</td>')
@@ -217,16 +222,16 @@ def page(header: dict, records: list[dict], rows: list[dict], agg: dict | None, 
          figures: list[Path]) -> str:
     """The report page's HTML."""
     versions = ", ".join(f"{k} {v}" for k, v in (header.get("versions") or {}).items()) or "not recorded"
-    facts = [("command", f"<code>{escape(header['command'])}</code>"),
+    facts = [("command", f"<code>{_h(header['command'])}</code>"),
              ("written", escape(str(header.get("date", "not recorded")))),
              ("versions", escape(versions)), ("machine", escape(header["machine"])),
-             ("seeds", f"{header['seeds']} from {header['seed_start']} (held out from training)"),
-             ("episodes", f"{header['seconds']:g} s at a decision step of {header['decision_dt']:g} s"),
-             ("wall time", f"{header['wall_s']:.0f} s ({escape(str(header['workers']))})"),
+             ("seeds", f"{_h(header['seeds'])} from {_h(header['seed_start'])} (held out from training)"),
+             ("episodes", f"{float(header['seconds']):g} s at a decision step of {float(header['decision_dt']):g} s"),
+             ("wall time", f"{float(header['wall_s']):.0f} s ({_h(header['workers'])})"),
              ("reference", escape(reference or "none"))]
     dl = "".join(f"<dt>{k}</dt><dd>{v}</dd>" for k, v in facts)
     shown = sorted((f for f in figures if f.name in FIGURES), key=lambda f: FIGURES.index(f.name))
-    title = escape(header.get("title", "Benchmark"))
+    title = _h(header.get("title", "Benchmark"))
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
 <title>{title}</title><style>{STYLE}</style></head>

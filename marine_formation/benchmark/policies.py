@@ -17,6 +17,7 @@ episode length; only the options above differ.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,6 +25,7 @@ from typing import Callable
 
 import numpy as np
 
+from .._checks import UsageError, path_flag, short
 from ..control import CONTROLLERS
 
 BUILTIN = tuple(CONTROLLERS)  # the registry's controllers, run inside the loop as the residual env's base
@@ -206,16 +208,27 @@ def _sb3_spec(spec: str, trust: bool) -> ControllerSpec:
     return ControllerSpec(name, env, build)
 
 
+#: the largest shapes a ``torch:`` sidecar may declare, checked before anything is allocated (``hidden=10**9``
+#: would ask for a 72 GB layer): far above what ``baselines/behaviour_cloning.py`` trains (its default hidden 256)
+TORCH_SHAPE_BOUNDS = {"history": 1024, "obs_dim": 10_000, "hidden": 8192}
+TORCH_MAX_WEIGHTS = 10**8  # of the first layer: 400 MB of float32
+
+
 def _torch_spec(spec: str) -> ControllerSpec:
     path = Path(spec[6:])
     sidecar = path.with_suffix(".json")
     if not path.exists() or not sidecar.exists():
         raise ValueError(f"controller {spec!r}: needs {path} and its sidecar {sidecar}")
     meta = _read_json(sidecar)
-    for key in ("history", "obs_dim", "hidden"):
-        if isinstance(meta.get(key), bool) or not isinstance(meta.get(key), int) or meta[key] < 1:
-            raise ValueError(f"{sidecar}: {key!r} must be a positive integer (the policy's shape), got "
-                             f"{meta.get(key)!r}")
+    for key, top in TORCH_SHAPE_BOUNDS.items():
+        value = meta.get(key)
+        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= top:
+            raise ValueError(f"{sidecar}: {key!r} must be an integer from 1 to {top} (the policy's shape), got "
+                             f"{short(value)}")
+    first_layer = meta["history"] * meta["obs_dim"] * meta["hidden"]
+    if first_layer > TORCH_MAX_WEIGHTS:
+        raise ValueError(f"{sidecar}: history x obs_dim x hidden = {first_layer:.3g} weights in the first layer; at "
+                         f"most {TORCH_MAX_WEIGHTS:.0e} are allowed")
     env = dict(meta.get("env", {"action_mode": "force"}))
 
     def build(gym_env):
@@ -313,7 +326,8 @@ def _module_spec(spec: str) -> ControllerSpec:
     try:
         factory = getattr(importlib.import_module(module), name)
     except (ImportError, AttributeError) as exc:
-        raise ValueError(f"controller {spec!r}: cannot import {name!r} from {module!r} ({exc})") from exc
+        raise ValueError(f"controller {short(spec)}: cannot import {short(name)} from {short(module)} "
+                         f"({type(exc).__name__}: {short(str(exc), 200)})") from None
     if not callable(factory):
         raise ValueError(f"controller {spec!r}: {name!r} of {module!r} is a {type(factory).__name__}, not a callable "
                          "factory(env) -> policy")
@@ -366,15 +380,21 @@ def resolve(spec: str, trust: bool = False) -> ControllerSpec:
         return ControllerSpec(spec, {"action_mode": "residual", "base_controller": spec}, None)
     if spec == MPC:
         return ControllerSpec(MPC, {"action_mode": "force", "observation": "measurement"}, _mpc_build)
-    if spec.startswith("sb3:"):
+    kind, _, path = spec.partition(":")
+    if kind in FILE_KINDS:
+        try:
+            path_flag(f"controller {kind}:", path)
+        except UsageError as exc:
+            raise ValueError(str(exc)) from None
+    if kind == "sb3":
         return _sb3_spec(spec, trust)
-    if spec.startswith("torch:"):
+    if kind == "torch":
         return _torch_spec(spec)
-    if spec.startswith("export:"):
+    if kind == "export":
         return _export_spec(spec, trust)
     if ":" in spec:
         return _module_spec(spec)
-    raise ValueError(f"unknown controller {spec!r}; use one of {list(BUILTIN) + [MPC]}, 'sb3:PATH.zip', "
+    raise ValueError(f"unknown controller {short(spec)}; use one of {list(BUILTIN) + [MPC]}, 'sb3:PATH.zip', "
                      "'torch:PATH.pt', 'export:DIR' or 'module:callable'")
 
 

@@ -19,10 +19,12 @@ import numpy as np
 
 from .._optional import require
 from .aggregate import aggregate
+from .escape import md_code, md_text
 from .aggregate import markdown as aggregate_markdown
 from .figures import FIGURES, draw
 from .run import RECORD_FIELDS
-from .series import pack, unpack
+from .schema import check_results
+from .series import pack
 
 REPORT = "report.html"
 
@@ -97,25 +99,26 @@ def versions() -> dict[str, str]:
 
 
 def markdown(rows: list[dict], reference: str | None, header: dict) -> str:
-    lines = [f"# {header.get('title', 'Benchmark')}", "", f"Command: `{header['command']}`", "",
-             f"Machine: {header['machine']}. Wall time: {header['wall_s']:.0f} s "
-             f"({header['workers']}).", "",
-             f"{header['seeds']} seeds from {header['seed_start']} (held out from training), {header['seconds']:g} s "
+    """The summary table and its header as Markdown; every string from the run escaped (:mod:`.escape`)."""
+    lines = [f"# {md_text(header.get('title', 'Benchmark'))}", "", f"Command: {md_code(header['command'])}", "",
+             f"Machine: {md_text(header['machine'])}. Wall time: {header['wall_s']:.0f} s "
+             f"({md_text(header['workers'])}).", "",
+             f"{header['seeds']:d} seeds from {header['seed_start']:d} (held out from training), {header['seconds']:g} s "
              f"episodes at a decision step of {header['decision_dt']:g} s; mean ± 95 % Student-t half-width over "
              "seeds; \"settled\" from 100 s on; collisions: decision steps with hulls in contact, summed over seeds; "
              "min clearance: the smallest hull clearance of any seed; every controller meets the same starts and "
              "loads (paired); the last column is the paired difference of the settled formation RMS.", ""]
     if header.get("controller_wall_s"):
         lines += ["Wall time per controller (all cells): " + ", ".join(
-            f"{k} {v:.0f} s" for k, v in header["controller_wall_s"].items()) + ".", ""]
+            f"{md_text(k)} {v:.0f} s" for k, v in header["controller_wall_s"].items()) + ".", ""]
     for name, s in header.get("solve_times", {}).items():
         failed = sum(row.get("solver_failures", 0) for row in rows if row["controller"] == name)
-        lines += [f"`{name}` solve time per step: mean {s['mean'] * 1e3:.1f} ms, median {s['median'] * 1e3:.1f} ms, "
-                  f"95th percentile {s['p95'] * 1e3:.1f} ms over {s['solves']} solves (one per vessel and decision "
-                  f"step); {failed} did not converge (their command: the last converged plan shifted to now, or the "
-                  "thrust held).", ""]
+        lines += [f"{md_code(name)} solve time per step: mean {s['mean'] * 1e3:.1f} ms, median "
+                  f"{s['median'] * 1e3:.1f} ms, 95th percentile {s['p95'] * 1e3:.1f} ms over {s['solves']:d} solves "
+                  f"(one per vessel and decision step); {failed} did not converge (their command: the last converged "
+                  "plan shifted to now, or the thrust held).", ""]
     cols = " | ".join(label for _, label, _ in TABLE)
-    diff = f" | vs `{reference}`: RMS difference [m]" if reference else ""
+    diff = f" | vs {md_code(reference)}: RMS difference [m]" if reference else ""
     lines += [f"| scenario | controller | {cols} | collisions | min clearance [m] | terminated{diff} |",
               "|---|---|" + "---|" * len(TABLE) + "---|---|---|" + ("---|" if reference else "")]
     for row in rows:
@@ -124,8 +127,9 @@ def markdown(rows: list[dict], reference: str | None, header: dict) -> str:
         if reference:
             d = " | " + (_cell(row["formation_rms_settled_diff"], ".3g")
                          if "formation_rms_settled_diff" in row else "(reference)")
-        lines.append(f"| {row['scenario']}-v{row['scenario_version']} | {row['controller']} | {cells} | "
-                     f"{row['collisions_total']} | {row['min_clearance']:.3g} | {row['terminated']}/{row['seeds']}{d} |")
+        lines.append(f"| {md_text(row['scenario'])}-v{row['scenario_version']:d} | {md_text(row['controller'])} | "
+                     f"{cells} | {row['collisions_total']} | {row['min_clearance']:.3g} | "
+                     f"{row['terminated']}/{row['seeds']}{d} |")
     return "\n".join(lines) + "\n"
 
 
@@ -201,15 +205,17 @@ def _write(out: Path, result: dict, rows: list[dict], reference: str | None, hea
 
 
 def load(folder: Path) -> tuple[dict, dict]:
-    """A finished run's ``(result, header)`` from its ``results.json`` alone (what :func:`write` needs again)."""
+    """A finished run's ``(result, header)`` from its ``results.json`` alone (what :func:`write` needs again),
+    every field checked (:mod:`.schema`): a ``ValueError`` names what is wrong."""
     path = Path(folder) / "results.json"
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no results.json (a finished `marine-formation benchmark` writes it)")
-    doc = json.loads(path.read_text())
-    if not isinstance(doc, dict) or "header" not in doc or "records" not in doc:
-        raise ValueError(f"{path} is not a benchmark's results.json (it needs 'header' and 'records')")
-    series, tracks = unpack(doc)
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not a readable JSON file ({type(exc).__name__}: {exc})") from None
+    header, records, series, tracks = check_results(doc, str(path), RECORD_FIELDS)
     meta = doc.get("series") or doc.get("tracks") or {}
-    result = {"records": doc["records"], "series": series, "tracks": tracks,
-              "meta": {"dt": meta.get("dt", doc["header"]["decision_dt"]), "settle_after": meta.get("settle_after")}}
-    return result, doc["header"]
+    result = {"records": records, "series": series, "tracks": tracks,
+              "meta": {"dt": meta.get("dt", header["decision_dt"]), "settle_after": meta.get("settle_after")}}
+    return result, header

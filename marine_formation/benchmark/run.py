@@ -9,6 +9,7 @@ plays one episode. A record holds the scenario, its version, the controller, the
 
 from __future__ import annotations
 
+import binascii
 import json
 import math
 import multiprocessing
@@ -22,15 +23,19 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from .. import _checks
+from ..envs.config import FormationConfig
 from ..metrics import EPISODE_METRICS
 from ..defaults import DECISION_DT
 from ..params import get_vessel_model
 from ..scenarios import ScenarioMixture, get_scenario, scenario_names
 from .policies import BUILTIN, MPC, ZeroAction, mpc_available, resolve
+from .schema import check_journal_entry
 from .series import Recorder, decode, encode
 
 #: Held-out seeds: no training script of this project draws seeds from here on (baselines/ uses 0-9999).
 SEED_START = 10_000
+MAX_SEEDS = 100_000  # seeds per scenario: the cells are listed before the run (10**9 would hold 10**9 tuples)
 METRICS = tuple(EPISODE_METRICS) + ("settled",)
 RECORD_FIELDS = ("scenario", "scenario_version", "controller", "seed", "return", "terminated") + METRICS + (
     "solver_failures",)
@@ -63,9 +68,10 @@ class BenchmarkConfig:
         owned = sorted({"scenario", "decision_dt", "max_episode_steps", "action_mode"} & set(self.env_options))
         if owned:
             raise ValueError(f"env_options cannot set {owned}: the benchmark and each controller set them")
-        names = []
+        names, specs = [], []
         for spec in self.controllers:
             c = resolve(spec, self.trust_policy_files)  # a bad spec fails here, before any cell runs
+            specs.append(c)
             clash = {k: (v, c.env_options[k]) for k, v in self.env_options.items()
                      if k in c.env_options and c.env_options[k] != v}
             if clash:
@@ -76,10 +82,19 @@ class BenchmarkConfig:
         if shared:
             raise ValueError(f"controllers must have distinct names in the results; {shared} share them (a spec "
                              "listed twice, or checkpoints named after the same run folder: copy one elsewhere)")
-        if int(self.seeds) != self.seeds or self.seeds < 1:
-            raise ValueError(f"seeds must be a positive integer, got {self.seeds!r}")
-        if not (math.isfinite(self.seconds) and self.seconds >= self.decision_dt > 0):
+        object.__setattr__(self, "seeds", _checks.integer("seeds", self.seeds, 1, MAX_SEEDS))
+        object.__setattr__(self, "seed_start", _checks.integer("seed_start", self.seed_start, 0,
+                                                               _checks.MAX_SEED + 1 - self.seeds))
+        for name in ("seconds", "decision_dt"):
+            object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
+        if self.seconds < self.decision_dt:
             raise ValueError(f"seconds ({self.seconds!r}) must be at least decision_dt ({self.decision_dt!r}) > 0")
+        for scenario in self.scenarios:  # every env a cell will build, built once as a config (a millisecond each)
+            for spec, c in zip(self.controllers, specs):
+                try:
+                    FormationConfig.build(**env_kwargs(scenario, c.env_options, self)[0])
+                except ValueError as exc:
+                    raise ValueError(f"scenario {scenario!r} with controller {spec!r}: {exc}") from None
         object.__setattr__(self, "names", tuple(names))  # derived: each controller's name in the results
 
     @property
@@ -108,35 +123,48 @@ def default_config(**changes) -> BenchmarkConfig:
 
 def check_controllers(config: BenchmarkConfig) -> None:
     """Build every controller on the first scenario's env and ask it for one action, before any episode runs: a
-    policy that cannot be built, has no ``predict``, or returns an action of the wrong shape or not finite is an
-    error naming the spec."""
+    policy that cannot be built (an unreadable file, a factory that raises), has no ``predict``, raises in it, or
+    returns an action of the wrong shape, not of real numbers (booleans and complex numbers are not actions) or
+    not finite is a ``ValueError`` naming the spec."""
     scenario = config.scenarios[0]
     for spec in config.controllers:
         c = resolve(spec, config.trust_policy_files)
         env = make_env(scenario, c.env_options, config)
         try:
-            policy = ZeroAction(env) if c.build is None else c.build(env)
+            try:
+                policy = ZeroAction(env) if c.build is None else c.build(env)
+            except Exception as exc:  # noqa: BLE001 - a user's file or factory: any failure is theirs to fix
+                raise ValueError(f"controller {spec!r} could not be built: {_failure(exc)}") from None
             if not callable(getattr(policy, "predict", None)):
                 raise ValueError(f"controller {spec!r} built {type(policy).__name__}, which has no predict(obs) "
                                  "(SB3's protocol: predict(observation, deterministic=True) -> (action, state))")
             obs, _ = env.reset(seed=config.seed_start)
-            out = policy.predict(obs, deterministic=True)
+            try:
+                out = policy.predict(obs, deterministic=True)
+            except Exception as exc:  # noqa: BLE001
+                raise ValueError(f"controller {spec!r}: predict raised {_failure(exc)}") from None
             action = out[0] if isinstance(out, tuple) and len(out) == 2 else None
             try:
-                action = None if action is None else np.asarray(action, dtype=np.float64)
-            except (TypeError, ValueError):
+                action = None if action is None else _checks.real_array("action", action)
+            except ValueError:
                 action = None
             if action is None or action.shape != env.action_space.shape or not np.isfinite(action).all():
                 raise ValueError(f"controller {spec!r}: predict must return (action, state) with a finite action of "
-                                 f"shape {env.action_space.shape}, got {type(out).__name__} {out!r:.120}")
+                                 f"real numbers of shape {env.action_space.shape}, got {type(out).__name__} "
+                                 f"{_checks.short(out, 120)}")
         finally:
             env.close()
 
 
-def make_env(scenario: str, options: dict, config: BenchmarkConfig):
-    """The centralised Gymnasium env of ``scenario`` with the benchmark's and a controller's ``options``."""
-    from ..envs import MeasurementObservation
+def _failure(exc: BaseException) -> str:
+    """An exception as one short line: its type and the first line of its message."""
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {_checks.short(text[0], 200)[1:-1]}" if text else type(exc).__name__
 
+
+def env_kwargs(scenario: str, options: dict, config: BenchmarkConfig) -> tuple[dict, bool]:
+    """``(options of gymnasium.make, wrap in MeasurementObservation)`` of ``scenario``'s env with the benchmark's
+    and a controller's ``options``."""
     options = {**config.env_options, **options}
     measurement = options.pop("observation", None) == "measurement"
     trained_on = options.pop("scenario", None)  # a policy's saved options name what it trained on; the cell's wins
@@ -148,8 +176,16 @@ def make_env(scenario: str, options: dict, config: BenchmarkConfig):
                          f"it with --decision-dt {trained_dt:g}")
     # the benchmark's seconds are full-scale seconds: on a model ship, its decision step is Froude-scaled too
     scale = 1.0 / math.sqrt(get_vessel_model(options.get("model", "northern_clipper")).froude_scale)
-    env = gym.make("MarineFormation-v4", scenario=scenario, decision_dt=config.decision_dt * scale,
-                   max_episode_steps=config.steps, **options)
+    return {"scenario": scenario, "decision_dt": config.decision_dt * scale, "max_episode_steps": config.steps,
+            **options}, measurement
+
+
+def make_env(scenario: str, options: dict, config: BenchmarkConfig):
+    """The centralised Gymnasium env of ``scenario`` with the benchmark's and a controller's ``options``."""
+    from ..envs import MeasurementObservation
+
+    kwargs, measurement = env_kwargs(scenario, options, config)
+    env = gym.make("MarineFormation-v4", **kwargs)
     return MeasurementObservation(env) if measurement else env
 
 
@@ -243,7 +279,8 @@ class Journal:
     finishes, so that an interrupted or failed run keeps what it finished and ``--resume`` continues it."""
 
     def __init__(self, path: Path, config: BenchmarkConfig, resume: bool):
-        self.path, self.fingerprint = Path(path), json.loads(json.dumps(config.fingerprint()))
+        self.path, self.config = Path(path), config
+        self.fingerprint = json.loads(json.dumps(config.fingerprint()))
         self.done: dict[tuple[str, int], dict] = {}
         if resume and self.path.exists():
             self.done = self._read()
@@ -263,15 +300,26 @@ class Journal:
             raise ValueError(f"--resume: {self.path} was written by a run with other settings ({', '.join(diff)} "
                              "differ); run without --resume to start afresh, or with that run's settings")
         done = {}
-        for line in lines[1:]:
+        config = self.config
+        cells = set(config.cells())
+        for number, line in enumerate(lines[1:], start=2):
             try:
                 entry = json.loads(line)
-            except json.JSONDecodeError:  # the line being written when the run stopped
-                continue
+            except json.JSONDecodeError:
+                if number == len(lines):  # the line being written when the run stopped: dropped, so that the
+                    self.path.write_text("\n".join(lines[:-1]) + "\n")  # next line does not append to it
+                    continue
+                raise ValueError(f"--resume: {self.path} line {number} is not JSON: the journal was edited or "
+                                 "damaged; run without --resume to start afresh") from None
+            where = f"--resume: {self.path} line {number}"
+            check_journal_entry(entry, where, cells, set(config.names), RECORD_FIELDS)
             res = entry["result"]
-            res["tracks"] = {k: decode(v["data"], v["shape"]).astype(np.float32) for k, v in res["tracks"].items()}
-            res["series"] = {k: {n: decode(x).astype(np.float32) for n, x in v.items()}
-                             for k, v in res["series"].items()}
+            try:
+                res["tracks"] = {k: decode(v["data"], v["shape"]).astype(np.float32) for k, v in res["tracks"].items()}
+                res["series"] = {k: {n: decode(x).astype(np.float32) for n, x in v.items()}
+                                 for k, v in res["series"].items()}
+            except (KeyError, TypeError, ValueError, binascii.Error) as exc:
+                raise ValueError(f"{where}: its tracks or series cannot be decoded ({type(exc).__name__})") from None
             done[(entry["cell"][0], int(entry["cell"][1]))] = res
         return done
 
@@ -289,10 +337,10 @@ def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = Non
     """All cells of ``config``; results are sorted by (scenario, controller, seed), so they are the same
     whether the cells ran serially, on ``workers`` processes or as Ray tasks (to the last bit, except that a
     process which has just compiled the kernels can differ from one that loads them from numba's cache in
-    the last bit of a float; tested to 1e-12). ``journal``: a :class:`Journal` file written as cells finish;
-    with ``resume``, the cells it holds are not run again."""
+    the last bit of a float; tested to 1e-12). ``journal``: a :class:`Journal` (or its file) written as cells
+    finish; with ``resume``, the cells it holds are not run again."""
     cells = config.cells()
-    log = Journal(journal, config, resume) if journal is not None else None
+    log = journal if isinstance(journal, Journal) or journal is None else Journal(journal, config, resume)
     done = dict(log.done) if log is not None else {}
     todo = [cell for cell in cells if cell not in done]
     bar = _progress(len(cells), quiet)

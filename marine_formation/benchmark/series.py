@@ -29,7 +29,7 @@ def encode(values) -> str:
 
 
 def decode(text: str, shape=None) -> np.ndarray:
-    a = np.frombuffer(base64.b64decode(text), dtype="<f4").astype(np.float64)
+    a = np.frombuffer(base64.b64decode(text, validate=True), dtype="<f4").astype(np.float64)
     return a if shape is None else a.reshape(shape)
 
 

@@ -23,6 +23,8 @@ from ..trajectories import Mission, check_offsets, formation_offsets, make_path
 ACTION_MODES = ("force", "residual")
 NEIGHBOUR_RULES = ("index", "nearest")
 BASE_CONTROLLERS = tuple(CONTROLLERS)
+#: the options that are whole numbers: stored as ``int`` in the spec whatever numeric type was given
+INTEGER_OPTIONS = ("n_vessels", "max_episode_steps", "n_neighbours", "observe_base_history", "observe_thrust_history")
 
 # The ranges every option is held to (full scale; lengths, times and speeds are Froude-scaled to the model).
 # They are wide: what lies outside describes no vessel, sea or sensor the env models (docs/scenarios.md).
@@ -31,15 +33,61 @@ MAX_ENVS = 100_000  # envs or fleets in one batch
 MAX_DISTANCE = 1.0e4  # m: spacing, clearances and start boxes up to 10 km
 MAX_POSITION_ERROR = 1.0e5  # m
 MAX_DT = {"physics_dt": 1.0, "control_dt": 10.0, "decision_dt": 60.0}  # s: RK4, controller, decision periods
+# s: the shortest periods, 100x finer than the default 0.1 s RK4 step (RK4's local error falls as dt^5: a finer
+# step resolves nothing a hull does); physics_dt=1e-12 would take 5e11 substeps for one decision step
+MIN_DT = {"physics_dt": 1.0e-3, "control_dt": 1.0e-3, "decision_dt": 1.0e-3}
+MAX_SUBSTEPS = 100_000  # RK4 substeps per decision step: 10 s of the default 0.1 s decision at the 1 ms minimum
 FULL_SCALE_DT = {"physics_dt": PHYSICS_DT, "control_dt": CONTROL_DT, "decision_dt": DECISION_DT}  # s, defaults
 MAX_BASE_HISTORY = 32  # past base commands (observe_base_history) or thrusts observed: 16 s at the 0.5 s decision step
 MAX_EPISODE_STEPS = 10**9  # memory does not grow with the episode (ReferenceTable); 16 years at 0.5 s
 MAX_TIME_CONSTANT = 600.0  # s: thruster lag
+MIN_TIME_CONSTANT = 1.0e-3  # s: a lag shorter than the 1 ms shortest physics step is no lag (give 0 for none)
 MAX_START_SPEED = 5.0  # m/s added to the slot's velocity at reset
 MAX_NOISE = (100.0, math.pi, 10.0, 1.0)  # white-noise std of position m, heading rad, speed m/s, yaw rate rad/s
 MODEL_FACTOR = (0.5, 2.0)  # mass and damping factors of a mismatched or randomised model
 MAX_THRUST_FACTOR = 1.0e8  # thrust_limit up to 1e8 x the model's tau_max (a limit that never binds)
+MIN_THRUST_FACTOR = 1.0e-6  # thrust_limit at least 1e-6 x tau_max (below it no thrust reaches the hull)
+# thrust_rate_limit in [1e-6, 1e8] x tau_max per second (full scale): from 11.6 days to 10 ns from zero to full thrust
+RATE_FACTOR = (1.0e-6, 1.0e8)
 MAX_REWARD_WEIGHT = 1.0e3
+
+
+def option_bounds() -> list[tuple[str, str, str]]:
+    """``(option, lowest, highest)`` of every numeric option at full scale (lengths, times and speeds are
+    Froude-scaled on a model ship; thrusts relative to the model's ``tau_max``), from the constants the checks
+    use: docs/scenarios.md holds them as a table (:func:`option_bounds_table`) and a test tries each bound."""
+    g = "{:g}".format
+    return [
+        ("n_vessels", "1", g(MAX_VESSELS)),
+        ("spacing", "> 0 m", f"{g(MAX_DISTANCE)} m"),
+        *[(name, f"{g(MIN_DT[name])} s", f"{g(MAX_DT[name])} s") for name in MAX_DT],
+        ("physics substeps per decision step", "1", g(MAX_SUBSTEPS)),
+        ("max_episode_steps", "1", f"{MAX_EPISODE_STEPS:.0e}"),
+        ("residual_gain", "> 0", "1"),
+        ("thrust_limit", f"{g(MIN_THRUST_FACTOR)} tau_max", f"{g(MAX_THRUST_FACTOR)} tau_max"),
+        ("thrust_rate_limit", f"{g(RATE_FACTOR[0])} tau_max / s", f"{g(RATE_FACTOR[1])} tau_max / s"),
+        ("thrust_time_constant", f"0 (no lag) or {g(MIN_TIME_CONSTANT)} s", f"{g(MAX_TIME_CONSTANT)} s"),
+        ("measurement_noise", "0", f"({g(MAX_NOISE[0])} m, pi rad, {g(MAX_NOISE[2])} m/s, {g(MAX_NOISE[3])} rad/s)"),
+        ("init_position_range", "0", f"{g(MAX_DISTANCE)} m and max_position_error"),
+        ("init_heading_range", "0", "pi rad"),
+        ("init_speed_range", "0", f"{g(MAX_START_SPEED)} m/s"),
+        ("safety_distance", f"-{g(MAX_DISTANCE)} m, or -inf (no collisions)", f"{g(MAX_DISTANCE)} m"),
+        ("max_position_error", "> 0 m", f"{g(MAX_POSITION_ERROR)} m"),
+        ("reward_weights position, heading, effort", "0 (not all three)", g(MAX_REWARD_WEIGHT)),
+        ("reward_weights position_floor, heading_floor", "> 0", f"{g(MAX_DISTANCE)} m, pi rad"),
+        ("settle_after", "0 s", "the episode's length"),
+        ("near_miss_distance", "0 m", f"{g(MAX_DISTANCE)} m"),
+        ("n_neighbours", "0", "n_vessels - 1"),
+        ("observe_base_history, observe_thrust_history", "0", g(MAX_BASE_HISTORY)),
+        ("expert_model factors, plant_variation ranges", g(MODEL_FACTOR[0]), g(MODEL_FACTOR[1])),
+        ("n_envs, n_fleets (batched views)", "1", g(MAX_ENVS)),
+    ]
+
+
+def option_bounds_table() -> str:
+    """:func:`option_bounds` as the Markdown table of docs/scenarios.md."""
+    rows = ["| option | lowest | highest |", "|---|---|---|"]
+    return "\n".join(rows + [f"| `{name}` | {low} | {high} |" for name, low, high in option_bounds()])
 
 
 @dataclass(frozen=True)
@@ -61,6 +109,9 @@ class RewardWeights:
             value = _checks.number(f"reward_weights[{f.name!r}]", getattr(self, f.name), 0.0, strict=strict,
                                    maximum=top.get(f.name, MAX_REWARD_WEIGHT))
             object.__setattr__(self, f.name, value)
+        if self.position == self.heading == self.effort == 0.0:
+            raise ValueError("reward_weights: at least one of 'position', 'heading' and 'effort' must be > 0 (the "
+                             "reward is 1 - cost / the largest cost), got all three 0")
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,9 +167,24 @@ class FormationConfig:
     scenario: object = None  # the suite's scenario these options came from (set by build), or a mixture of them
     observe_scenario: bool = False  # a mixture: add the one-hot of the episode's member to each observation
     render_mode: str | None = None
+    # the option names given explicitly to build() (set by build): a mixture hands each of them to every member,
+    # even one equal to its default (sensor=None over hard's rtk)
+    explicit: tuple = ()
 
     def __post_init__(self):
-        object.__setattr__(self, "_resolved", resolve(self))  # invalid options fail here, at construction
+        # invalid options fail here, however the config is made: build, the constructor, dataclasses.replace, pickle
+        known = {f.name for f in fields(FormationConfig)} - {"explicit"}
+        if not isinstance(self.explicit, (tuple, list, set, frozenset)) or not set(self.explicit) <= known:
+            raise ValueError(f"explicit must name options of FormationConfig, got {self.explicit!r:.200}")
+        object.__setattr__(self, "explicit", tuple(sorted(set(self.explicit))))
+        resolved = resolve(self)
+        object.__setattr__(self, "_resolved", resolved)
+        for name in INTEGER_OPTIONS:  # integers in the spec too (n_vessels=3.0 is stored as 3)
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, getattr(resolved, name))
+        idle = self.idle_options(self.given())
+        if idle:
+            raise ValueError(f"option(s) with no effect here: {idle}")
 
     @property
     def resolved(self) -> "ResolvedConfig":
@@ -139,45 +205,60 @@ class FormationConfig:
 
         ``scenario="NAME"`` starts from that scenario of the suite (:mod:`marine_formation.scenarios`);
         explicit keyword arguments override its values. A mixture (``"nominal,hard"``, ``{"nominal": 3,
-        "hard": 1}``: :class:`~marine_formation.scenarios.ScenarioMixture`) keeps only the explicit options here;
-        each member's config is :meth:`members`, and the env draws one per episode."""
+        "hard": 1}``: :class:`~marine_formation.scenarios.ScenarioMixture`) keeps only the explicit options here
+        (their names in :attr:`explicit`); each member's config is :meth:`members`, and the env draws one per
+        episode."""
         known = {f.name for f in fields(FormationConfig)}
         unknown = sorted(set(kwargs) - known)
         if unknown:
-            raise ValueError(f"unknown option(s) {unknown}; known options: {sorted(known)}")
-        explicit = set(kwargs)
+            raise ValueError(f"unknown option(s) {[u[:60] for u in unknown]}; known options: {sorted(known)}")
+        explicit = (set(kwargs) | set(kwargs.pop("explicit", ()))) - {"scenario", "explicit"}
         if kwargs.get("scenario") is not None:
             from ..scenarios import ScenarioMixture, scenario_options
 
             mixture = ScenarioMixture.parse(kwargs["scenario"])
             if mixture is None:
                 name = kwargs["scenario"] if isinstance(kwargs["scenario"], str) else next(iter(kwargs["scenario"]))
+                name = name.split(":", 1)[0].strip()  # "nominal:1" names one scenario
                 kwargs = {**scenario_options(name), **kwargs, "scenario": name}
             else:
                 kwargs = {**kwargs, "scenario": mixture.spec}
         if config is not None:
             base = {f.name: getattr(config, f.name) for f in fields(FormationConfig)}
+            explicit |= set(config.explicit)
             base.update(kwargs)
             kwargs = base
-        built = FormationConfig(**kwargs)
-        idle = built.idle_options(explicit)
-        if idle:
-            raise ValueError(f"option(s) with no effect here: {idle}")
-        r = built.resolved
-        if "settle_after" in explicit and r.settle_after >= r.episode_seconds:
-            raise ValueError(f"settle_after ({r.settle_after:g} s) must fall inside the episode "
-                             f"({r.episode_seconds:g} s), or no settled sample is ever taken")
-        return built
+        return FormationConfig(**{**kwargs, "explicit": tuple(explicit)})
 
     def members(self) -> "list[FormationConfig]":
-        """A mixture's member configs, one per scenario (each that scenario's options under this config's
-        non-default ones); ``[self]`` for one scenario."""
+        """A mixture's member configs, one per scenario: that scenario's options under this config's explicit
+        ones (:attr:`explicit`) and those that differ from their defaults, exactly as
+        ``FormationConfig.build(scenario=member, **the same options)``; ``[self]`` for one scenario."""
         mixture = self.resolved.mixture
         if mixture is None:
             return [self]
         own = {f.name: getattr(self, f.name) for f in fields(FormationConfig)
-               if f.name not in ("scenario", "observe_scenario") and not _is_default(f, getattr(self, f.name))}
+               if f.name not in ("scenario", "observe_scenario", "explicit")
+               and (f.name in self.explicit or not _is_default(f, getattr(self, f.name)))}
         return [FormationConfig.build(scenario=name, **own) for name in mixture.names]
+
+    def given(self) -> set[str]:
+        """The options this config sets to something other than their default and other than its scenario's own
+        value (what :meth:`idle_options` may refuse)."""
+        own = {}
+        if isinstance(self.scenario, str) and self.resolved.mixture is None:
+            from ..scenarios import scenario_options
+
+            own = scenario_options(self.scenario)
+        out = set()
+        for f in fields(FormationConfig):
+            value = getattr(self, f.name)
+            if f.name in ("scenario", "explicit") or _is_default(f, value):
+                continue
+            if f.name in own and _same(value, own[f.name]):
+                continue
+            out.add(f.name)
+        return out
 
     def idle_options(self, given) -> dict[str, str]:
         """Of the option names ``given``, those this config ignores, with the reason (a scenario's own options
@@ -278,10 +359,14 @@ def resolve(spec: "FormationConfig") -> "ResolvedConfig":
     r.disturbance = as_components(r.disturbance)
     for name, top in MAX_DT.items():  # the full-scale defaults Froude-scaled: a model ship runs at model rates
         value = getattr(r, name)
-        setattr(r, name, _checks.positive(name, FULL_SCALE_DT[name] * time_scale if value is None else value,
-                                          maximum=top * time_scale))
+        setattr(r, name, _checks.number(name, FULL_SCALE_DT[name] * time_scale if value is None else value,
+                                        MIN_DT[name] * time_scale, maximum=top * time_scale))
     r.n_physics_per_control = _checks.rate_ratio("control_dt", r.control_dt, "physics_dt", r.physics_dt)
     r.n_control_per_decision = _checks.rate_ratio("decision_dt", r.decision_dt, "control_dt", r.control_dt)
+    if r.n_physics_per_control * r.n_control_per_decision > MAX_SUBSTEPS:
+        raise ValueError(f"decision_dt ({r.decision_dt:g} s) over physics_dt ({r.physics_dt:g} s) makes "
+                         f"{r.n_physics_per_control * r.n_control_per_decision} RK4 substeps a decision step; at "
+                         f"most {MAX_SUBSTEPS} are allowed")
     r.max_episode_steps = _checks.integer("max_episode_steps", r.max_episode_steps, 1, MAX_EPISODE_STEPS)
     _checks.choice("action_mode", r.action_mode, ACTION_MODES)
     _checks.choice("base_controller", r.base_controller, BASE_CONTROLLERS)
@@ -291,14 +376,20 @@ def resolve(spec: "FormationConfig") -> "ResolvedConfig":
             raise ValueError(f"thrust_limit must be 'model', None or 3 positive numbers, got {r.thrust_limit!r}")
         r.thrust_limit = model.tau_max.copy()
     elif r.thrust_limit is not None:
-        r.thrust_limit = _checks.vector("thrust_limit", r.thrust_limit, 3, 0.0, strict=True, unit="[N, N, N m]",
-                                            maximum=MAX_THRUST_FACTOR * model.tau_max)
+        r.thrust_limit = _checks.vector("thrust_limit", r.thrust_limit, 3, MIN_THRUST_FACTOR * model.tau_max,
+                                        unit="[N, N, N m]", maximum=MAX_THRUST_FACTOR * model.tau_max)
     if r.thrust_rate_limit is not None:
-        r.thrust_rate_limit = _checks.vector("thrust_rate_limit", r.thrust_rate_limit, 3, 0.0, strict=True,
-                                                 unit="[N/s, N/s, N m/s]")
+        per_second = model.tau_max / time_scale  # full-scale seconds, Froude-scaled
+        r.thrust_rate_limit = _checks.vector("thrust_rate_limit", r.thrust_rate_limit, 3,
+                                             RATE_FACTOR[0] * per_second, unit="[N/s, N/s, N m/s]",
+                                             maximum=RATE_FACTOR[1] * per_second)
     if r.thrust_time_constant is not None:
         r.thrust_time_constant = _checks.vector("thrust_time_constant", r.thrust_time_constant, 3, 0.0,
-                                                    unit="[s]", maximum=MAX_TIME_CONSTANT * time_scale)
+                                                unit="[s]", maximum=MAX_TIME_CONSTANT * time_scale)
+        short = (r.thrust_time_constant > 0) & (r.thrust_time_constant < MIN_TIME_CONSTANT * time_scale)
+        if short.any():
+            raise ValueError(f"thrust_time_constant must be 0 (no lag) or at least {MIN_TIME_CONSTANT * time_scale:g} "
+                             f"s per channel, got {r.thrust_time_constant.tolist()}")
     if r.thrusters is not None:
         rate, lag = thruster_preset(r.thrusters, model.tau_max if r.thrust_limit is None else
                                     r.thrust_limit, model.froude_scale)
@@ -320,19 +411,27 @@ def resolve(spec: "FormationConfig") -> "ResolvedConfig":
     r.max_position_error = _checks.positive(
         "max_position_error", 1000.0 * length_scale if r.max_position_error is None else r.max_position_error,
         maximum=MAX_POSITION_ERROR * length_scale)
+    # the default start box, 0.2 spacings, is capped at the abandon distance: a 10 km spacing still starts
     r.init_position_range = _checks.number(
-        "init_position_range", 0.2 * r.spacing if r.init_position_range is None else r.init_position_range,
-        0.0, maximum=min(max_distance, r.max_position_error))
+        "init_position_range", min(0.2 * r.spacing, r.max_position_error) if r.init_position_range is None else
+        r.init_position_range, 0.0, maximum=min(max_distance, r.max_position_error))
     r.init_heading_range = _checks.number("init_heading_range", r.init_heading_range, 0.0, maximum=math.pi)
     r.init_speed_range = _checks.number(
         "init_speed_range", 0.2 * model.speed_scale if r.init_speed_range is None else r.init_speed_range, 0.0,
         maximum=MAX_START_SPEED * model.speed_scale)
-    if not (r.safety_distance == -math.inf or isinstance(r.safety_distance, (int, float, np.floating))
-            and not isinstance(r.safety_distance, bool) and math.isfinite(r.safety_distance)
-            and abs(r.safety_distance) <= max_distance):
-        raise ValueError(f"safety_distance must be metres of hull clearance in [-{max_distance:g}, {max_distance:g}] "
-                         f"or -inf (no collisions), got {r.safety_distance!r}")
-    r.safety_distance = float(r.safety_distance)
+    try:
+        never = float(r.safety_distance) == -math.inf and not _checks.is_bool(r.safety_distance)
+    except (TypeError, ValueError):
+        never = False
+    if never:
+        r.safety_distance = -math.inf
+    else:
+        try:
+            r.safety_distance = _checks.number("safety_distance", r.safety_distance, -max_distance,
+                                               maximum=max_distance)
+        except ValueError:
+            raise ValueError(f"safety_distance must be metres of hull clearance in [-{max_distance:g}, "
+                             f"{max_distance:g}] or -inf (no collisions), got {r.safety_distance!r}") from None
     if r.n_vessels > 1:
         closest = nearest_clearance(offsets, model.length, model.beam)
         if closest <= max(r.safety_distance, 0.0):
@@ -364,6 +463,9 @@ def resolve(spec: "FormationConfig") -> "ResolvedConfig":
                                                MAX_BASE_HISTORY)
     r.settle_after = _checks.number(
         "settle_after", 100.0 * time_scale if r.settle_after is None else r.settle_after, 0.0)
+    if spec.settle_after is not None and r.settle_after >= horizon:
+        raise ValueError(f"settle_after ({r.settle_after:g} s) must fall inside the episode ({horizon:g} s), or no "
+                         "settled sample is ever taken")
     r.near_miss_distance = _checks.number(
         "near_miss_distance", 0.5 * model.length if r.near_miss_distance is None else r.near_miss_distance,
         0.0, maximum=max_distance)
@@ -391,9 +493,15 @@ def resolve(spec: "FormationConfig") -> "ResolvedConfig":
 
 
 def _is_default(f, value) -> bool:
-    default = f.default_factory() if f.default_factory is not MISSING else f.default
+    return _same(value, f.default_factory() if f.default_factory is not MISSING else f.default)
+
+
+def _same(value, other) -> bool:
+    """``value`` is ``other``: the same type and equal (element-wise for arrays and sequences)."""
+    if type(value) is not type(other):
+        return False
     try:
-        return bool(np.all(value == default)) if type(value) is type(default) else False
+        return bool(np.all(value == other)) if not isinstance(value, dict) else value == other
     except (TypeError, ValueError):
         return False
 

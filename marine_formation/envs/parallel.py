@@ -157,14 +157,20 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``settle_after`` / ``near_miss_distance`` | 100 s / half a hull length of clearance | episode metrics (see Info) |
     | ``render_mode`` | None | ``"human"`` or ``"rgb_array"`` |
 
-    Every number is held to a range at construction, with the bound in the error (full scale, Froude-scaled;
-    ``marine_formation.envs.config``): up to 100 vessels, distances and start boxes up to 10 km, time steps up
-    to 1 / 10 / 60 s (physics / control / decision), thruster lags up to 600 s, model factors 0.5-2, reward
-    weights up to 1000, sensor noise up to (100 m, pi rad, 10 m/s, 1 rad/s), latency up to 5 s, update period up
-    to 60 s and dropout up to 0.99; booleans are refused where a number is meant, and an option that has no
-    effect in the chosen mode (``expert_model``, ``expert_gains``, ``base_controller``, ``residual_gain`` in force
-    mode without ``expert_labels``; ``expert_gains`` over ``pd``; ``expert_labels`` in residual mode) is an error
-    unless a scenario set it.
+    Every number is held to a range at construction, however the config is made (this constructor,
+    ``gymnasium.make``, ``FormationConfig(...)``, ``dataclasses.replace``, unpickling), with the option's name and
+    bound in the error (full scale, Froude-scaled; the table in docs/scenarios.md, from
+    ``marine_formation.envs.config.option_bounds()``): up to 100 vessels, distances and start boxes up to 10 km,
+    time steps from 1 ms up to 1 / 10 / 60 s (physics / control / decision), thrust limits and rates from 1e-6 to
+    1e8 tau_max (per second), thruster lags of 0 or 1 ms to 600 s, model factors 0.5-2, reward weights up to 1000
+    (not all zero), sensor noise up to (100 m, pi rad, 10 m/s, 1 rad/s), latency up to 5 s, update period up to
+    60 s and dropout up to 0.99; booleans, strings and complex numbers are refused where a number is meant, whole
+    numbers are stored as ``int``, and an option set to something other than its default that has no effect in the
+    chosen mode (``expert_model``, ``expert_gains``, ``base_controller``, ``residual_gain`` in force mode without
+    ``expert_labels``; ``expert_gains`` over ``pd``; ``expert_labels`` in residual mode) is an error unless a
+    scenario set it. A mixture hands every option given explicitly to each member, a default included
+    (``scenario="hard,nominal", sensor=None`` plays hard with perfect sensors). ``reset(options=...)`` takes
+    ``eta`` and ``nu`` of real numbers and refuses any other key (but PettingZoo's probe ``{"options": 1}``).
 
     ## Info
 
@@ -274,7 +280,8 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
         """``(1, n_vessels, 3)`` from ``{agent: action (3,)}``: real-number arrays of shape (3,) for every live
         agent and no other key (finiteness is checked by the task); anything else is refused by name."""
         a = self._actions
-        if isinstance(actions, dict) and len(actions) == len(self.possible_agents):
+        # a plain dict only: a defaultdict would make a missing agent's action up on lookup
+        if type(actions) is dict and len(actions) == len(self.possible_agents):
             try:  # the common case: an array of real numbers of shape (3,) per agent, copied without a check call
                 for i, agent in enumerate(self.possible_agents):
                     x = actions[agent]

@@ -55,6 +55,10 @@ class SharedPolicyVecEnv(VecEnv):
         self._rngs = [seeding.np_random(None)[0] for _ in range(self.n_fleets)]
         self._actions = np.zeros((self.n_fleets, self.n_vessels, 3))
 
+    def seed(self, seed: int | None = None):
+        """SB3's ``seed``: env ``k`` gets ``seed + k``; ``seed`` None or an int >= 0 (booleans refused)."""
+        return super().seed(_checks.seed(seed))
+
     def _take_seeds(self) -> None:
         seeds = self._seeds[:: self.n_vessels]
         for f, s in enumerate(seeds):

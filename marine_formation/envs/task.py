@@ -52,6 +52,11 @@ def base_controller(config: ResolvedConfig, n_envs: int):
     return make_controller(config.base_controller, config.expert_model, config.mission, n_envs, **kwargs)
 
 
+#: what ``reset(options=...)`` takes; "options" is PettingZoo's probe (pettingzoo/test/parallel_test.py and
+#: api_test.py call ``reset(seed=0, options={"options": 1})``), accepted and ignored
+RESET_OPTIONS = ("eta", "nu", "options")
+
+
 class FormationTask:
     """Batched leader-follower formation task (see :class:`MarineFormationParallelEnv` for the tables)."""
 
@@ -125,9 +130,9 @@ class FormationTask:
     def reset(self, envs: Sequence[int] | None, rngs: Sequence[np.random.Generator], options: dict | None = None):
         """Reset ``envs`` (all if None) with one generator each.
 
-        ``options``: ``{"eta": (n_vessels, 3), "nu": (n_vessels, 3)}`` to start from a
-        given state instead of the randomised one. Other keys are ignored, as
-        PettingZoo's API test requires.
+        ``options``: ``{"eta": (n_vessels, 3), "nu": (n_vessels, 3)}`` (real numbers) to start from a
+        given state instead of the randomised one. Any other key is refused, except ``"options"``: PettingZoo's
+        API tests probe ``reset(options={"options": 1})`` to see that options are taken.
         """
         c = self.resolved
         envs = self._all if envs is None else np.asarray(envs, dtype=np.int64)
@@ -137,7 +142,11 @@ class FormationTask:
         nu0 = np.empty((len(envs), V, 3))
         options = options or {}
         if not isinstance(options, dict):
-            raise ValueError(f"reset options must be a dict or None, got {options!r}")
+            raise ValueError(f"reset options must be a dict or None, got {_checks.short(options)}")
+        unknown = [k if isinstance(k, str) else repr(k) for k in options if k not in RESET_OPTIONS]
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {[k[:60] for k in unknown]}; known: "
+                             f"{[k for k in RESET_OPTIONS if k != 'options']}")
         box = np.array([c.init_position_range, c.init_position_range, c.init_heading_range])
         for k, rng in enumerate(rngs):
             eta0[k] = self._start_poses(ref0.eta, box, rng)

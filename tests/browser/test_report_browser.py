@@ -5,13 +5,17 @@ Chromium or Playwright is installed, except under CI, where a missing browser fa
 ``build/test-results/report.png``.
 """
 
+import json
 import os
 import shutil
+import sys
 from pathlib import Path
 
 import pytest
 
 from marine_formation.cli import main as cli
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: the planted run of test_user_errors
 
 CI = os.environ.get("CI") == "true"
 CHROMIUM = os.environ.get("CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
@@ -103,3 +107,22 @@ def test_a_summary_row_opens_its_records(page):
     page.wait_for_function(f"document.getElementById('{target}').open === true", timeout=5_000)
     rows = page.locator(f"#{target} tbody tr").count()
     assert rows == 3  # one per seed
+
+
+def test_a_planted_results_json_runs_no_script_and_shows_its_names_literally(browser, report, tmp_path):
+    from test_user_errors import PAYLOAD, plant
+
+    doc = json.loads((report.parent / "results.json").read_text())
+    (tmp_path / "results.json").write_text(json.dumps(plant(doc)))
+    assert cli(["report", str(tmp_path)]) == 0
+    page = browser.new_page()
+    requests = []
+    page.on("request", lambda r: requests.append(r.url) if not r.url.startswith(("file:", "data:")) else None)
+    page.goto((tmp_path / "report.html").as_uri())
+    page.wait_for_load_state("load")
+    assert page.evaluate("window.pwned") is None
+    assert page.evaluate("document.scripts.length") == 1  # the page's own sorting script
+    assert page.evaluate("document.images.length") == len(list(tmp_path.glob("*.png")))  # the figures only
+    assert PAYLOAD in page.locator("h1").inner_text()
+    assert not requests, requests
+    page.close()
