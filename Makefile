@@ -5,12 +5,15 @@ BIN    := $(VENV)/bin
 # The CPU build of torch, installed before anything that asks for torch so that pip never resolves
 # a multi-GB CUDA build; a requirement it satisfies installs nothing more.
 TORCH  ?= torch==2.13.0
-# The library versions CI tests: the README's compatibility table (tests check the installed versions
+# The library versions CI tests: the compatibility table of docs/libraries.md (tests check the installed versions
 # against it). RLlib and TorchRL each get their own venv: ray[rllib] pins gymnasium==1.2.2.
 PINS         ?= gymnasium==1.4.0 pettingzoo==1.28.0 stable-baselines3==2.9.2 supersuit==3.11.0 ray==2.61.0 minari==0.5.4
 RLLIB_PINS   ?= ray[rllib]==2.61.0 pettingzoo==1.28.0 stable-baselines3==2.9.2
 TORCHRL_PINS ?= torchrl==0.14.1 tensordict==0.14.3 pettingzoo==1.28.0 gymnasium==1.4.0 minari[hdf5]==0.5.4
 BROWSER_PINS ?= playwright==1.66.0
+# the wheel's smoke test: what a user's fresh venv gets beside the wheel (and the CPU torch first)
+WHEEL_PINS   ?= gymnasium==1.4.0 pettingzoo==1.28.0 stable-baselines3==2.9.2
+PACKAGING    ?= build==1.6.1 twine
 # the browser of the report's test: Debian's Chromium (installed by setup-browser under CI; Playwright's own
 # browser downloads are not used)
 CHROMIUM     ?= /usr/bin/chromium
@@ -24,7 +27,7 @@ ENV_TESTS    := tests/test_envs.py tests/test_conditions.py tests/test_task.py t
 quoted = $(foreach p,$(1),'$(p)')
 
 .PHONY: setup setup-test setup-rllib setup-torchrl setup-docs setup-browser reproduce test test-main test-rllib \
-        test-torchrl test-browser docs docs-serve notebooks bench clean main-suite other-venvs rllib-suite \
+        test-torchrl test-browser test-wheel setup-wheel docs docs-serve notebooks bench clean main-suite other-venvs rllib-suite \
         torchrl-suite-and-docs
 
 %/bin/python:
@@ -47,6 +50,8 @@ RUN_MAIN    = $(BIN)/python -m pytest -q -n auto --dist loadfile --junitxml=$(RE
 RUN_RLLIB   = $(RLLIB_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/rllib.xml tests/compat/test_rllib.py $(ENV_TESTS)
 RUN_TORCHRL = $(TORCHRL_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/torchrl.xml tests/compat/test_torchrl.py
 RUN_BROWSER = CHROMIUM=$(CHROMIUM) $(BIN)/python -m pytest -q --junitxml=$(RESULTS)/browser.xml tests/browser
+RUN_WHEEL   = TORCH='$(TORCH)' WHEEL_PINS='$(WHEEL_PINS)' $(BIN)/python -m pytest -q --junitxml=$(RESULTS)/wheel.xml \
+              tests/wheel
 # MkDocs and Material print notices of their successors on every run; these variables turn them off
 MKDOCS      = NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(DOCS_VENV)/bin/mkdocs
 BUILD_DOCS  = $(MKDOCS) build --strict
@@ -60,7 +65,8 @@ test: setup-test
 	$(MAKE) --no-print-directory -j2 --output-sync=target main-suite other-venvs
 	$(MAKE) --no-print-directory -j2 --output-sync=target rllib-suite torchrl-suite-and-docs
 	$(RUN_BROWSER)
-	@$(PYTHON) .ci/summary.py $(RESULTS)/main.xml $(RESULTS)/rllib.xml $(RESULTS)/torchrl.xml $(RESULTS)/browser.xml
+	@$(PYTHON) .ci/summary.py $(RESULTS)/main.xml $(RESULTS)/rllib.xml $(RESULTS)/torchrl.xml $(RESULTS)/browser.xml \
+	    $(RESULTS)/wheel.xml
 
 # one process compiles every kernel variant first (the workers would each compile the ones they share), then
 # the suite's workers load them from the cache
@@ -76,6 +82,8 @@ other-venvs:
 	$(MAKE) --no-print-directory setup-torchrl
 	$(MAKE) --no-print-directory setup-docs
 	$(MAKE) --no-print-directory setup-browser
+	$(MAKE) --no-print-directory setup-wheel
+	$(RUN_WHEEL)
 
 rllib-suite:
 	$(RUN_RLLIB)
@@ -115,6 +123,14 @@ setup-browser: $(BIN)/python
 test-browser: setup-test setup-browser
 	@mkdir -p $(RESULTS)
 	$(RUN_BROWSER)
+
+# the distribution: sdist and wheel built, twine-checked, the wheel installed in a fresh venv outside the clone
+setup-wheel: $(BIN)/python
+	$(BIN)/python -m pip install -q $(PACKAGING)
+
+test-wheel: setup-test setup-wheel
+	@mkdir -p $(RESULTS)
+	$(RUN_WHEEL)
 
 # the documentation site, built strictly (a warning, a broken link or an unresolved reference fails it)
 setup-docs: $(DOCS_VENV)/bin/python

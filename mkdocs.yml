@@ -78,6 +78,8 @@ nav:
   - Learned baselines: learning.md
   - Datasets and imitation: datasets.md
   - Libraries and scale-out: libraries.md
+  - Speed: speed.md
+  - Extending: extending.md
   - Trust and safety: trust.md
   - Architecture: architecture.md
   - Notebooks: notebooks/

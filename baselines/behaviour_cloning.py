@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from marine_formation.defaults import DECISION_DT
+from marine_formation.defaults import DECISION_DT, EPISODE_SECONDS
 
 
 def load_episodes(npz: str | None = None, dataset_id: str | None = None, episodes: int | None = None):
@@ -32,7 +32,7 @@ def load_episodes(npz: str | None = None, dataset_id: str | None = None, episode
 
         eps, meta = read_npz(npz)
     else:
-        from marine_formation._optional import require
+        from marine_formation.extras import require
 
         minari = require("minari", "datasets", "reading a Minari dataset")
         dataset = minari.load_dataset(dataset_id)
@@ -65,7 +65,7 @@ def fit(x: np.ndarray, y: np.ndarray, hidden: int = 256, epochs: int = 10, lr: f
         seed: int = 0, network=None):
     """An MLP ``(history * obs_dim) -> hidden -> hidden -> 3`` (tanh output) fitted by MSE; ``network`` to
     continue training one. Returns ``(network, final epoch's mean loss)``."""
-    from marine_formation._optional import require
+    from marine_formation.extras import require
 
     torch = require("torch", "rl", "behaviour cloning")
     torch.manual_seed(seed)
@@ -110,7 +110,7 @@ def save(network, out: Path, history: int, obs_dim: int, env: dict, config: dict
     return path
 
 
-def score(path: Path, scenario: str, controller: str, meta: dict, seeds: int = 10, seconds: float = 600.0,
+def score(path: Path, scenario: str, controller: str, meta: dict, seeds: int = 10, seconds: float = EPISODE_SECONDS,
           decision_dt: float = DECISION_DT) -> dict:
     """The clone and its expert on ``seeds`` held-out seeds through the benchmark: late RMS of both and the
     clone's normalised score ``(R - ref_min) / (ref_max - ref_min)`` with the dataset's reference scores."""

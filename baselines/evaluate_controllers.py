@@ -26,6 +26,7 @@ import numpy as np
 import marine_formation  # noqa: F401  (registers the ids)
 from marine_formation.control import make_controller
 from marine_formation.envs import MeasurementObservation
+from marine_formation.evaluation import evaluate
 
 ENV_KWARGS = dict(decision_dt=0.1, max_episode_steps=3000)
 SEED_START = 10_000  # held out: no training script in baselines/ uses seeds from here on
@@ -44,20 +45,8 @@ class ZeroPolicy:
 
 
 def episodes_of(policy, env: gym.Env, seeds) -> list[dict[str, float]]:
-    """One record per seed: the return and the env's episode metrics."""
-    records = []
-    for seed in seeds:
-        obs, _ = env.reset(seed=int(seed))
-        if hasattr(policy, "reset"):
-            policy.reset()
-        total, done = 0.0, False
-        while not done:
-            action, _ = policy.predict(obs, deterministic=True)
-            obs, reward, term, trunc, info = env.step(action)
-            total += float(reward)
-            done = term or trunc
-        records.append({"return": total, **{k: float(info[k]) for k in COLUMNS[1:]}})
-    return records
+    """One record per seed: the return and the env's episode metrics (``marine_formation.evaluation``)."""
+    return [{c: record[c] for c in COLUMNS} for record in evaluate(policy, env, seeds)]
 
 
 def confidence_interval(values, level: float = 0.95) -> tuple[float, float]:

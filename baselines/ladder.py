@@ -1,10 +1,10 @@
-"""The training recipes of the shipped PPO policies (docs/learning.md): each rung's recipe, its training seeds
+"""The training recipes of the shipped PPO policies (experiments/learning-log.md): each rung's recipe, its training seeds
 and its scores. The from-scratch task ladder (force mode), and the residuals over an expert (residual mode,
 shipped as ``ppo_residual_*``), the generalist among them.
 
     python baselines/ladder.py train nominal --seeds 0 1 2 --jobs 2     # runs/ladder/nominal_s{0,1,2}
     python baselines/ladder.py score nominal                            # held-out seeds, paired, curves
-    python baselines/ladder.py ship nominal                             # baselines/policies/ppo_scratch_nominal_s*
+    python baselines/ladder.py ship nominal                             # marine_formation/zoo/policies/ppo_scratch_nominal_s*
     python baselines/ladder.py list
 
 A rung is one task with one PPO recipe (force mode with no base controller in the loop, or a residual on
@@ -30,7 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
+from marine_formation.defaults import EPISODE_SECONDS
+from marine_formation.zoo import POLICY_ROOT
+
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))  # recipe.py beside it, however this module is imported
+from recipe import Recipe  # noqa: E402
 REFERENCES = ("eso_dsc_robust", "eso_dsc", "pd")
 
 
@@ -41,38 +46,40 @@ class Rung:
     summary: str
     scenario: str
     timesteps: int
-    decision_dt: float = 2.0  # s: the slow hull needs no faster decisions (docs/learning.md)
-    episode_seconds: float = 600.0
+    decision_dt: float = 2.0  # s: the slow hull needs no faster decisions (experiments/learning-log.md)
+    episode_seconds: float = EPISODE_SECONDS
     env: dict = field(default_factory=dict)  # env options beyond the scenario's (and the benchmark's)
-    # PPO's updates bounded: without both, 2 of 2 nominal seeds collapsed from < 1 m to 80-500 m (docs/learning.md)
-    flags: tuple[str, ...] = ("--target-kl", "0.02", "--lr-schedule", "linear")
-    mode: str = "force"  # or "residual" (over --base, eso_dsc_robust unless flags say otherwise)
-    shipped_as: str = "ppo_scratch_{rung}"  # baselines/policies/<this>_sK
+    # the Recipe's options beyond the rung's own fields; by default PPO's updates bounded (without both, 2 of 2
+    # nominal seeds collapsed from < 1 m to 80-500 m: experiments/learning-log.md)
+    recipe: dict = field(default_factory=lambda: {"target_kl": 0.02, "lr_schedule": "linear"})
+    mode: str = "force"  # or "residual" (over its base, eso_dsc_robust unless the recipe says otherwise)
+    shipped_as: str = "ppo_scratch_{rung}"  # marine_formation/zoo/policies/<this>_sK
     eval_every: int | None = None  # default: 20 validations over the run
     eval_seeds: int = 5
     references: tuple[str, ...] = REFERENCES  # the analytical controllers scored beside it
 
+    def recipe_for(self, seed: int, out: Path) -> Recipe:
+        """The training run of seed ``seed`` into ``out``."""
+        return Recipe(algo="ppo", mode=self.mode, scenario=self.scenario, decision_dt=self.decision_dt,
+                      episode_seconds=self.episode_seconds, timesteps=self.timesteps,
+                      eval_every=self.eval_every or max(self.timesteps // 20, 1), eval_seeds=self.eval_seeds,
+                      seed=seed, out=str(out), quiet=True, env_options=dict(self.env), **self.recipe)
+
     def train_args(self, seed: int, out: Path) -> list[str]:
-        mode = ["--mode", self.mode] if self.mode != "residual" else []  # residual is train.py's default
-        args = ["--algo", "ppo", *mode, "--scenario", self.scenario, "--decision-dt", f"{self.decision_dt:g}",
-                "--episode-seconds", f"{self.episode_seconds:g}", "--timesteps", str(self.timesteps),
-                "--eval-every", str(self.eval_every or max(self.timesteps // 20, 1)), "--eval-seeds",
-                str(self.eval_seeds), "--seed", str(seed), "--out", str(out), "--quiet", *self.flags]
-        if self.env:
-            args += ["--env-options", json.dumps(self.env)]
-        return args
+        return self.recipe_for(seed, out).to_args()
 
 
+RESIDUAL = {"decision_dt": 0.5, "mode": "residual"}  # residuals act at the benchmark's decision step
 SINGLE_CS2 = {"n_vessels": 1, "model": "cybership2"}
 # the 3-vessel scenarios the residual can improve, hard weighted 3; dgps (its 0.5 m bias no feedback removes) and
 # rough_sea (beyond the vessels: every controller loses the formation) are scored, not trained on: with all ten at
-# equal shares no seed improved its validation error in 0.9 M steps (docs/attempts/generalist_all10_s0_progress.csv)
+# equal shares no seed improved its validation error in 0.9 M steps (experiments/attempts/generalist_all10_s0_progress.csv)
 GENERALIST_MIXTURE = "nominal,paper,rtk,slow_thrusters,mismatch,mismatch_heavy,moderate_sea,hard:3"
 SUITE_MIXTURE = GENERALIST_MIXTURE + ",dgps,rough_sea"  # every 3-vessel scenario: for fits that see no return
-# the gated generalist (docs/learning.md): a residual fitted to the 4-command average on hard's steps, zero elsewhere
-GATED = ("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1", "--kappa", "1.0", "--log-std-init", "-3.6",
-         "--start-average", "4", "--start-average-on", "hard")
-GATED_FIT = GATED + ("--start-average-steps", "9600", "--start-average-balance", "0.5", "--policy-width", "128")
+# the gated generalist (experiments/learning-log.md): a residual fitted to the 4-command average on hard's steps, zero elsewhere
+GATED = {'also': ['fleet10:1'], 'kappa': 1.0, 'log_std_init': -3.6, 'gamma': 0.995, 'observe_estimates': True,
+    'start_average': 4, 'start_average_on': ['hard']}
+GATED_FIT = {**GATED, 'start_average_balance': 0.5, 'policy_width': 128, 'start_average_steps': 9600}
 GATED_MIXTURE = SUITE_MIXTURE.replace("rough_sea", "rough_sea:3")  # its saturated thrust looks slow: see it more
 SEEING_THRUST = {"observe_base_history": 6, "observe_thrust_history": 4}
 RUNGS: dict[str, Rung] = {
@@ -82,136 +89,133 @@ RUNGS: dict[str, Rung] = {
                             env={"n_vessels": 1}),
     "nominal": Rung("3 vessels in line abreast, the nominal scenario", "nominal", 3_000_000),
     "rtk": Rung("3 vessels, RTK sensors (noise, bias, 10 Hz, 0.1 s latency)", "rtk", 3_000_000),
-    "hard": Rung("3 vessels: rtk + slow thrusters + mismatch + moderate sea (hard-v2; the shipped seeds trained on hard-v1)", "hard", 3_000_000),
-    # the same, longer: 3 M steps were still improving as the learning rate ran out (docs/learning.md)
+    "hard": Rung("3 vessels: rtk + slow thrusters + mismatch + moderate sea (hard-v2; the shipped seeds trained on "
+                 "hard-v1)", "hard", 3_000_000),
+    # the same, longer: 3 M steps were still improving as the learning rate ran out (experiments/learning-log.md)
     "hard_8m": Rung("the hard rung with 8 M steps", "hard", 8_000_000),
     # residuals over eso_dsc_robust at the benchmark's 0.5 s decision step
     "residual_nominal": Rung("a residual over eso_dsc_robust on the nominal scenario", "nominal", 3_000_000,
-                             decision_dt=0.5, mode="residual", flags=("--observe-estimates",),
+                             **RESIDUAL, recipe={'observe_estimates': True},
                              shipped_as="ppo_residual_nominal", eval_every=150_000),
-    "residual_hard": Rung("a residual over eso_dsc_robust on the hard scenario", "hard", 3_000_000, decision_dt=0.5,
-                          mode="residual", flags=("--observe-estimates", "--gamma", "0.995"),
+    "residual_hard": Rung("a residual over eso_dsc_robust on the hard scenario", "hard", 3_000_000, **RESIDUAL,
+                          recipe={'gamma': 0.995, 'observe_estimates': True},
                           shipped_as="ppo_residual_hard", eval_every=150_000),
     "residual_dsc_no_eso": Rung("a residual over dsc_no_eso (the law without its observer) on nominal", "nominal",
-                                3_000_000, decision_dt=0.5, mode="residual", flags=("--base", "dsc_no_eso"),
+                                3_000_000, **RESIDUAL, recipe={'base': 'dsc_no_eso'},
                                 shipped_as="ppo_residual_dsc_no_eso_nominal", eval_every=150_000,
                                 references=REFERENCES + ("dsc_no_eso",)),
     # one residual for the whole suite, trained on a mixture of 3-vessel scenarios (the fleet size is fixed within a
     # batch, so fleet10 cannot join; the shared per-vessel policy plays it unchanged)
     "generalist": Rung("a residual over eso_dsc_robust for every suite scenario", GENERALIST_MIXTURE, 3_000_000,
-                       decision_dt=0.5, mode="residual", flags=("--observe-estimates", "--gamma", "0.995"),
+                       **RESIDUAL, recipe={'gamma': 0.995, 'observe_estimates': True},
                        shipped_as="ppo_residual_generalist", eval_every=300_000, eval_seeds=3),
     # the same with one fleet10-v2 fleet beside the 8 of the mixture (ConcatVecEnv): the wedge's slot geometry and
     # neighbours in training too (the generalist above, trained on line abreast only, scored +47 % there)
     "generalist_fleet10": Rung("the generalist with fleet10's wedge trained beside the mixture", GENERALIST_MIXTURE,
-                               2_400_000, decision_dt=0.5, mode="residual",
-                               flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1"),
+                               2_400_000, **RESIDUAL,
+                               recipe={'also': ['fleet10:1'], 'gamma': 0.995, 'observe_estimates': True},
                                shipped_as="ppo_residual_generalist_fleet10", eval_every=300_000, eval_seeds=3),
     # and with dgps (a 1 m error, so its rewards do not swamp the others' as rough_sea's 20 m do) and moderate_sea
     # at twice the weight: the two scenarios where the previous rung was worse than its base at the 95 % bound
     "generalist_fleet10_dgps": Rung("the fleet10 generalist with dgps in the mixture and moderate_sea twice",
                                     "nominal,paper,rtk,dgps,slow_thrusters,mismatch,mismatch_heavy,moderate_sea:2,"
-                                    "hard:3", 2_400_000, decision_dt=0.5, mode="residual",
-                                    flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1"),
+                                    "hard:3", 2_400_000, **RESIDUAL,
+                                    recipe={'also': ['fleet10:1'], 'gamma': 0.995, 'observe_estimates': True},
                                     shipped_as="ppo_residual_generalist_fleet10_dgps", eval_every=300_000,
                                     eval_seeds=3),
     # memory for hard: with thrusters ramping 30 s to full thrust the base's wave-frequency command (68-91 % of its
     # sway power at periods under 10 s) spends the rate limit 30-62 % of the time; a 2 s moving average of the base's
     # command, which a policy can compute from its last commands, takes hard -20 % at the residual's 0.2 authority
-    # and -31 % at 1.0 (docs/learning.md, "Memory for hard"; benchmarks/command_shaping.py)
+    # and -31 % at 1.0 (experiments/learning-log.md, "Memory for hard"; experiments/scripts/command_shaping.py)
     "generalist_memory": Rung("the fleet10 generalist observing the base's last 6 commands",
-                              GENERALIST_MIXTURE, 2_400_000, decision_dt=0.5, mode="residual",
+                              GENERALIST_MIXTURE, 2_400_000, **RESIDUAL,
                               env={"observe_base_history": 6},
-                              flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1"),
+                              recipe={'also': ['fleet10:1'], 'gamma': 0.995, 'observe_estimates': True},
                               shipped_as="ppo_residual_generalist_memory", eval_every=300_000, eval_seeds=3),
     "generalist_memory_k05": Rung("the memory generalist with the residual's authority 0.5 of full thrust (the "
                                   "same exploration in newtons: log std -2.9)", GENERALIST_MIXTURE, 2_400_000,
-                                  decision_dt=0.5, mode="residual", env={"observe_base_history": 6},
-                                  flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1",
-                                         "--kappa", "0.5", "--log-std-init", "-2.9"),
+                                  **RESIDUAL, env={"observe_base_history": 6},
+                                  recipe={'also': ['fleet10:1'], 'kappa': 0.5, 'log_std_init': -2.9, 'gamma': 0.995,
+                                      'observe_estimates': True},
                                   shipped_as="ppo_residual_generalist_memory_k05", eval_every=300_000,
                                   eval_seeds=3),
     # does PPO find the filter when hard is the whole task? hard alone, 1.5 M steps, with and without the memory
     "residual_hard_short": Rung("the hard residual, 1.5 M steps (the memory rungs' control)", "hard", 1_500_000,
-                                decision_dt=0.5, mode="residual", flags=("--observe-estimates", "--gamma", "0.995"),
+                                **RESIDUAL, recipe={'gamma': 0.995, 'observe_estimates': True},
                                 shipped_as="ppo_residual_hard_short", eval_every=150_000),
     "residual_hard_memory": Rung("the hard residual observing the base's last 6 commands, 1.5 M steps", "hard",
-                                 1_500_000, decision_dt=0.5, mode="residual", env={"observe_base_history": 6},
-                                 flags=("--observe-estimates", "--gamma", "0.995"),
+                                 1_500_000, **RESIDUAL, env={"observe_base_history": 6},
+                                 recipe={'gamma': 0.995, 'observe_estimates': True},
                                  shipped_as="ppo_residual_hard_memory", eval_every=150_000),
     "residual_hard_memory_k1": Rung("the same with the residual's authority full thrust (log std -3.6: the same "
-                                    "exploration in newtons)", "hard", 1_500_000, decision_dt=0.5, mode="residual",
+                                    "exploration in newtons)", "hard", 1_500_000, **RESIDUAL,
                                     env={"observe_base_history": 6},
-                                    flags=("--observe-estimates", "--gamma", "0.995", "--kappa", "1.0",
-                                           "--log-std-init", "-3.6"),
+                                    recipe={'kappa': 1.0, 'log_std_init': -3.6, 'gamma': 0.995,
+                                        'observe_estimates': True},
                                     shipped_as="ppo_residual_hard_memory_k1", eval_every=150_000),
     # ... and starting at the average (the policy's mean fitted to it before PPO: train.py --start-average)
     "residual_hard_average": Rung("the hard residual started at the 4-command average, full authority", "hard",
-                                  1_500_000, decision_dt=0.5, mode="residual", env={"observe_base_history": 6},
-                                  flags=("--observe-estimates", "--gamma", "0.995", "--kappa", "1.0",
-                                         "--log-std-init", "-3.6", "--start-average", "4"),
+                                  1_500_000, **RESIDUAL, env={"observe_base_history": 6},
+                                  recipe={'kappa': 1.0, 'log_std_init': -3.6, 'gamma': 0.995,
+                                      'observe_estimates': True, 'start_average': 4},
                                   shipped_as="ppo_residual_hard_average", eval_every=150_000),
     # ... with the critic fitted to that start before the policy moves, and smaller policy updates
     "residual_hard_average_warm": Rung("the same, the critic alone for 300 000 steps, target KL 0.01", "hard",
-                                       1_500_000, decision_dt=0.5, mode="residual", env={"observe_base_history": 6},
-                                       flags=("--observe-estimates", "--gamma", "0.995", "--kappa", "1.0",
-                                              "--log-std-init", "-3.6", "--start-average", "4", "--critic-warmup",
-                                              "300000", "--target-kl", "0.01"),
+                                       1_500_000, **RESIDUAL, env={"observe_base_history": 6},
+                                       recipe={'kappa': 1.0, 'log_std_init': -3.6, 'gamma': 0.995, 'target_kl': 0.01,
+                                           'observe_estimates': True, 'start_average': 4, 'critic_warmup': 300000},
                                        shipped_as="ppo_residual_hard_average_warm", eval_every=150_000),
     # ... or with a learning rate 10x smaller, and also 4x the episodes per update (rollouts of 2048 steps per env)
     "residual_hard_average_lr": Rung("the hard residual started at the average, learning rate 3e-5", "hard",
-                                     1_500_000, decision_dt=0.5, mode="residual", env={"observe_base_history": 6},
-                                     flags=("--observe-estimates", "--gamma", "0.995", "--kappa", "1.0",
-                                            "--log-std-init", "-3.6", "--start-average", "4", "--learning-rate",
-                                            "3e-5"),
+                                     1_500_000, **RESIDUAL, env={"observe_base_history": 6},
+                                     recipe={'kappa': 1.0, 'log_std_init': -3.6, 'gamma': 0.995,
+                                         'learning_rate': 3e-05, 'observe_estimates': True, 'start_average': 4},
                                      shipped_as="ppo_residual_hard_average_lr", eval_every=150_000),
     "residual_hard_average_lr_long": Rung("the same with rollouts of 2048 steps per env", "hard", 1_500_000,
-                                          decision_dt=0.5, mode="residual", env={"observe_base_history": 6},
-                                          flags=("--observe-estimates", "--gamma", "0.995", "--kappa", "1.0",
-                                                 "--log-std-init", "-3.6", "--start-average", "4",
-                                                 "--learning-rate", "3e-5", "--n-steps", "2048"),
+                                          **RESIDUAL, env={"observe_base_history": 6},
+                                          recipe={'kappa': 1.0, 'n_steps': 2048, 'log_std_init': -3.6, 'gamma': 0.995,
+                                              'learning_rate': 3e-05, 'observe_estimates': True, 'start_average': 4},
                                           shipped_as="ppo_residual_hard_average_lr_long", eval_every=150_000),
     "generalist_average": Rung("the memory generalist (authority 0.5) started at the 4-command average",
-                               GENERALIST_MIXTURE, 1_800_000, decision_dt=0.5, mode="residual",
+                               GENERALIST_MIXTURE, 1_800_000, **RESIDUAL,
                                env={"observe_base_history": 6},
-                               flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1",
-                                      "--kappa", "0.5", "--log-std-init", "-2.9", "--start-average", "4"),
+                               recipe={'also': ['fleet10:1'], 'kappa': 0.5, 'log_std_init': -2.9, 'gamma': 0.995,
+                                   'observe_estimates': True, 'start_average': 4},
                                shipped_as="ppo_residual_generalist_average", eval_every=300_000, eval_seeds=3),
     # the specialists' lesson on the mixture: start at the average (full authority) and learn at 3e-5
     "generalist_average_lr": Rung("the memory generalist started at the 4-command average, full authority, "
-                                  "learning rate 3e-5", GENERALIST_MIXTURE, 1_800_000, decision_dt=0.5,
-                                  mode="residual", env={"observe_base_history": 6},
-                                  flags=("--observe-estimates", "--gamma", "0.995", "--also", "fleet10:1",
-                                         "--kappa", "1.0", "--log-std-init", "-3.6", "--start-average", "4",
-                                         "--learning-rate", "3e-5"),
+                                  "learning rate 3e-5", GENERALIST_MIXTURE, 1_800_000, **RESIDUAL,
+                                      env={"observe_base_history": 6},
+                                  recipe={'also': ['fleet10:1'], 'kappa': 1.0, 'log_std_init': -3.6, 'gamma': 0.995,
+                                      'learning_rate': 3e-05, 'observe_estimates': True, 'start_average': 4},
                                   shipped_as="ppo_residual_generalist_average_lr", eval_every=300_000,
                                   eval_seeds=3),
     "generalist_gated": Rung("the memory generalist started at the 4-command average on hard only (the base's "
                              "command elsewhere), full authority, learning rate 3e-5", GENERALIST_MIXTURE, 1_800_000,
-                             decision_dt=0.5, mode="residual", env={"observe_base_history": 6},
-                             flags=GATED + ("--start-average-steps", "4800", "--learning-rate", "3e-5"),
+                             **RESIDUAL, env={"observe_base_history": 6},
+                             recipe={**GATED, 'learning_rate': 3e-05, 'start_average_steps': 4800},
                              shipped_as="ppo_residual_generalist_gated", eval_every=300_000, eval_seeds=3),
     "generalist_gated_start": Rung("generalist_gated's start alone (no PPO), fitted on 9600 decision steps",
-                                   GENERALIST_MIXTURE, 0, decision_dt=0.5, mode="residual",
-                                   env={"observe_base_history": 6}, flags=GATED + ("--start-average-steps", "9600"),
+                                   GENERALIST_MIXTURE, 0, **RESIDUAL,
+                                   env={"observe_base_history": 6}, recipe={**GATED, 'start_average_steps': 9600},
                                    shipped_as="ppo_residual_generalist_gated_start", eval_seeds=3),
     "generalist_gated_thrust_start": Rung("the start fitted on the whole 3-vessel suite and fleet10 seeing the thrust "
                                           "of the last 4 decision steps (no PPO)", SUITE_MIXTURE, 0,
-                                          decision_dt=0.5, mode="residual", env=SEEING_THRUST,
-                                          flags=GATED + ("--start-average-steps", "9600"),
+                                          **RESIDUAL, env=SEEING_THRUST,
+                                          recipe={**GATED, 'start_average_steps': 9600},
                                           shipped_as="ppo_residual_generalist_gated_thrust_start", eval_seeds=3),
     "generalist_gated_balanced": Rung("the thrust-seeing start with each scenario's steps weighted by the inverse "
                                       "square root of its average's power and a 128-unit actor (no PPO)",
-                                      SUITE_MIXTURE, 0, decision_dt=0.5, mode="residual", env=SEEING_THRUST,
-                                      flags=GATED_FIT, shipped_as="ppo_residual_generalist_gated_balanced",
+                                      SUITE_MIXTURE, 0, **RESIDUAL, env=SEEING_THRUST,
+                                      recipe=GATED_FIT, shipped_as="ppo_residual_generalist_gated_balanced",
                                       eval_seeds=3),
     "generalist_gated_rough": Rung("generalist_gated_balanced with rough_sea drawn three times as often (its thrust "
                                    "saturates, held like a slow thruster's: the gate must learn that it is not)",
-                                   GATED_MIXTURE, 0, decision_dt=0.5, mode="residual", env=SEEING_THRUST,
-                                   flags=GATED_FIT, shipped_as="residual_generalist_gated", eval_seeds=3),
+                                   GATED_MIXTURE, 0, **RESIDUAL, env=SEEING_THRUST,
+                                   recipe=GATED_FIT, shipped_as="residual_generalist_gated", eval_seeds=3),
     "generalist_gated_ppo": Rung("generalist_gated_rough's start, then PPO at learning rate 3e-5", GATED_MIXTURE,
-                                 1_800_000, decision_dt=0.5, mode="residual", env=SEEING_THRUST,
-                                 flags=GATED_FIT + ("--learning-rate", "3e-5"),
+                                 1_800_000, **RESIDUAL, env=SEEING_THRUST,
+                                 recipe={**GATED_FIT, 'learning_rate': 3e-05},
                                  shipped_as="ppo_residual_generalist_gated", eval_every=300_000, eval_seeds=3),
 }
 
@@ -259,7 +263,7 @@ def train(rung: str, seeds: list[int], jobs: int, root: Path) -> None:
 
 
 def curve(path: Path, runs: dict[int, Path], rung: str, reference: float) -> None:
-    from marine_formation._optional import require_matplotlib
+    from marine_formation.extras import require_matplotlib
 
     plt = require_matplotlib()
     tables = {}
@@ -334,10 +338,11 @@ def score(rung: str, seeds: list[int], root: Path, n_seeds: int, workers: int, m
     return text
 
 
-SHIPPED_FILES = ("best_model.zip", "best_model.json", "curve.png", "validation.csv", "summary.json", "progress.csv")
+SHIPPED_FILES = ("best_model.zip", "best_model.json", "curve.png", "validation.csv", "summary.json", "progress.csv",
+                 "recipe.toml")
 
 
-def ship(rung: str, seeds: list[int], root: Path, dest: Path = HERE / "policies") -> list[Path]:
+def ship(rung: str, seeds: list[int], root: Path, dest: Path = POLICY_ROOT) -> list[Path]:
     """Copy each seed's run (the selected checkpoint, its sidecar, curve, validation, summary and SB3's training
     log with the critic's explained variance) to ``dest/<the rung's shipped_as>_sK``."""
     import shutil
@@ -386,7 +391,7 @@ def main(argv=None) -> None:
     p.add_argument("--root", default="runs/ladder", help="folder of the runs and the scores")
     p.add_argument("--contention", default="", help="score: a note on what else ran beside the training runs")
     p.add_argument("--doc", default=None, help="score: also put the table and curve in this Markdown file "
-                   "(docs/learning.md) between <!-- ladder:RUNG --> markers")
+                   "(experiments/learning-log.md) between <!-- ladder:RUNG --> markers")
     args = p.parse_args(argv)
     if args.command == "list":
         for name, rung in RUNGS.items():

@@ -1,6 +1,6 @@
-"""The learned residuals against their targets (issues 12 and 24), from a benchmark's records (docs/learning.md).
+"""The learned residuals against their targets (issues 12 and 24), from a benchmark's records (experiments/learning-log.md).
 
-    P=baselines/policies
+    P=marine_formation/zoo/policies
     marine-formation benchmark --controllers "eso_dsc,eso_dsc_robust,dsc_no_eso,sb3:$P/ppo_residual_*_s*/best_model.zip" \\
         --workers 2 --out results/learned
     python baselines/learning_targets.py results/learned/results.json

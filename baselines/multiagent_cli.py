@@ -44,7 +44,7 @@ def check(p: argparse.ArgumentParser, args: argparse.Namespace, at_least_one: tu
 def small_action_rows(shape: tuple[int, int]):
     """The mean rows of a from-scratch policy's output layer, ``(actions, hidden)``, from torch's generator:
     orthogonal with gain 0.01, as SB3 starts its action head (Andrychowicz et al. 2021, "What matters in on-policy
-    RL", decision C57), so the first actions are near zero (``benchmarks/first_step_kl.py``: with TorchRL's default
+    RL", decision C57), so the first actions are near zero (``experiments/scripts/first_step_kl.py``: with TorchRL's default
     rows one Adam step moved its from-scratch policy by a KL of 0.020 per vessel, with these 0.0006)."""
     import torch
 

@@ -1,6 +1,6 @@
-"""The multi-agent comparison (issue 25, docs/learning.md): each policy family against its base on one budget.
+"""The multi-agent comparison (issue 25, experiments/learning-log.md): each policy family against its base on one budget.
 
-    marine-formation benchmark --scenarios nominal --controllers "eso_dsc_robust,export:baselines/policies/mappo_residual_nominal_s*/export,..." \\
+    marine-formation benchmark --scenarios nominal --controllers "eso_dsc_robust,export:marine_formation/zoo/policies/mappo_residual_nominal_s*/export,..." \\
         --trust-policy-files --workers 2 --out results/compare_nominal --quiet
     python baselines/multiagent_table.py results/compare_nominal/results.json results/compare_hard/results.json
 
@@ -76,7 +76,7 @@ def markdown(table: list[dict]) -> str:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("results", nargs="+", type=Path, help="results.json of marine-formation benchmark runs")
-    p.add_argument("--runs", nargs="+", type=Path, default=[Path("baselines/policies"), Path("runs")],
+    p.add_argument("--runs", nargs="+", type=Path, default=[Path("marine_formation/zoo/policies"), Path("runs")],
                    help="folders holding the training runs, one sub-folder per seed named as its controller")
     args = p.parse_args(argv)
     records = [r for path in args.results for r in json.loads(path.read_text())["records"]]

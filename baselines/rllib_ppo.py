@@ -13,7 +13,7 @@ runner stepped one by one; ``vessels``, every vessel of ``--envs-per-runner`` fl
 shared policy, the fleets stepped in one native call; ``fleets``, every fleet one sub-env of a
 ``MarineFormationVectorEnv`` on the single-agent runner with ``FleetModule`` (each vessel's action from its own
 observation, a centralised critic on the fleet's: RLlib's bookkeeping paid per fleet, the fastest;
-:func:`marine_formation.integrations.rllib_fleet_env`). ``benchmarks/rllib_sampling.py`` measures all three; in residual mode the policy's mean starts at exactly zero (``--start-at-base``, the
+:func:`marine_formation.integrations.rllib_fleet_env`). ``experiments/scripts/rllib_sampling.py`` measures all three; in residual mode the policy's mean starts at exactly zero (``--start-at-base``, the
 default), so training starts from the base controller. ``--policy shared`` maps every vessel to one policy (parameter sharing, the usual choice
 for identical vessels); ``--policy per-vessel`` trains one policy per vessel (multi-agent: one RLModule per agent;
 fleets: one network per vessel inside the ``FleetModule``; the vessels formulation shares only). Each iteration samples
@@ -172,7 +172,7 @@ def export(algo, agents: list[str], mode: str, env_options: dict, obs_dim: int, 
     shared policy, one per vessel otherwise; the vessels formulation's single module is the shared policy."""
     import ray
 
-    from marine_formation.benchmark.policies import export_policies
+    from marine_formation.policies import export_policies
 
     mapping = policy_ids(agents, mode)
     if env == "fleets":
@@ -188,7 +188,7 @@ def export(algo, agents: list[str], mode: str, env_options: dict, obs_dim: int, 
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    from marine_formation._optional import require
+    from marine_formation.extras import require
 
     ray = require("ray", "rllib", "baselines/rllib_ppo.py")
     require("ray.rllib", "rllib", "baselines/rllib_ppo.py")

@@ -12,9 +12,9 @@ central``: MAPPO) or on its own (``--critic local``: IPPO); a ``Collector`` gath
 iteration (TorchRL's frames: fleets x steps; ``vessel_frames`` in the progress counts every vessel);
 ``ClipPPOLoss`` with GAE (advantages normalised per minibatch, ``--no-normalize-advantage`` to turn off) trains on
 minibatches from a ``ReplayBuffer``. The recipe of the shipped ``mappo_residual_*`` policies: ``--iterations 120
---fleets 64 --frames 6400 --minibatch 800 --epochs 5`` with the base's estimates observed (baselines/policies).
+--fleets 64 --frames 6400 --minibatch 800 --epochs 5`` with the base's estimates observed (marine_formation/zoo/policies).
 
-The from-scratch recipe's three stabilisers (docs/learning.md, the task ladder), as ``baselines/train.py`` has them
+The from-scratch recipe's three stabilisers (experiments/learning-log.md, the task ladder), as ``baselines/train.py`` has them
 for SB3: ``--norm-reward`` (rewards divided by the running std of each vessel's discounted return, clipped at 10:
 SB3's ``VecNormalize``, tested against it), ``--target-kl`` (an iteration's epochs stop at the first minibatch whose
 approximate KL to the collecting policy exceeds 1.5 x the target: SB3's rule and estimator, :func:`approx_kl`) and
@@ -42,7 +42,7 @@ import time
 from pathlib import Path
 
 # torch's OpenMP threads would spin after each policy forward and take the cores from the env's kernel threads
-# (benchmarks/torchrl_collection.py: 95,000 -> 127,000 vessel-frames/s at 1024 fleets); set before torch loads
+# (experiments/scripts/torchrl_collection.py: 95,000 -> 127,000 vessel-frames/s at 1024 fleets); set before torch loads
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 from multiagent_cli import add_common, check, small_action_rows, write_progress, write_run
@@ -178,8 +178,8 @@ def approx_kl(policy, minibatch) -> float:
     log r)``, ``r`` the ratio of the policy's probability of each vessel's sampled action to the collecting
     policy's. Low variance and never negative; TorchRL's ``kl_approx`` is the mean of ``-log r``, whose largest
     value over an epoch's minibatches of 255 vessel-steps was 0.026-0.031 where the KL on 2,000 samples was
-    0.004-0.009 and SB3's estimate 0.009-0.014 (``benchmarks/first_step_kl.py``): as the stop's input it ended the
-    from-scratch iterations at a quarter of SB3's steps (docs/learning.md)."""
+    0.004-0.009 and SB3's estimate 0.009-0.014 (``experiments/scripts/first_step_kl.py``): as the stop's input it ended the
+    from-scratch iterations at a quarter of SB3's steps (experiments/learning-log.md)."""
     import torch
 
     with torch.no_grad():
@@ -270,7 +270,7 @@ def torchrl_version() -> str:
 
 
 def export(policy, env_options: dict, agents: list[str], obs_dim: int, out: Path, **meta) -> Path:
-    from marine_formation.benchmark.policies import export_policies
+    from marine_formation.policies import export_policies
 
     return export_policies(out, {"shared": deterministic(policy)}, dict.fromkeys(agents, "shared"), env_options,
                            obs_dim, algorithm="PPO (TorchRL)", torchrl=torchrl_version(), **meta)
@@ -278,7 +278,7 @@ def export(policy, env_options: dict, agents: list[str], obs_dim: int, out: Path
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    from marine_formation._optional import require
+    from marine_formation.extras import require
 
     torch = require("torch", "torchrl", "baselines/torchrl_ppo.py")
     require("torchrl", "torchrl", "baselines/torchrl_ppo.py")

@@ -2,7 +2,11 @@
 
     python baselines/train.py --algo ppo --mode residual --base eso_dsc_robust --scenario hard \\
         --timesteps 300000 --seed 0 --out runs/ppo_residual_hard
+    python baselines/train.py --recipe runs/ppo_residual_hard/recipe.toml --seed 1 --out runs/ppo_residual_hard_s1
     marine-formation benchmark --controllers eso_dsc_robust,sb3:runs/ppo_residual_hard/best_model.zip
+
+The options are the fields of :class:`recipe.Recipe` (``baselines/recipe.py``); a run folder holds its
+``recipe.toml``; the start fit of ``--start-average`` is ``baselines/start_fit.py``.
 
 One shared policy for every vessel, trained on ``SharedPolicyVecEnv`` (every vessel of every fleet is one
 SB3 env: the fastest view, batched in one compiled call) under ``VecMonitor``; PPO gets ``--fleets`` fleets
@@ -19,23 +23,22 @@ timesteps, with the base controller's level).
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
-import shlex
 import sys
 import time
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
-from marine_formation.benchmark.policies import ObservationNormalizer, PerVessel, ZeroAction
-from marine_formation.benchmark.run import BenchmarkConfig, make_env, play
-from marine_formation.defaults import DECISION_DT
+from marine_formation.policies import ObservationNormalizer, PerVessel, ZeroAction
+from marine_formation.benchmark.run import BenchmarkConfig, make_env
+from marine_formation.evaluation import play
 
-ALGOS = ("ppo", "sac", "td3")
-BASES = ("eso_dsc_robust", "eso_dsc", "dsc_no_eso", "pd")
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling modules when run as a script
+from recipe import Recipe  # noqa: E402
+from start_fit import actor_parameters, start_at_average  # noqa: E402
+
 VALIDATION_SEED = 9000
 
 
@@ -60,87 +63,6 @@ def zero_init_residual(model, algo: str) -> None:
         for layer in layers:
             layer.weight.zero_()
             layer.bias.zero_()
-
-
-def actor_parameters(model) -> list:
-    """The parameters of a PPO policy's action distribution (its network, mean layer and log std), not its critic's."""
-    policy = model.policy
-    return [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters(), policy.log_std]
-
-
-def average_targets(observations: np.ndarray, window: int, options: dict) -> np.ndarray:
-    """The residual actions that replace the base's sway and yaw command by the mean of its last ``window``
-    commands (``benchmarks/command_shaping.py``'s ``MovingAverage``), from vessel observations that hold the base's
-    command and at least ``window - 1`` past ones (``observe_base_history``): ``(n, obs_dim) -> (n, 3)``."""
-    from marine_formation.envs.config import FormationConfig
-    from marine_formation.envs.outputs import thrust_column
-
-    c = FormationConfig.build(**options).resolved
-    first = thrust_column(c.n_neighbours) + 3  # the base's current command, then its past ones, newest first
-    commands = observations[:, first:first + 3 * window].reshape(len(observations), window, 3)
-    actions = np.zeros((len(observations), 3), dtype=np.float32)
-    actions[:, 1:] = (commands.mean(axis=1) - commands[:, 0])[:, 1:] / c.residual_gain
-    return np.clip(actions, -1.0, 1.0)
-
-
-def start_at_average(model, venv, window: int, options: dict, steps: int, epochs: int = 100, batch: int = 512,
-                     on: Sequence[str] | None = None, balance: float = 0.0) -> dict:
-    """Fit the PPO policy's mean to :func:`average_targets` on ``steps`` decision steps of the base alone (zero
-    residual) before PPO starts; the value network and log std stay as they are. ``on``: the scenarios whose
-    steps get the average as their target, the others zero (the base's own command), so the policy has to tell
-    them apart from what it observes; ``None``: every step. Adam over ``epochs`` passes of minibatches of
-    ``batch``, its rate annealed from 1e-3 to 1e-5 (400 full-batch steps, the first version, fitted the gate of
-    ``on`` too coarsely: docs/learning.md, "The gated generalist").
-    ``balance``: each scenario's steps weighted by ``(P_on / P_s) ** balance``, ``P_s`` the power of the average's
-    correction on scenario ``s`` and ``P_on`` on the ``on`` scenarios, so a share of it applied where it is small
-    (slow thrusters alone: the scenario most hurt by the average's delay) costs more than its size says.
-    Returns the fit's RMS error and, per scenario, the share of the average the fitted mean applies (the
-    least-squares slope of its sway/yaw actions on the average's: 1 = the average, 0 = the base)."""
-    import torch
-
-    observations, names = [venv.reset()], [venv.unwrapped.scenarios()]
-    zero = np.zeros((venv.num_envs, 3), dtype=np.float32)
-    for _ in range(steps - 1):
-        observations.append(venv.step(zero)[0])
-        names.append(venv.unwrapped.scenarios())
-    obs, names = np.concatenate(observations).astype(np.float32), np.concatenate(names).astype(str)
-    average = average_targets(obs, window, options)
-    rows_of = {name: names == name for name in sorted(set(names))}
-    chosen = np.ones(len(obs), dtype=bool) if on is None else np.isin(names, list(on))
-    target = torch.as_tensor(np.where(chosen[:, None], average, 0.0).astype(np.float32))
-    x = torch.as_tensor(obs)
-    weight = np.ones(len(obs), dtype=np.float32)
-    if balance and on is not None and chosen.any():
-        target_power = float(np.mean(average[chosen, 1:] ** 2))
-        for rows in rows_of.values():
-            weight[rows] = (target_power / (float(np.mean(average[rows, 1:] ** 2)) + 1e-12)) ** balance
-        weight /= weight.mean()
-    weight = torch.as_tensor(weight)[:, None]
-    policy = model.policy
-
-    def mean_of(rows):
-        return policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(rows)))
-
-    optimiser = torch.optim.Adam(actor_parameters(model), lr=1e-3)  # the log std gets no gradient from the mean
-    batch = min(batch, len(x))
-    per_epoch = len(x) // batch
-    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, epochs * per_epoch, eta_min=1e-5)
-    shuffle = torch.Generator().manual_seed(int(model.seed or 0))
-    for _ in range(epochs):
-        order = torch.randperm(len(x), generator=shuffle)
-        for k in range(per_epoch):
-            rows = order[k * batch:(k + 1) * batch]
-            optimiser.zero_grad()
-            (weight[rows] * (mean_of(x[rows]) - target[rows]) ** 2).mean().backward()
-            optimiser.step()
-            schedule.step()
-    with torch.no_grad():
-        mean = mean_of(x)
-        loss = float(torch.nn.functional.mse_loss(mean, target))
-    fitted = mean.numpy()[:, 1:]
-    share = {name: float(np.sum(fitted[rows] * average[rows, 1:]) / max(np.sum(average[rows, 1:] ** 2), 1e-12))
-             for name, rows in rows_of.items()}
-    return {"rms_error": loss ** 0.5, "share_of_average": share}
 
 
 def make_model(algo: str, venv, seed: int, steps: int, log_std_init: float, gamma: float = 0.99,
@@ -194,7 +116,8 @@ def validate(model, options: dict, seeds: int, seconds: float,
         policy = ZeroAction(env) if model is None else PerVessel(model, n, normalizer)
         returns, errors = [], []
         for k in range(seeds):
-            total, _, info = play(env, policy, VALIDATION_SEED + k)
+            episode = play(env, policy, VALIDATION_SEED + k)
+            total, info = episode.total, episode.info
             returns.append(total)
             errors.append(float(info["formation_rms_settled"]))
         env.close()
@@ -206,7 +129,7 @@ def validate(model, options: dict, seeds: int, seconds: float,
 
 
 def curve(path: Path, rows: list[dict], base: dict) -> None:
-    from marine_formation._optional import require_matplotlib
+    from marine_formation.extras import require_matplotlib
 
     plt = require_matplotlib()
     steps = [r["timesteps"] for r in rows]
@@ -224,7 +147,9 @@ def curve(path: Path, rows: list[dict], base: dict) -> None:
     plt.close(fig)
 
 
-def train(args) -> dict:
+def train(args: Recipe) -> dict:
+    """Run ``args`` (a :class:`~recipe.Recipe`): the run folder gets the checkpoints, their sidecars, the logs, the
+    curve and ``recipe.toml`` (``train.py --recipe FILE`` reruns it)."""
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.logger import configure
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
@@ -238,22 +163,24 @@ def train(args) -> dict:
     torch.set_num_threads(args.threads)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    (out / "recipe.toml").write_text(args.to_toml())
     options = env_options(args)
-    also = tuple(name for name, _ in args.also)
+    also_pairs = args.also_fleets()
+    also = tuple(name for name, _ in also_pairs)
     steps = int(round(args.episode_seconds / args.decision_dt))
     fleets = args.fleets or (8 if args.algo == "ppo" else 2)
     venv = SharedPolicyVecEnv(n_fleets=fleets, max_episode_steps=steps, **options)
-    if args.also:  # fleets of other sizes beside the main ones: one SB3 env a vessel either way
+    if also_pairs:  # fleets of other sizes beside the main ones: one SB3 env a vessel either way
         venv = ConcatVecEnv([venv] + [SharedPolicyVecEnv(n_fleets=n, max_episode_steps=steps,
-                                                         **{**options, "scenario": name}) for name, n in args.also])
+                                                         **{**options, "scenario": name}) for name, n in also_pairs])
     venv = VecMonitor(venv, info_keywords=("formation_rms_settled",))
     venv.seed(args.seed)
     # VecMonitor inside: the logged episode returns are the env's; the normalised rewards only train
     norm = None
     if args.norm_obs or args.norm_reward:
-        venv = norm = VecNormalize(venv, norm_obs=args.norm_obs, norm_reward=args.norm_reward, gamma=args.gamma,
+        venv = norm = VecNormalize(venv, norm_obs=args.norm_obs, norm_reward=args.norm_reward, gamma=args.discount,
                                    clip_obs=10.0)
-    model = make_model(args.algo, venv, args.seed, max(args.timesteps, 1), args.log_std_init, args.gamma,
+    model = make_model(args.algo, venv, args.seed, max(args.timesteps, 1), args.log_std_init, args.discount,
                        args.learning_starts, args.target_kl, args.lr_schedule, args.n_steps, args.batch_size,
                        args.epochs, args.learning_rate, args.policy_width)
     if args.mode == "residual":
@@ -277,8 +204,8 @@ def train(args) -> dict:
         print("tensorboard is not installed: CSV logs only (pip install tensorboard)", file=sys.stderr)
     model.set_logger(configure(str(out), formats))
     config = {"env": options, "algo": args.algo, "mode": args.mode, "timesteps": args.timesteps, "seed": args.seed,
-              "fleets": fleets, "also": [f"{name}:{n}" for name, n in args.also],
-              "episode_seconds": args.episode_seconds, "gamma": args.gamma,
+              "fleets": fleets, "also": list(args.also),
+              "episode_seconds": args.episode_seconds, "gamma": args.discount,
               "log_std_init": args.log_std_init, "norm_obs": args.norm_obs, "norm_reward": args.norm_reward,
               "target_kl": args.target_kl, "lr_schedule": args.lr_schedule, "learning_rate": args.learning_rate,
               "threads": args.threads,
@@ -286,8 +213,7 @@ def train(args) -> dict:
               "start_average_on": args.start_average_on, "start_average_balance": args.start_average_balance,
               "policy_width": args.policy_width, "start_fit": fit,
               "validation_seeds":
-              [VALIDATION_SEED, VALIDATION_SEED + args.eval_seeds - 1], "command": "python baselines/train.py " +
-              " ".join(shlex.quote(a) for a in args.argv)}
+              [VALIDATION_SEED, VALIDATION_SEED + args.eval_seeds - 1], "command": args.command()}
     base = validate(None, options if args.mode == "residual" else {**options, "action_mode": "residual",
                                                                    "base_controller": args.base},
                     args.eval_seeds, args.episode_seconds, also=also)
@@ -365,135 +291,14 @@ def train(args) -> dict:
     return summary
 
 
-def also_fleets(text: str) -> tuple[str, int]:
-    """``--also``'s ``SCENARIO:FLEETS`` (one suite scenario, a positive number of fleets)."""
-    from marine_formation.scenarios import get_scenario
-
-    name, _, count = text.partition(":")
-    if not count.isdigit() or int(count) < 1:
-        raise argparse.ArgumentTypeError(f"--also takes SCENARIO:FLEETS with FLEETS >= 1, got {text!r}")
-    try:
-        get_scenario(name)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-    return name, int(count)
+def parse(argv=None) -> Recipe:
+    """The :class:`~recipe.Recipe` of a command line (``--recipe FILE`` and flags); ``--help`` lists every flag."""
+    return Recipe.from_args(argv)
 
 
-def parse(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--algo", choices=ALGOS, default="ppo")
-    p.add_argument("--mode", choices=("residual", "force"), default="residual")
-    p.add_argument("--base", choices=BASES, default="eso_dsc_robust", help="residual mode's base controller "
-                   "(force mode: the level drawn on the curve)")
-    p.add_argument("--scenario", default="nominal", help="a suite scenario, or a mixture drawn per episode and "
-                   "fleet: 'nominal,hard' or 'nominal:1,hard:3' (validated on each member)")
-    p.add_argument("--timesteps", type=int, default=200_000)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--fleets", type=int, default=None, help="fleets of the training VecEnv (default 8 for PPO, 2 "
-                   "otherwise)")
-    p.add_argument("--also", type=also_fleets, nargs="+", default=[], metavar="SCENARIO:FLEETS",
-                   help="fleets of a scenario of another fleet size trained beside --scenario's (e.g. fleet10:1), "
-                        "validated as one more member")
-    p.add_argument("--kappa", type=float, default=0.2, help="residual gain")
-    p.add_argument("--decision-dt", type=float, default=DECISION_DT)
-    p.add_argument("--episode-seconds", type=float, default=600.0)
-    p.add_argument("--n-steps", type=int, default=None,
-                   help="PPO: steps per env and rollout (default: up to 512, fewer for a short run)")
-    p.add_argument("--batch-size", type=int, default=None, help="PPO: the minibatch in vessel-steps (default up to 256)")
-    p.add_argument("--epochs", type=int, default=10, help="PPO: epochs per rollout")
-    p.add_argument("--log-std-init", type=float, default=-2.0, help="PPO's initial log standard deviation")
-    p.add_argument("--gamma", type=float, default=None, help="discount per decision step (default 0.99: a 50 s "
-                   "horizon at the default decision step; the vessel's slowest time constants are minutes)")
-    p.add_argument("--horizon", type=float, default=None, help="the discount as a horizon in simulated seconds, "
-                   "gamma = 1 - decision_dt / horizon (instead of --gamma; the same horizon at any decision step)")
-    p.add_argument("--norm-reward", action=argparse.BooleanOptionalAction, default=True, help="scale rewards by "
-                   "the running std of the discounted return (SB3's VecNormalize; on by default)")
-    p.add_argument("--norm-obs", action=argparse.BooleanOptionalAction, default=False, help="standardise "
-                   "observations by running statistics (VecNormalize), saved in the model's .json and applied by "
-                   "the benchmark")
-    p.add_argument("--target-kl", type=float, default=None, help="PPO: stop an update's epochs once the KL to the "
-                   "rollout's policy passes 1.5 x this (from scratch: 0.02; without it PPO's late updates collapsed)")
-    p.add_argument("--learning-rate", type=float, default=3e-4, help="the optimiser's learning rate (the start of "
-                   "a linear schedule)")
-    p.add_argument("--lr-schedule", choices=("constant", "linear"), default="constant", help="the learning rate "
-                   "constant, or annealed linearly to 0")
-    p.add_argument("--learning-starts", type=int, default=10_000, help="SAC/TD3: vessel-steps of random actions "
-                   "before the first update")
-    p.add_argument("--observe-estimates", action="store_true", help="observe the base ESO's estimates")
-    p.add_argument("--env-options", type=json.loads, default={}, help="more env options as a JSON object, e.g. "
-                   "'{\"reward_weights\": {\"effort\": 20}}' (saved with the model, so the benchmark rebuilds them)")
-    p.add_argument("--start-average", type=int, default=0, metavar="K", help="PPO residual: start the policy's "
-                   "mean at the average of the base's last K sway and yaw commands (needs observe_base_history >= "
-                   "K - 1 in --env-options; benchmarks/command_shaping.py) instead of zero")
-    p.add_argument("--start-average-on", type=lambda t: t.split(","), default=None, metavar="A,B",
-                   help="--start-average's target only on these scenarios of the mixture (zero, the base's command, "
-                        "on the others): the start has to tell them apart from its observation")
-    p.add_argument("--start-average-balance", type=float, default=0.0, metavar="B", help="weight each scenario's "
-                   "steps in the --start-average-on fit by (P_on / P_s) ** B, P the power of the average's correction "
-                   "(0: plain least squares; 0.5: a share applied where the correction is small costs more)")
-    p.add_argument("--policy-width", type=int, default=64, help="PPO: units in each of the actor's two hidden "
-                   "layers (the critic keeps 64)")
-    p.add_argument("--start-average-steps", type=int, default=600, help="decision steps of the base alone the "
-                   "--start-average fit sees")
-    p.add_argument("--critic-warmup", type=int, default=0, metavar="STEPS", help="PPO: update only the critic "
-                   "for the first STEPS timesteps (the policy as it starts: a residual's base, or --start-average's "
-                   "fit), so the first policy updates follow a fitted value")
-    p.add_argument("--eval-every", type=int, default=20_000, help="timesteps between validations")
-    p.add_argument("--eval-seeds", type=int, default=5)
-    p.add_argument("--threads", type=int, default=1, help="torch's intra-op threads (default 1: one run per core)")
-    p.add_argument("--out", default="runs/train")
-    p.add_argument("--quiet", action="store_true")
-    args = p.parse_args(argv)
-    owned = {"scenario", "action_mode", "decision_dt", "base_controller", "residual_gain", "observe_base_estimates"}
-    if not isinstance(args.env_options, dict) or owned & set(args.env_options):
-        p.error(f"--env-options must be a JSON object without the options set by other flags ({sorted(owned)}), "
-                f"got {args.env_options!r}")
-    if args.start_average and (args.algo != "ppo" or args.mode != "residual" or args.norm_obs or
-                               args.env_options.get("observe_base_history", 0) < args.start_average - 1):
-        p.error(f"--start-average {args.start_average} needs --algo ppo, --mode residual, no --norm-obs and "
-                f"observe_base_history >= {args.start_average - 1} in --env-options, got --algo {args.algo}, "
-                f"--mode {args.mode}, --env-options {json.dumps(args.env_options)}")
-    if args.start_average_on is not None:
-        from marine_formation.scenarios import ScenarioMixture
-
-        try:
-            mixture = ScenarioMixture.parse(args.scenario)
-        except ValueError:
-            mixture = None  # train() reports a bad --scenario itself
-        played = [*(mixture.names if mixture else [args.scenario]), *(name for name, _ in args.also)]
-        unknown = [name for name in args.start_average_on if name not in played]
-        if not args.start_average or unknown:
-            p.error(f"--start-average-on needs --start-average and names among the scenarios trained on "
-                    f"({played}), got {','.join(args.start_average_on)}")
-    if args.policy_width != 64 and args.algo != "ppo" or not 1 <= args.policy_width <= 4096:
-        p.error(f"--policy-width must be 1-4096 and needs --algo ppo, got {args.policy_width} with --algo {args.algo}")
-    if not (0 <= args.start_average_balance <= 2) or (args.start_average_balance and args.start_average_on is None):
-        p.error(f"--start-average-balance must be in [0, 2] and needs --start-average-on, got "
-                f"{args.start_average_balance}")
-    if not (0 < args.learning_rate <= 1):
-        p.error(f"--learning-rate must be in (0, 1], got {args.learning_rate}")
-    if args.critic_warmup and (args.algo != "ppo" or not 0 < args.critic_warmup < max(args.timesteps, 1)):
-        p.error(f"--critic-warmup needs --algo ppo and fewer steps than --timesteps ({args.timesteps}), got "
-                f"{args.critic_warmup} with --algo {args.algo}")
-    if args.gamma is not None and args.horizon is not None:
-        p.error("give --gamma or --horizon, not both")
-    if args.horizon is not None:
-        if not args.horizon > args.decision_dt:
-            p.error(f"--horizon must be more than --decision-dt ({args.decision_dt} s), got {args.horizon}")
-        args.gamma = 1.0 - args.decision_dt / args.horizon
-    args.gamma = 0.99 if args.gamma is None else args.gamma
-    if not 0.0 < args.gamma <= 1.0:
-        p.error(f"--gamma must be in (0, 1], got {args.gamma}")
-    if args.target_kl is not None and not args.target_kl > 0:
-        p.error(f"--target-kl must be > 0, got {args.target_kl}")
-    if args.learning_starts < 0:
-        p.error(f"--learning-starts must be >= 0, got {args.learning_starts}")
-    for name in ("n_steps", "batch_size", "epochs"):
-        if getattr(args, name) is not None and getattr(args, name) < 1:
-            p.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
-    args.argv = list(sys.argv[1:] if argv is None else argv)
-    return args
+def main(argv=None) -> dict:
+    return train(parse(argv))
 
 
 if __name__ == "__main__":
-    train(parse())
+    main()

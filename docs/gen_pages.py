@@ -36,11 +36,14 @@ PUBLIC_MODULES = [
     "marine_formation.control.gains", "marine_formation.control.fal", "marine_formation.control.pd",
     "marine_formation.control.stage", "marine_formation.control.mpc", "marine_formation.metrics",
     "marine_formation.runner", "marine_formation.reproduce", "marine_formation.benchmark",
-    "marine_formation.benchmark.run", "marine_formation.benchmark.policies", "marine_formation.benchmark.report",
+    "marine_formation.benchmark.run", "marine_formation.benchmark.report",
     "marine_formation.benchmark.aggregate", "marine_formation.benchmark.series", "marine_formation.benchmark.figures",
     "marine_formation.benchmark.html", "marine_formation.benchmark.schema", "marine_formation.benchmark.escape",
+    "marine_formation.policies", "marine_formation.policies.specs", "marine_formation.policies.formats",
+    "marine_formation.policies.sb3", "marine_formation.policies.shaping",
     "marine_formation.datasets", "marine_formation.imitation", "marine_formation.integrations",
-    "marine_formation.rllib_modules", "marine_formation.plotting", "marine_formation.bench", "marine_formation.cli",
+    "marine_formation.rllib_modules", "marine_formation.plotting", "marine_formation.throughput", "marine_formation.cli", "marine_formation.extras",
+    "marine_formation.evaluation", "marine_formation.catalogue", "marine_formation.zoo",
 ]
 
 

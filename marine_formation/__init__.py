@@ -18,7 +18,7 @@ from .sim import Simulator
 from .defaults import DECISION_DT, EPISODE_STEPS
 from .trajectories import Mission
 
-__version__ = "0.2.0"
+__version__ = "1.0.0"
 
 MAX_EPISODE_STEPS = EPISODE_STEPS  # of every registered id
 

@@ -214,7 +214,7 @@ def episode_flags(seconds: float, decision_dt: float, max_steps: int | None = No
     """``--seconds`` and ``--decision-dt``: finite and positive, an episode at least one decision long and at
     most ``max_steps`` decisions (the env's ``max_episode_steps`` bound by default)."""
     if max_steps is None:
-        from .envs.config import MAX_EPISODE_STEPS as max_steps
+        from .defaults import MAX_EPISODE_STEPS as max_steps
     for flag, value in (("--seconds", seconds), ("--decision-dt", decision_dt)):
         if not (math.isfinite(value) and value > 0):
             raise UsageError(f"{flag} must be a finite number of seconds > 0, got {value}")

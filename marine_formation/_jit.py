@@ -111,6 +111,36 @@ def _choose_cache() -> tuple[bool, str | None]:
 
 CACHE, CACHE_DIR = _choose_cache()
 
+
+def _tolerate_foreign_index_entries() -> None:
+    """A kernel's cache index lists every specialization compiled for it, keyed by argument types. A controller
+    registered from a user's module (docs/extending.md) adds keys whose NamedTuple type names that module, and
+    numba's loader then raises ``ModuleNotFoundError`` in every process that cannot import it, for every variant
+    of the kernel. For this package's kernels, such an index is read as empty instead: the process compiles what
+    it needs and rewrites the index (the user's process recompiles its own variant in turn), with one warning."""
+    from numba.core import caching
+
+    load = caching.IndexDataCacheFile._load_index
+    if getattr(load, "_marine_formation", False):
+        return
+
+    def _load_index(self):
+        try:
+            return load(self)
+        except (ImportError, AttributeError) as exc:
+            if "marine_formation" not in str(self._index_path) and not (
+                    CACHE_DIR and str(self._index_path).startswith(str(CACHE_DIR))):
+                raise
+            warnings.warn(f"marine_formation: the kernel cache index {self._index_path} names a type this process "
+                          f"cannot import ({exc}); its kernels are compiled again here", RuntimeWarning, stacklevel=2)
+            return {}
+
+    _load_index._marine_formation = True
+    caching.IndexDataCacheFile._load_index = _load_index
+
+
+_tolerate_foreign_index_entries()
+
 #: Options of every kernel. ``error_model="numpy"``: a division by zero gives inf/NaN (caught by the guard)
 #: instead of raising inside compiled code.
 JIT = dict(cache=CACHE, nogil=True, error_model="numpy", _nrt=False, no_cfunc_wrapper=True)

@@ -64,7 +64,7 @@ def actuate(x, previous, j, actuator):
 #: full scale (Froude-scaled for a model ship). ``dp``: a DP vessel's controllable-pitch tunnel and azimuth
 #: thrusters, a 15 s ramp to full thrust and a 2 s lag on one state (95 % of full thrust at 15.0 s, inside the
 #: 10-30 s range of docs/scenarios.md); ``slow``: a 30 s ramp and a 5 s lag (95 % at 31.1 s), the first
-#: release's failing case (``benchmarks/thruster_response.py`` prints the times).
+#: release's failing case (``experiments/scripts/thruster_response.py`` prints the times).
 THRUSTER_PRESETS: dict[str, tuple[float, float] | None] = {"ideal": None, "dp": (15.0, 2.0), "slow": (30.0, 5.0)}
 
 

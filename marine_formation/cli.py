@@ -16,8 +16,8 @@ import sys
 from pathlib import Path
 
 from ._checks import MAX_SEED, UsageError, episode_flags, flags_at_least, path_flag, writable_folder
-from ._optional import MissingExtra
-from .defaults import DECISION_DT
+from .extras import MissingExtra
+from .defaults import DECISION_DT, EPISODE_SECONDS
 
 MAX_EPISODES = 100_000  # episodes of a dataset or behind its reference scores
 # fleet transitions of one dataset: it is held in memory until written (776 bytes a 3-vessel transition of the
@@ -50,8 +50,9 @@ def _parser() -> argparse.ArgumentParser:
     report.add_argument("--out", default=None, help="write there instead of the run's folder")
     data = sub.add_parser("dataset", help="an imitation-learning dataset from an in-loop expert (Minari, npz)")
     data.add_argument("--scenario", default="nominal")
-    data.add_argument("--controller", default="eso_dsc_robust", help="the expert: eso_dsc_robust, eso_dsc, "
-                      "dsc_no_eso or pd")
+    from .control import CONTROLLERS
+
+    data.add_argument("--controller", default="eso_dsc_robust", help=f"the expert: one of {', '.join(CONTROLLERS)}")
     data.add_argument("--episodes", type=int, default=100)
     data.add_argument("--seed", type=int, default=0, help="episode k is seeded seed + k")
     data.add_argument("--dataset-id", default=None, help="write a Minari dataset with this id (the datasets extra), "
@@ -59,7 +60,7 @@ def _parser() -> argparse.ArgumentParser:
     data.add_argument("--overwrite", action="store_true", help="replace an existing Minari dataset of that id")
     data.add_argument("--npz", default=None, help="write the dataset to this file (.npz is added if missing)")
     data.add_argument("--decision-dt", type=float, default=DECISION_DT)
-    data.add_argument("--seconds", type=float, default=600.0, help="episode length [s]")
+    data.add_argument("--seconds", type=float, default=EPISODE_SECONDS, help="episode length [s]")
     data.add_argument("--reference-episodes", type=int, default=100, help="episodes behind each reference score")
     data.add_argument("--envs", type=int, default=64, help="episodes collected at once on the vector env")
     data.add_argument("--action-noise", type=float, default=0.0, help="std of Gaussian noise on the played "
@@ -70,7 +71,7 @@ def _parser() -> argparse.ArgumentParser:
 def _dataset_plan(args) -> dict:
     """Every check of ``dataset`` before collection: flags, the Minari id (inside the datasets root, new unless
     ``--overwrite``) and the npz file's folder."""
-    from .benchmark.policies import BUILTIN
+    from .policies import BUILTIN
     from .scenarios import scenario_names
 
     if args.dataset_id is None and args.npz is None:
@@ -115,7 +116,7 @@ def _dataset_plan(args) -> dict:
         if not DATASET_ID.fullmatch(args.dataset_id):
             raise UsageError(f"--dataset-id {args.dataset_id!r}: must be Minari's (namespace/)name-vN with names "
                              "of letters, digits, '_', '-' and '.' (no '..', no leading '/')")
-        from ._optional import require
+        from .extras import require
 
         require("minari", "datasets", "writing Minari datasets")
         from minari.storage.datasets_root_dir import get_dataset_path
@@ -223,7 +224,7 @@ def _run(args, argv) -> int:
         return 0
     if args.command == "reproduce":
         return _reproduce(args)
-    from .bench import run_all
+    from .throughput import run_all
 
     run_all(quick=args.quick, peers=not args.skip_peers)
     return 0

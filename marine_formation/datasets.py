@@ -13,7 +13,7 @@ per vessel would repeat the fleet's reward and episode ends per vessel and lose 
 the closed loop, and the agent plays its label ``info["expert_action"]`` every decision step. Played at the
 default 0.5 s decision step, this agent holds the formation as the controller does at its own 0.1 s rate
 (late RMS of ``eso_dsc_robust``: 0.128 against 0.123 m on ``nominal``, 0.267 against 0.254 m on ``rtk``, by
-``benchmarks/held_labels.py``), and it is exactly what a cloned policy imitates.
+``experiments/scripts/held_labels.py``), and it is exactly what a cloned policy imitates.
 
 **Per step** the infos carry ``measurement`` ``(n_vessels, 16)`` (what the expert read, with its time tags) and
 ``expert_action`` ``(n_vessels, 3)``, and the episode metrics (``marine_formation.metrics.EPISODE_METRICS``)
@@ -36,7 +36,7 @@ from typing import Callable
 
 import numpy as np
 
-from .defaults import DECISION_DT
+from .defaults import DECISION_DT, EPISODE_SECONDS
 from .metrics import EPISODE_METRICS
 
 ENV_ID = "MarineFormation-v4"
@@ -54,7 +54,7 @@ def code_permalink() -> str:
     return f"marine_formation/datasets.py, marine-formation {release} (the collecting code: `collect`)"
 
 
-def env_options(scenario: str, controller: str, decision_dt: float = DECISION_DT, seconds: float = 600.0) -> dict:
+def env_options(scenario: str, controller: str, decision_dt: float = DECISION_DT, seconds: float = EPISODE_SECONDS) -> dict:
     """The options of the env a dataset is collected in and recovered as."""
     from ._checks import positive
 
@@ -146,15 +146,15 @@ def noisy_expert(sigma: float, seed: int) -> Callable:
 
 
 def collect(scenario: str, controller: str, episodes: int, seed: int = 0, decision_dt: float = DECISION_DT,
-            seconds: float = 600.0, reference_episodes: int = 100, n_envs: int = 64,
+            seconds: float = EPISODE_SECONDS, reference_episodes: int = 100, n_envs: int = 64,
             action_noise: float = 0.0) -> dict:
     """The dataset's episodes, its metadata and the collection rate (fleet transitions per second);
     ``action_noise`` > 0 plays :func:`noisy_expert` (the labels stay the expert's)."""
     from ._checks import number
-    from .benchmark.policies import BUILTIN
+    from .policies import BUILTIN
 
     if controller not in BUILTIN:
-        raise ValueError(f"controller must be one of {BUILTIN} (an in-loop controller), got {controller!r}")
+        raise ValueError(f"controller must be one of {list(BUILTIN)} (an in-loop controller), got {controller!r}")
     action_noise = number("action_noise", action_noise, 0.0)
     options = env_options(scenario, controller, decision_dt, seconds)
     start = time.perf_counter()
@@ -221,7 +221,7 @@ def write_minari(dataset_id: str, episodes: list[dict], metadata: dict, descript
     author and code permalink; returns the ``MinariDataset``."""
     import gymnasium as gym
 
-    from ._optional import require
+    from .extras import require
 
     minari = require("minari", "datasets", "writing Minari datasets")
     from minari.data_collector.episode_buffer import EpisodeBuffer

@@ -5,5 +5,7 @@ PHYSICS_DT = 0.1  # s: RK4 step of the plant
 CONTROL_DT = 0.1  # s: the controller's period (the paper's)
 DECISION_DT = 0.5  # s: the agent's decision step
 EPISODE_STEPS = 1200  # decision steps of an episode: 600 s at DECISION_DT
+EPISODE_SECONDS = EPISODE_STEPS * DECISION_DT  # s: the benchmark's, the datasets' and the training scripts' episode
+MAX_EPISODE_STEPS = 10**9  # memory does not grow with the episode (ReferenceTable); 16 years at 0.5 s
 
-__all__ = ["PHYSICS_DT", "CONTROL_DT", "DECISION_DT", "EPISODE_STEPS"]
+__all__ = ["PHYSICS_DT", "CONTROL_DT", "DECISION_DT", "EPISODE_STEPS", "EPISODE_SECONDS", "MAX_EPISODE_STEPS"]

@@ -112,7 +112,7 @@ class HistoryPolicy:
 
 def mlp(inputs: int, hidden: int, outputs: int = 3):
     """The cloned policies' network: ``inputs -> hidden -> hidden -> outputs``, ReLU, a tanh output in [-1, 1]."""
-    from ._optional import require
+    from .extras import require
 
     nn = require("torch", "rl", "cloned policies").nn
     return nn.Sequential(nn.Linear(inputs, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(),
@@ -125,7 +125,7 @@ def load_policy(path, n_vessels: int) -> HistoryPolicy:
     import json
     from pathlib import Path
 
-    from ._optional import require
+    from .extras import require
 
     torch = require("torch", "rl", "loading a cloned policy")
     path = Path(path)

@@ -28,7 +28,7 @@ import gymnasium as gym
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
 from . import parallel_env
-from ._optional import require
+from .extras import require
 from .metrics import EPISODE_METRICS
 
 RLLIB_ENV_NAME = "marine_formation"
@@ -54,7 +54,7 @@ def rllib_vessel_env(env_config: dict | None = None):
 
     RLlib's multi-agent runner steps its sub-envs one by one in Python, each a ``ParallelPettingZooEnv``; here
     the single-agent runner sees every vessel of every fleet as one env of one vector env that the native core
-    steps in one call, so one shared policy samples at the core's speed (``benchmarks/rllib_sampling.py``)."""
+    steps in one call, so one shared policy samples at the core's speed (``experiments/scripts/rllib_sampling.py``)."""
     from .envs import FormationConfig
     from .envs.vector import VesselVectorEnv
 
@@ -70,7 +70,7 @@ class EpisodeInfos(gym.vector.VectorWrapper):
 
     RLlib's single-agent runner splits a vector env's infos into one dict per sub-env and step, keeps them in its
     episodes and pickles them to the learner's process; with the 8 per-step diagnostics that doubled the time of an
-    iteration of 6,400 fleet-steps (``benchmarks/rllib_iteration.py``, docs/learning.md), none of it read by PPO."""
+    iteration of 6,400 fleet-steps (``experiments/scripts/rllib_iteration.py``, experiments/learning-log.md), none of it read by PPO."""
 
     def reset(self, *, seed=None, options=None):
         obs, _ = self.env.reset(seed=seed, options=options)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._optional import require_matplotlib
+from .extras import require_matplotlib
 from .frames import ned_to_body
 from .runner import Rollout
 

@@ -120,10 +120,6 @@ class Sensor:
             return 0
         return 6 + 6 * int(self.periods("latency", dt).max() + 1)
 
-    def stationary_bias_std(self) -> np.ndarray:
-        """Std of the bias of ``[n, e, psi, u, v, r]``, ``(6,)``."""
-        return self.bias_std[list(CHANNEL_GROUP)].copy()
-
     def scaled(self, froude_scale: float) -> "Sensor":
         """The same suite Froude-scaled to a ``1:froude_scale`` model (lengths ``/ lam``, times and angles' rates
         ``/ sqrt(lam)``, speeds ``/ sqrt(lam)``), so the model-ship task keeps the full-scale accuracy ratios."""

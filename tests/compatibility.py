@@ -1,15 +1,15 @@
-"""The README's compatibility table, read by the tests that check it against what is installed."""
+"""docs/libraries.md's compatibility table, read by the tests that check it against what is installed."""
 
 import re
 from importlib.metadata import version
 from pathlib import Path
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+TABLE_PAGE = Path(__file__).resolve().parents[1] / "docs" / "libraries.md"
 
 
 def table() -> dict[str, str]:
     """library -> the 'version tested' cell."""
-    body = re.search(r"<!-- compatibility-table -->\n(.*?)<!-- /compatibility-table -->", README.read_text(), re.S)
+    body = re.search(r"<!-- compatibility-table -->\n(.*?)<!-- /compatibility-table -->", TABLE_PAGE.read_text(), re.S)
     rows = [line.split("|")[1:3] for line in body.group(1).splitlines()[2:] if line.startswith("|")]
     return {name.strip(): cell.strip() for name, cell in rows}
 
@@ -19,4 +19,4 @@ def check(library: str, *distributions: str) -> None:
     cell = table()[library]
     for dist in distributions:
         assert version(dist) in re.findall(r"\d+(?:\.\d+)+", cell), \
-            f"{dist} {version(dist)} is installed; the README's table says {library}: {cell}"
+            f"{dist} {version(dist)} is installed; docs/libraries.md says {library}: {cell}"

@@ -4,12 +4,14 @@ model pinned to the plant."""
 
 import json
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from marine_formation.benchmark import BenchmarkConfig, run, summarize
-from marine_formation.benchmark.policies import resolve
+from marine_formation.policies import resolve
 from marine_formation.benchmark.report import interval
 from marine_formation.benchmark.run import make_env
 from marine_formation.cli import main as cli
@@ -167,9 +169,9 @@ def test_env_options_reach_every_controller_and_may_not_be_contradicted(tmp_path
     sidecar = tmp_path / "m.json"
     sidecar.write_text(json.dumps({"env": {"action_mode": "force", "n_vessels": 3}}))
     (tmp_path / "m.zip").write_bytes(b"")
-    from marine_formation.benchmark import policies
+    from marine_formation.policies import specs
 
-    monkeypatch.setattr(policies, "_load_sb3", lambda path, trust: None)  # only the options matter here
+    monkeypatch.setattr(specs, "load_sb3", lambda path, trust: None)  # only the options matter here
     with pytest.raises(ValueError, match="same env"):
         BenchmarkConfig(("nominal",), (f"sb3:{tmp_path / 'm.zip'}",), env_options=single)
     with pytest.raises(ValueError, match="cannot set"):
@@ -210,3 +212,26 @@ def test_a_glob_scores_a_family_and_the_command_writes_its_aggregate(tmp_path):
     shutil.rmtree(tmp_path / "fam_s1")
     assert cli(["benchmark", "--scenarios", "nominal", "--controllers", f"sb3:{tmp_path}/none_s*/best_model.zip",
                 "--out", str(tmp_path / "x"), "--quiet"]) == 2
+
+
+def test_a_policy_file_is_loaded_once_per_process_however_many_cells_play_it(tmp_path, monkeypatch):
+    from marine_formation.cli import main as cli
+    from marine_formation.policies import specs
+
+    calls = []
+    real = specs.load_sb3
+    monkeypatch.setattr(specs, "load_sb3", lambda path, trust=False: calls.append(path) or real(path, trust))
+    monkeypatch.setattr(specs, "_RESOLVED", {})
+    policy = Path(__file__).resolve().parents[1] / "marine_formation/zoo/policies/ppo_shared_residual_nominal_s0/best_model.zip"
+    assert cli(["benchmark", "--scenarios", "nominal,rtk", "--controllers", f"eso_dsc_robust,sb3:{policy}", "--seeds",
+                "3", "--seconds", "2", "--quiet", "--out", str(tmp_path)]) == 0
+    assert len(calls) == 1  # 6 cells, the config, the pre-flight check: one load
+    twin = tmp_path / "twin.zip"
+    twin.write_bytes(policy.read_bytes())
+    (tmp_path / "twin.json").write_text(policy.with_suffix(".json").read_text())
+    specs.resolve(f"sb3:{twin}")
+    specs.resolve(f"sb3:{twin}")
+    assert len(calls) == 2  # another file is another load, once
+    os.utime(twin, ns=(0, 0))  # a changed file is read again
+    specs.resolve(f"sb3:{twin}")
+    assert len(calls) == 3

@@ -1,8 +1,6 @@
 """Every shipped policy carries the command that made it, loads, and runs through the benchmark."""
 
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,9 +9,10 @@ from marine_formation.defaults import DECISION_DT
 from marine_formation.scenarios import ScenarioMixture
 from marine_formation.benchmark import BenchmarkConfig, run
 from marine_formation.benchmark.aggregate import family_of
+from marine_formation.zoo import POLICY_ROOT
 from test_benchmark import _same_records
 
-POLICIES = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("*/best_model.zip"))
+POLICIES = sorted(POLICY_ROOT.glob("*/best_model.zip"))
 
 
 def test_policies_are_shipped():
@@ -40,7 +39,7 @@ def test_shipped_policies_on_two_worker_processes_give_the_serial_records():
     _same_records(run(config, workers=2, quiet=True)["records"], run(config, quiet=True)["records"])
 
 
-CLONES = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("*/policy.pt"))
+CLONES = sorted(POLICY_ROOT.glob("*/policy.pt"))
 
 
 @pytest.mark.parametrize("path", CLONES, ids=[p.parent.name for p in CLONES])
@@ -53,11 +52,11 @@ def test_a_shipped_clone_states_its_making_and_runs_through_the_benchmark(path):
     assert record["controller"] == path.parent.name and record["formation_rms_settled"] >= 0.0
 
 
-SCRATCH = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("ppo_scratch_nominal_s*"))
+SCRATCH = sorted(POLICY_ROOT.glob("ppo_scratch_nominal_s*"))
 
 
 def test_from_scratch_nominal_policies_hold_the_formation_as_well_as_the_robust_expert():
-    """The stated result (docs/learning.md): every training seed of PPO from scratch on `nominal` within 1.5x of
+    """The stated result (experiments/learning-log.md): every training seed of PPO from scratch on `nominal` within 1.5x of
     eso_dsc_robust's late formation RMS, no episode terminated; here on two held-out seeds outside the 10 the
     docs report."""
     assert len(SCRATCH) >= 3  # three training seeds
@@ -71,11 +70,11 @@ def test_from_scratch_nominal_policies_hold_the_formation_as_well_as_the_robust_
         assert r["formation_rms_settled"] <= 1.5 * expert[r["seed"]], r
 
 
-WEDGE = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("ppo_residual_generalist_fleet10_s*"))
+WEDGE = sorted(POLICY_ROOT.glob("ppo_residual_generalist_fleet10_s*"))
 
 
 def test_the_generalist_trained_beside_a_wedge_holds_fleet10_better_than_its_base():
-    """The stated result (docs/learning.md): with a fleet10-v2 fleet in its training batch every training seed of
+    """The stated result (experiments/learning-log.md): with a fleet10-v2 fleet in its training batch every training seed of
     the generalist beats eso_dsc_robust on fleet10 (-27 to -53 % over the 10 documented seeds); here each seed on
     two other held-out seeds, over 300 s."""
     assert len(WEDGE) >= 3
@@ -89,27 +88,25 @@ def test_the_generalist_trained_beside_a_wedge_holds_fleet10_better_than_its_bas
             assert r["formation_rms_settled"] < base[r["seed"]], r
 
 
-GATED = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("residual_generalist_gated_s*"))
+GATED = sorted(POLICY_ROOT.glob("residual_generalist_gated_s*"))
 
 
 @pytest.mark.parametrize("scenario, share", [("hard", (0.7, 1.3)), ("slow_thrusters", (-0.25, 0.25)),
                                              ("moderate_sea", (-0.25, 0.25))])
 def test_the_gated_generalist_filters_its_base_on_hard_alone(scenario, share):
-    """What docs/learning.md says the shipped gated generalist learned, without being told the scenario: on `hard`
-    its residual is the average of the base's last 4 sway/yaw commands (``benchmarks/command_shaping.py``'s
-    ``MovingAverage``), on the slow thrusters alone and the moderate sea (the two halves of `hard`) close to zero,
+    """What experiments/learning-log.md says the shipped gated generalist learned, without being told the scenario: on `hard`
+    its residual is the average of the base's last 4 sway/yaw commands (``marine_formation.policies.MovingAverage``), on the slow thrusters alone and the moderate sea (the two halves of `hard`) close to zero,
     measured as the least-squares share of the average's correction it applies, on an episode of a seed it was
     neither fitted nor scored on."""
     import gymnasium as gym
     from stable_baselines3 import PPO
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-    import command_shaping
+    from marine_formation.policies import MovingAverage
 
     assert len(GATED) >= 3
     meta = json.loads((GATED[0] / "best_model.json").read_text())
     env = gym.make("MarineFormationResidual-v4", **{**meta["env"], "scenario": scenario}, max_episode_steps=240)
-    average = command_shaping.MovingAverage(env, 4)
+    average = MovingAverage(env, 4)
     models = [PPO.load(p / "best_model.zip", device="cpu") for p in GATED]
     obs, _ = env.reset(seed=77_001)
     got, want = [], []
@@ -125,7 +122,7 @@ def test_the_gated_generalist_filters_its_base_on_hard_alone(scenario, share):
     assert share[0] < applied < share[1], applied
 
 
-EXPORTS = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("*/run.json"))
+EXPORTS = sorted(POLICY_ROOT.glob("*/run.json"))
 
 
 @pytest.mark.parametrize("path", EXPORTS, ids=[p.parent.name for p in EXPORTS])
@@ -143,17 +140,17 @@ def test_a_shipped_multi_agent_policy_states_its_making_and_runs_through_the_ben
         assert record["controller"] == path.parent.name and record["formation_rms_settled"] >= 0.0
 
 
-NOMINAL_FAMILIES = {  # family -> the spec of its seed folder's policy (docs/learning.md: better than the base)
+NOMINAL_FAMILIES = {  # family -> the spec of its seed folder's policy (experiments/learning-log.md: better than the base)
     "mappo_residual_nominal": "export:{}/export", "ippo_residual_nominal": "export:{}/export",
     "rllib_shared_residual_nominal": "export:{}/export", "rllib_pervessel_residual_nominal": "export:{}/export",
     "ppo_shared_residual_nominal": "sb3:{}/model.zip"}
 
 
 def test_the_multi_agent_residual_families_on_nominal_beat_their_base():
-    """The stated result (docs/learning.md, the comparison on one budget): each family's mean over its training
+    """The stated result (experiments/learning-log.md, the comparison on one budget): each family's mean over its training
     seeds below eso_dsc_robust's late formation RMS on `nominal`, here on two held-out seeds outside the 10 the docs
     report; MAPPO's every seed."""
-    root = Path(__file__).resolve().parents[1] / "baselines" / "policies"
+    root = POLICY_ROOT
     specs = {}
     for family, spec in NOMINAL_FAMILIES.items():
         folders = sorted(root.glob(f"{family}_s*"))

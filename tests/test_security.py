@@ -15,9 +15,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "baselines"))
 import train  # noqa: E402
 
 from marine_formation.benchmark import BenchmarkConfig  # noqa: E402
-from marine_formation.benchmark.policies import TRUST_FLAG, _load_sb3, resolve  # noqa: E402
+from marine_formation.policies import TRUST_FLAG, load_sb3 as _load_sb3, resolve  # noqa: E402
+from marine_formation.zoo import POLICY_ROOT  # noqa: E402
 
-SHIPPED = sorted((Path(__file__).resolve().parents[1] / "baselines" / "policies").glob("*/best_model.zip"))
+SHIPPED = sorted(POLICY_ROOT.glob("*/best_model.zip"))
 
 
 class _Payload:

@@ -54,7 +54,7 @@ def test_a_zero_initialised_residual_is_exactly_its_base(tmp_path, algo):
 def test_observation_normalisation_is_saved_and_applied_as_vecnormalize_does(tmp_path):
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    from marine_formation.benchmark.policies import ObservationNormalizer, resolve
+    from marine_formation.policies import ObservationNormalizer, resolve
 
     out = tmp_path / "norm"
     train.train(train.parse(["--algo", "ppo", "--mode", "force", "--scenario", "nominal", "--norm-obs",
@@ -83,9 +83,9 @@ def test_observation_normalisation_is_saved_and_applied_as_vecnormalize_does(tmp
 
 
 def test_horizon_sets_the_discount_per_decision_step():
-    assert train.parse(["--horizon", "200", "--decision-dt", "2"]).gamma == pytest.approx(0.99)
-    assert train.parse(["--horizon", "50"]).gamma == pytest.approx(0.99)
-    assert train.parse([]).gamma == 0.99
+    assert train.parse(["--horizon", "200", "--decision-dt", "2"]).discount == pytest.approx(0.99)
+    assert train.parse(["--horizon", "50"]).discount == pytest.approx(0.99)
+    assert train.parse([]).discount == 0.99
     with pytest.raises(SystemExit):
         train.parse(["--horizon", "50", "--gamma", "0.9"])
 
@@ -127,11 +127,10 @@ def test_also_names_a_scenario_and_a_positive_fleet_count(bad, capsys):
 
 def test_start_average_fits_the_policy_mean_to_the_average_of_the_base_commands(tmp_path):
     """``--start-average K``: before PPO, the policy's mean is the residual that averages the base's last K sway and
-    yaw commands (``benchmarks/command_shaping.py``'s), checked on observations of episodes it did not fit."""
+    yaw commands (``marine_formation.policies.MovingAverage``), checked on observations of episodes it did not fit."""
     from stable_baselines3 import PPO
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-    import command_shaping
+    from marine_formation.policies import MovingAverage
 
     import gymnasium as gym
 
@@ -143,7 +142,7 @@ def test_start_average_fits_the_policy_mean_to_the_average_of_the_base_commands(
     env = gym.make("MarineFormationResidual-v4", scenario="hard", base_controller="eso_dsc_robust",
                    observe_base_history=3, max_episode_steps=80)
     obs, _ = env.reset(seed=123)
-    average = command_shaping.MovingAverage(env, 4)
+    average = MovingAverage(env, 4)
     errors, scale = [], []
     for _ in range(80):
         want, _ = average.predict(obs)
@@ -231,3 +230,68 @@ def test_learning_rate_and_critic_warmup_are_checked(bad, capsys):
         train.parse(["--scenario", "hard", *bad])
     err = capsys.readouterr().err
     assert bad[0] in err
+
+
+# ------------------------------------------------------------------------------------------------ recipes
+def _shipped_recipes():
+    from marine_formation.zoo import POLICY_ROOT
+
+    return sorted(POLICY_ROOT.glob("*/recipe.toml"))
+
+
+def test_every_shipped_folder_holds_its_recipe_and_each_round_trips_field_by_field():
+    import dataclasses
+    import shlex
+
+    from recipe import Recipe
+
+    files = _shipped_recipes()
+    from marine_formation.zoo import POLICY_ROOT
+
+    assert len(files) == len([p for p in POLICY_ROOT.iterdir() if p.is_dir()])
+    trained = 0
+    for path in files:
+        text = path.read_text()
+        if 'script = "baselines/train.py"' not in text:
+            continue
+        recipe = Recipe.from_toml(text)
+        meta = json.loads((path.parent / "best_model.json").read_text())
+        again = {"toml": Recipe.from_toml(recipe.to_toml()), "cli": Recipe.from_args(recipe.to_args()),
+                 "the shipped command": Recipe.from_args(shlex.split(meta["command"])[2:])}
+        for how, other in again.items():
+            for f in dataclasses.fields(Recipe):
+                assert getattr(other, f.name) == getattr(recipe, f.name), (path.parent.name, how, f.name)
+        trained += 1
+    assert trained >= 15
+
+
+def test_ladder_rungs_are_recipes():
+    import ladder
+    from recipe import Recipe
+
+    for name, rung in ladder.RUNGS.items():
+        recipe = rung.recipe_for(3, Path("runs") / name)
+        assert isinstance(recipe, Recipe) and recipe.seed == 3 and recipe.scenario == rung.scenario
+        assert Recipe.from_args(rung.train_args(3, Path("runs") / name)) == recipe
+
+
+def test_train_reruns_a_shipped_recipe_on_a_tiny_budget(tmp_path):
+    """``train.py --recipe FILE`` with a budget's flags beside it: the run's own recipe.toml is the shipped one but
+    for exactly those flags."""
+    import dataclasses
+
+    from recipe import Recipe
+    from marine_formation.zoo import POLICY_ROOT
+
+    shipped = POLICY_ROOT / "ppo_shared_residual_nominal_s0" / "recipe.toml"
+    out = tmp_path / "rerun"
+    budget = {"timesteps": 64, "eval_every": 64, "eval_seeds": 1, "episode_seconds": 10.0, "fleets": 1,
+              "n_steps": 32, "batch_size": 32, "epochs": 1, "out": str(out), "quiet": True}
+    flags = Recipe(**budget).to_args()
+    summary = train.main(["--recipe", str(shipped), *flags])
+    assert np.isfinite(summary["last"]["formation_rms_settled"])
+    original, rerun = Recipe.from_toml(shipped.read_text()), Recipe.from_toml((out / "recipe.toml").read_text())
+    changed = {f.name for f in dataclasses.fields(Recipe) if getattr(original, f.name) != getattr(rerun, f.name)}
+    assert changed == {k for k, v in budget.items() if getattr(original, k) != v}
+    assert all(getattr(rerun, k) == v for k, v in budget.items())
+    assert json.loads((out / "model.json").read_text())["command"] == rerun.command()

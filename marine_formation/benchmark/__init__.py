@@ -5,7 +5,7 @@ intervals, paired against a reference controller (docs/benchmarks.md).
         --seeds 10 --out results/benchmark
 
 Cells (a scenario and a seed) run serially, on ``--workers K`` processes or as Ray tasks (``--ray``);
-the records are the same whichever way. See :mod:`.policies` for the controller specs, :mod:`.run` for
+the records are the same whichever way. See :mod:`marine_formation.policies.specs` for the controller specs, :mod:`.run` for
 the cells and :mod:`.report` for the outputs.
 """
 
@@ -21,9 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from .._checks import UsageError, episode_flags, flags_at_least, path_flag, short, writable_folder
-from ..defaults import DECISION_DT
+from .. import zoo
+from ..defaults import DECISION_DT, EPISODE_SECONDS
 from ..scenarios import scenario_names
-from .policies import BUILTIN, MPC, expand, resolve
+from ..policies import BUILTIN, MPC, expand, resolve
 from .report import clear, load, machine, summarize, versions, write
 from .run import MAX_SEEDS, SEED_START, BenchmarkConfig, Journal, check_controllers, default_controllers, run, run_cell
 
@@ -43,13 +44,13 @@ def _json_object(text: str) -> dict:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenarios", default=",".join(scenario_names()), help="comma-separated (default: the suite)")
     p.add_argument("--controllers", default=None,
-                   help=f"comma-separated specs: {', '.join(BUILTIN + (MPC,))}, sb3:PATH.zip, module:callable "
+                   help=f"comma-separated specs: {', '.join(tuple(BUILTIN) + (MPC,))}, zoo:NAME, sb3:PATH.zip, module:callable "
                         "(default: every built-in; mpc where CasADi is installed); a file spec may be a glob "
                         "('sb3:runs/generalist_s*/best_model.zip': one controller per training seed, scored as "
                         "a family)")
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--seed-start", type=int, default=SEED_START, help="first seed (default: the held-out range)")
-    p.add_argument("--seconds", type=float, default=600.0, help="episode length [s]")
+    p.add_argument("--seconds", type=float, default=EPISODE_SECONDS, help="episode length [s]")
     p.add_argument("--decision-dt", type=float, default=DECISION_DT, help="decision step [s] of every controller")
     p.add_argument("--env-options", type=_json_object, default={}, help="env options every controller's env gets, "
                    "as a JSON object, e.g. '{\"n_vessels\": 1, \"model\": \"cybership2\"}'")
@@ -84,7 +85,8 @@ def _flags(args: argparse.Namespace) -> tuple[BenchmarkConfig, str | None]:
     if "" in controllers:
         raise UsageError(f"--controllers: an empty name in {args.controllers!r}")
     try:
-        controllers = tuple(name for spec in controllers for name in expand(spec))
+        controllers = tuple(name for spec in controllers for name in
+                            (zoo.expand(spec) if spec.startswith("zoo:") else expand(spec)))
     except ValueError as exc:
         raise UsageError(f"--controllers: {exc}") from None
     flags_at_least(seeds=(args.seeds, 1), seed_start=(args.seed_start, 0), workers=(args.workers, 1))

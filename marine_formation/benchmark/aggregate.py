@@ -29,11 +29,25 @@ import re
 
 import numpy as np
 
+from ..extras import require
 from .escape import md_code, md_text
 
 METRIC = "formation_rms_settled"
 TAUS = np.round(np.geomspace(0.1, 10.0, 41), 6)  # the profiles' thresholds: a tenth to ten times the reference
 _SEED_SUFFIX = re.compile(r"^(.*)_s\d+$")
+
+
+def interval(values, level: float = 0.95) -> tuple[float, float, int]:
+    """``(mean, half-width, n)`` of the Student-t interval of the finite ``values`` (half-width NaN for n < 2)."""
+    stats = require("scipy.stats", "benchmark", "confidence intervals")
+    x = np.asarray(values, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return math.nan, math.nan, 0
+    if x.size < 2:
+        return float(x.mean()), math.nan, 1
+    half = float(stats.t.ppf(0.5 + level / 2, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    return float(x.mean()), half, int(x.size)
 
 
 def family_of(name: str) -> str:
@@ -147,7 +161,6 @@ def paired_families(records: list[dict], reference: str, metrics=(METRIC, "effor
     """Per family and scenario, each metric's change against the reference, paired by evaluation seed: the
     family's mean over its training seeds on that seed minus the reference's, as a fraction of the reference's
     mean, with its 95 % Student-t interval over the seeds (``(mean, half-width, n)``)."""
-    from .report import interval
 
     by = {}
     for r in records:

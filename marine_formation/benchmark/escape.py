@@ -1,10 +1,9 @@
 """Text from a run (controller specs, scenario names, the command line, ``--title``, a downloaded results.json)
 made safe for where it is shown: Markdown that the docs site renders as HTML, and HTML itself
-(:func:`html.escape`). Nothing a user typed reaches a page as markup."""
+(``html.escape``). Nothing a user typed reaches a page as markup."""
 
 from __future__ import annotations
 
-from html import escape
 
 # Markdown's own markup that could make a link or an HTML element of plain text: brackets ([x](javascript:...)),
 # angle brackets (raw HTML, autolinks), the ampersand (entities) and the table's column bar
@@ -26,4 +25,4 @@ def md_code(value) -> str:
     return f"<code>{md_text(text)}</code>"
 
 
-__all__ = ["escape", "md_text", "md_code"]
+__all__ = ["md_text", "md_code"]

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._optional import require_matplotlib
+from ..extras import require_matplotlib
 from .aggregate import METRIC, family_of
 
 MIN_FONT = 9.0  # pt; at DPI a point is 1.39 px

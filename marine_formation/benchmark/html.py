@@ -11,7 +11,7 @@ from __future__ import annotations
 import base64
 import math
 import re
-from .escape import escape
+from html import escape
 from pathlib import Path
 
 from .aggregate import METRIC

@@ -17,8 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._optional import require
-from .aggregate import aggregate
+from .aggregate import aggregate, interval
 from .escape import md_code, md_text
 from .aggregate import markdown as aggregate_markdown
 from .figures import FIGURES, draw
@@ -33,19 +32,6 @@ SUMMARY_METRICS = ("formation_rms_settled", "formation_max_settled", "heading_rm
 TABLE = (("formation_rms_settled", "formation RMS settled [m]", ".3g"), ("formation_max_settled", "max settled [m]",
          ".3g"), ("heading_rms", "heading RMS [rad]", ".2g"), ("settling_time", "settling [s]", ".0f"),
          ("effort", "effort", ".3f"), ("saturation", "saturation", ".2f"))
-
-
-def interval(values, level: float = 0.95) -> tuple[float, float, int]:
-    """``(mean, half-width, n)`` of the Student-t interval of the finite ``values`` (half-width NaN for n < 2)."""
-    stats = require("scipy.stats", "benchmark", "confidence intervals")
-    x = np.asarray(values, dtype=np.float64)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return math.nan, math.nan, 0
-    if x.size < 2:
-        return float(x.mean()), math.nan, 1
-    half = float(stats.t.ppf(0.5 + level / 2, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
-    return float(x.mean()), half, int(x.size)
 
 
 def summarize(records: list[dict], reference: str | None) -> list[dict]:

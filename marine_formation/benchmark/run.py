@@ -25,11 +25,12 @@ import numpy as np
 
 from .. import _checks
 from ..envs.config import FormationConfig
+from ..evaluation import play
 from ..metrics import EPISODE_METRICS
-from ..defaults import DECISION_DT
+from ..defaults import DECISION_DT, EPISODE_SECONDS
 from ..params import get_vessel_model
 from ..scenarios import ScenarioMixture, get_scenario, scenario_names
-from .policies import BUILTIN, MPC, ZeroAction, mpc_available, resolve
+from ..policies import BUILTIN, MPC, ZeroAction, mpc_available, resolve
 from .schema import check_journal_entry
 from .series import Recorder, decode, encode
 
@@ -51,7 +52,7 @@ class BenchmarkConfig:
     controllers: tuple[str, ...]
     seeds: int = 10
     seed_start: int = SEED_START
-    seconds: float = 600.0
+    seconds: float = EPISODE_SECONDS
     decision_dt: float = DECISION_DT
     env_options: dict = field(default_factory=dict)
     trust_policy_files: bool = False  # load policy files that can run code (policies.TRUST_FLAG)
@@ -114,7 +115,7 @@ class BenchmarkConfig:
 
 def default_controllers() -> tuple[str, ...]:
     """Every built-in controller; ``mpc`` where CasADi (the ``mpc`` extra) is installed."""
-    return BUILTIN + ((MPC,) if mpc_available() else ())
+    return tuple(BUILTIN) + ((MPC,) if mpc_available() else ())
 
 
 def default_config(**changes) -> BenchmarkConfig:
@@ -189,24 +190,6 @@ def make_env(scenario: str, options: dict, config: BenchmarkConfig):
     return MeasurementObservation(env) if measurement else env
 
 
-def play(env, policy, seed: int, recorder: Recorder | None = None):
-    """One episode from ``reset(seed)``: ``(return, terminated, final info)``; ``recorder`` samples it."""
-    obs, _ = env.reset(seed=int(seed))
-    if hasattr(policy, "reset"):
-        policy.reset()
-    if recorder is not None:
-        recorder.start()
-    total, done, info, terminated = 0.0, False, {}, False
-    while not done:
-        action, _ = policy.predict(obs, deterministic=True)
-        obs, reward, terminated, truncated, info = env.step(action)
-        total += float(reward)
-        done = terminated or truncated
-        if recorder is not None:
-            recorder.step(info)
-    return total, bool(terminated), info
-
-
 def _one_thread_per_worker() -> None:
     """A worker's policies infer on one intra-op thread: the workers already fill the cores, and oversubscribed
     OpenMP threads spin (measured: a cell of three SB3 policies took 2x the wall time with torch's default
@@ -233,9 +216,10 @@ def run_cell(cell: tuple[str, int], config: BenchmarkConfig) -> dict:
         resolved = env.unwrapped.task.resolved  # the settled window in the benchmark's (full-scale) seconds
         out["settle_after"] = resolved.settle_after * config.decision_dt / resolved.decision_dt
         start = time.perf_counter()
-        total, terminated, info = play(env, policy, seed, recorder)
+        episode = play(env, policy, seed, recorder)
+        info = episode.info
         record = {"scenario": scenario, "scenario_version": version, "controller": c.name, "seed": int(seed),
-                  "return": total, "terminated": terminated,
+                  "return": episode.total, "terminated": episode.terminated,
                   # solves that did not converge (an optimising controller's; 0 for the others)
                   "solver_failures": int(getattr(policy, "solver_failures", 0))}
         out["wall_s"][c.name] = time.perf_counter() - start
@@ -389,7 +373,7 @@ def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = Non
 
 
 def _run_ray(cells, config, address, finished) -> None:
-    from .._optional import require
+    from ..extras import require
 
     ray = require("ray", "ray", "the benchmark's --ray mode")
     if not ray.is_initialized():

@@ -16,21 +16,28 @@ class ControllerEntry:
 
     ``make(model, mission, n_envs, **kwargs)`` builds it; ``gains`` names its default ESO + DSC gains preset
     (None: it takes no such gains, and ``expert_gains`` is refused over it); ``observable``: its observer's
-    ``v_hat`` and ``K_hat`` may be observed (``observe_base_estimates``), read through its ``state_layout``.
+    ``v_hat`` and ``K_hat`` may be observed (``observe_base_estimates``), read through its ``state_layout``;
+    ``summary``: one line for the README, the docs and help texts (generated from here).
     """
 
     make: Callable[..., Controller]
     gains: str | None
     observable: bool
+    summary: str = ""
 
 
 #: Every built-in controller, by name: the env's base controllers, the benchmark's and the datasets' built-ins
 #: and the CLI's choices are this table's keys. A new controller is its own file plus one line here.
 CONTROLLERS: dict[str, ControllerEntry] = {
-    "eso_dsc": ControllerEntry(ESODSC, "default", observable=True),
-    "eso_dsc_robust": ControllerEntry(ESODSCRobust, "robust", observable=True),
-    "dsc_no_eso": ControllerEntry(DSCWithoutESO, "default", observable=False),
-    "pd": ControllerEntry(NonlinearPD, None, observable=False),
+    "eso_dsc": ControllerEntry(ESODSC, "default", observable=True, summary="the paper's ESO + DSC (Liu et al. "
+                               "2013) with the corrected K_D: the reproduction's controller"),
+    "eso_dsc_robust": ControllerEntry(ESODSCRobust, "robust", observable=True, summary="the same law tuned for "
+                                      "sensors, slow thrusters and seas (docs/tuning.md), latency-compensated and "
+                                      "wave-filtered: the reference expert"),
+    "dsc_no_eso": ControllerEntry(DSCWithoutESO, "default", observable=False, summary="DSC without the observer "
+                                  "(the paper's ablation)"),
+    "pd": ControllerEntry(NonlinearPD, None, observable=False, summary="nonlinear PD with feed-forward, built on "
+                          "the controller's model"),
 }
 
 

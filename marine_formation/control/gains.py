@@ -89,7 +89,7 @@ PAPER_GAINS = ESODSCGains(ESOGains(), DSCGains(K_D=(6.5e4, 6.5e4, 6.5e4)))
 #: The project's default: the printed observer, Lambda1 and T, with K_D = 0.5 1/s.
 DEFAULT_GAINS = ESODSCGains()
 
-#: The robust tuning (docs/tuning.md, ``benchmarks/tune_robust.py``): the ESO linear (alpha = 1) with a triple
+#: The robust tuning (docs/tuning.md, ``experiments/scripts/tune_robust.py``): the ESO linear (alpha = 1) with a triple
 #: pole at -0.15 rad/s (beta = 3w, 3w^2, w^3), Lambda1 = 0.07 1/s, T = 3 s, K_D = 0.07 1/s; used by
 #: ``ESODSCRobust`` with the sample-aware observer.
 ROBUST_OMEGA = 0.15

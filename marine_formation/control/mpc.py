@@ -33,7 +33,7 @@ from collections import deque
 import numpy as np
 
 from .. import _checks
-from .._optional import require
+from ..extras import require
 from ..frames import wrap_angle
 from ..sensors import SENSOR_LIMITS
 from ..trajectories import Mission, Reference

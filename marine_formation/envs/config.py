@@ -11,7 +11,7 @@ import numpy as np
 from .. import _checks
 from ..control import CONTROLLERS
 from ..control.gains import get_gains
-from ..defaults import CONTROL_DT, DECISION_DT, EPISODE_STEPS, PHYSICS_DT
+from ..defaults import CONTROL_DT, DECISION_DT, EPISODE_STEPS, MAX_EPISODE_STEPS, PHYSICS_DT
 from ..disturbances import as_components
 from ..params import VesselModel, get_vessel_model
 from ..actuators import thruster_preset
@@ -22,7 +22,7 @@ from ..trajectories import Mission, check_offsets, formation_offsets, make_path
 
 ACTION_MODES = ("force", "residual")
 NEIGHBOUR_RULES = ("index", "nearest")
-BASE_CONTROLLERS = tuple(CONTROLLERS)
+BASE_CONTROLLERS = CONTROLLERS  # the registry itself: a controller registered after import is a base too
 #: the options that are whole numbers: stored as ``int`` in the spec whatever numeric type was given
 INTEGER_OPTIONS = ("n_vessels", "max_episode_steps", "n_neighbours", "observe_base_history", "observe_thrust_history")
 
@@ -39,7 +39,6 @@ MIN_DT = {"physics_dt": 1.0e-3, "control_dt": 1.0e-3, "decision_dt": 1.0e-3}
 MAX_SUBSTEPS = 100_000  # RK4 substeps per decision step: 10 s of the default 0.1 s decision at the 1 ms minimum
 FULL_SCALE_DT = {"physics_dt": PHYSICS_DT, "control_dt": CONTROL_DT, "decision_dt": DECISION_DT}  # s, defaults
 MAX_BASE_HISTORY = 32  # past base commands (observe_base_history) or thrusts observed: 16 s at the 0.5 s decision step
-MAX_EPISODE_STEPS = 10**9  # memory does not grow with the episode (ReferenceTable); 16 years at 0.5 s
 MAX_TIME_CONSTANT = 600.0  # s: thruster lag
 MIN_TIME_CONSTANT = 1.0e-3  # s: a lag shorter than the 1 ms shortest physics step is no lag (give 0 for none)
 MAX_START_SPEED = 5.0  # m/s added to the slot's velocity at reset
@@ -289,7 +288,6 @@ class ResolvedConfig:
     physics_dt: float  # s
     control_dt: float  # s
     decision_dt: float  # s
-    n_physics_per_control: int
     n_control_per_decision: int
     max_episode_steps: int
     action_mode: str

@@ -1,7 +1,8 @@
 """The task's outputs, compiled: observation, reward and episode end of each env, three small kernels.
 
 The tables they implement are the env docstring's (:class:`~marine_formation.envs.parallel.MarineFormationParallelEnv`);
-``tests/test_outputs.py`` checks each against hand-computed values.
+``tests/test_stages.py`` checks each against hand-computed values (``test_observation_table_by_hand``,
+``test_reward_and_episode_end_by_hand``).
 """
 
 from __future__ import annotations

@@ -38,7 +38,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     reproduces the base controller; the residual acts on the thrust the actuator can deliver, so any
     ``a != 0`` changes the applied thrust unless the sum is itself beyond the limit). The default
     ``kappa = 0.2`` covers the expert's steady command: over 200-600 s of the default scenario (seeds 0-4,
-    ``python benchmarks/task_properties.py``) the 95th / 99th percentiles of ``|tau_base| / tau_max`` are
+    ``python experiments/scripts/task_properties.py``) the 95th / 99th percentiles of ``|tau_base| / tau_max`` are
     0.089 / 0.099 in surge, 0.24 / 0.28 in sway and 0.044 / 0.049 in yaw, so the residual can cancel or
     double it (in sway, up to its 90th percentile or so), but cannot take over a transient.
     The actuator saturates at ``thrust_limit`` and
@@ -95,7 +95,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     ``healthy_reward``). The return is exactly ``R_v2 / c_max + T`` of env v2's (cost plus a penalty of
     ``c_max`` per second left), with ``T`` the nominal episode length, so the two order every pair of
     episodes alike; v2's terminating step was worth about 1e4 ordinary steps, which left PPO's critic
-    explaining none of the return's variance (docs/learning.md). With ``team_reward=True`` every vessel
+    explaining none of the return's variance (experiments/learning-log.md). With ``team_reward=True`` every vessel
     receives the fleet mean.
 
     ## Starting State

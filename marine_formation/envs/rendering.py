@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._optional import require_matplotlib
+from ..extras import require_matplotlib
 from ..frames import rotate_arrays
 
 TRAIL = 400  # decision steps of trail kept

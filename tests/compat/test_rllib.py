@@ -192,7 +192,7 @@ def test_bad_options_fail_before_ray_starts(tmp_path):
 
 
 def test_training_and_benchmark_on_a_started_ray_cluster(tmp_path):
-    """The README's cluster recipe on this machine: ``ray start --head``, then training with ``--address`` and
+    """docs/libraries.md's cluster recipe on this machine: ``ray start --head``, then training with ``--address`` and
     the benchmark's ``--ray ADDRESS`` as separate clients of that cluster."""
     import socket
     import subprocess

@@ -227,7 +227,7 @@ def test_the_from_scratch_options(tmp_path):
     meta = json.loads((tmp_path / "kl" / "best" / "policy.json").read_text())
     assert meta["selected_at"] == min(scores, key=scores.get)
     assert json.loads((tmp_path / "kl" / "run.json").read_text())["selected_at"] == meta["selected_at"]
-    from marine_formation.benchmark.policies import resolve
+    from marine_formation.policies import resolve
 
     assert resolve(f"export:{tmp_path / 'kl' / 'best'}", trust=True).name == "kl"  # named after its run
     from train import validate
