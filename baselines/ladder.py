@@ -60,10 +60,11 @@ class Rung:
 
     def recipe_for(self, seed: int, out: Path) -> Recipe:
         """The training run of seed ``seed`` into ``out``."""
-        return Recipe(algo="ppo", mode=self.mode, scenario=self.scenario, decision_dt=self.decision_dt,
-                      episode_seconds=self.episode_seconds, timesteps=self.timesteps,
-                      eval_every=self.eval_every or max(self.timesteps // 20, 1), eval_seeds=self.eval_seeds,
-                      seed=seed, out=str(out), quiet=True, env_options=dict(self.env), **self.recipe)
+        own = dict(algo="ppo", mode=self.mode, scenario=self.scenario, decision_dt=self.decision_dt,
+                   episode_seconds=self.episode_seconds, timesteps=self.timesteps,
+                   eval_every=self.eval_every or max(self.timesteps // 20, 1), eval_seeds=self.eval_seeds,
+                   env_options=dict(self.env), quiet=True)
+        return Recipe(**{**own, **self.recipe, "seed": seed, "out": str(out)})
 
     def train_args(self, seed: int, out: Path) -> list[str]:
         return self.recipe_for(seed, out).to_args()

@@ -2,7 +2,7 @@
 
 For each env and each control period of ``control_dt`` seconds (``n_phys`` RK4 steps of ``dt``):
 
-    policy     tau_cmd = g sat(tau_base) + scale * a   a: the agent's action, clipped to [-1, 1]; sat: the limit
+    policy     tau_cmd = g sat(tau_base) + policy_scale * a   a: the action, clipped to [-1, 1]; sat: the limit
     actuate    tau     = actuator(tau_cmd, tau)        saturation, thruster lag, rate limit (actuators.py)
     integrate  RK4 of the plant under tau + tau_d      plant + loads stages (dynamics.py)
     sense      eta_m, nu_m = sensor(eta, nu)           sensors.py (with their time tags eta_t, nu_t)
@@ -11,8 +11,8 @@ For each env and each control period of ``control_dt`` seconds (``n_phys`` RK4 s
 
 and after the call's periods the loads' Gauss-Markov channels advance over its duration
 (disturbances.py). Force mode is the loop with the empty controller (``tau_base = 0``) and
-``scale = tau_max``; residual mode is the same loop with a base controller and
-``scale = kappa tau_max``: a wrapper around *any* controller, with no flag in the kernels. The base gain ``g``
+``policy_scale = tau_max`` (the config's ``action_scale``: the thrust limit); residual mode is the same loop with a
+base controller and ``policy_scale = kappa tau_max``: a wrapper around *any* controller, with no flag in the kernels. The base gain ``g``
 is 1, or 0 for a *shadow* controller: it runs on the measurements and the thrust the agent applies, and its
 command is only reported (force mode's expert labels, for imitation learning and DAgger).
 
@@ -51,6 +51,10 @@ IO_PLANES = 8
 # Planes of the guard's snapshot of one row: the state, then the io planes it restores.
 _ETA, _NU = 0, 1
 _SAVED = (TAU, BASE, BASE_USED, ETA_M, NU_M, ETA_T, NU_T)
+# Slots of the loop's records (:class:`LoopArgs`, passed to the kernels as one plain tuple) and of the guard record.
+(L_CALL, L_PLANT, L_STATE, L_LOADS, L_ACTUATOR, L_SENSOR, L_CONTROLLER, L_POLICY, L_IO, L_REFERENCE, L_GUARD, L_NOISE,
+ L_RECORDING) = range(13)
+G_MAX_SPEED2, G_DIVERGED, G_SNAP, G_SNAP_CTRL, G_SNAP_T, G_SNAP_CLOCK, G_SNAP_SENSOR = range(7)
 # Columns of a recording ``(instants, N, R_CTRL + controller state)``.
 R_ETA, R_NU, R_TAU, R_CMD, R_TAU_D, R_CURRENT, R_CTRL = 0, 3, 6, 9, 12, 15, 17
 
@@ -61,7 +65,8 @@ R_ETA, R_NU, R_TAU, R_CMD, R_TAU_D, R_CURRENT, R_CTRL = 0, 3, 6, 9, 12, 15, 17
 @njit(**INNER)
 def _restore(r0, n, e, state, io, ctrl_state, sensor_state, guard):
     eta, nu, t, clock = state
-    _, diverged, snap, snap_ctrl, snap_t, snap_clock, snap_sensor = guard
+    diverged, snap, snap_ctrl = guard[G_DIVERGED], guard[G_SNAP], guard[G_SNAP_CTRL]
+    snap_t, snap_clock, snap_sensor = guard[G_SNAP_T], guard[G_SNAP_CLOCK], guard[G_SNAP_SENSOR]
     for i in range(r0, r0 + n):
         for j in range(3):
             eta[i, j], nu[i, j] = snap[i, _ETA, j], snap[i, _NU, j]
@@ -106,29 +111,31 @@ def start_env(e, n_vessels, state, sensor, controller, io, reference, guard, sen
     if not _control(e, r0, n_vessels, state, controller, io, reference):
         for i in range(r0, r0 + n_vessels):
             io[BASE, i, 0] = io[BASE, i, 1] = io[BASE, i, 2] = 0.0
-        guard[1][e] = True  # guard = (max speed^2, diverged, ...)
+        guard[G_DIVERGED][e] = True
 
 
 @njit(**FAST_INNER)
-def run_envs(envs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
-             recording):
-    """``n_periods`` control periods of each env in ``envs`` (see the module doc), then the loads' update; the
-    records are :class:`LoopArgs`'.
+def run_envs(envs, loop):
+    """``n_periods`` control periods of each env in ``envs`` (see the module doc), then the loads' update;
+    ``loop``: the records of :class:`LoopArgs`, as a plain tuple.
 
     ``merge`` periods are integrated as one RK4 call when nothing can change between them
     (no base controller, no sensor noise, no lag or rate limit: ``ClosedLoop`` decides); 1 otherwise.
     The envs are the loop's innermost unit of work and are independent of one another.
     """
+    (call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
+     recording) = loop
     n_periods, merge, n_phys, dt, n_vessels = call
     eta, nu, t, clock = state
     field, gm = loads
     load_normals, sensor_normals = noise
     ctrl_state, sensor_state = controller[1], sensor[1]
-    scale, actions, clipped, base_gain = policy
+    policy_scale, actions, clipped, base_gain = policy
     g = base_gain[0]
     tau, base, base_used, eta_m, nu_m, cmd = io[TAU], io[BASE], io[BASE_USED], io[ETA_M], io[NU_M], io[CMD]
     measurement = (eta_m, nu_m, io[ETA_T], io[NU_T])
-    max_speed2, _, snap, snap_ctrl, snap_t, snap_clock, snap_sensor = guard
+    max_speed2, snap, snap_ctrl = guard[G_MAX_SPEED2], guard[G_SNAP], guard[G_SNAP_CTRL]
+    snap_t, snap_clock, snap_sensor = guard[G_SNAP_T], guard[G_SNAP_CLOCK], guard[G_SNAP_SENSOR]
     control_dt = dt * n_phys
     for k in range(envs.shape[0]):
         e = envs[k]
@@ -155,7 +162,7 @@ def run_envs(envs, call, plant, state, loads, actuator, sensor, controller, poli
             for i in range(r0, r0 + n_vessels):
                 for j in range(3):  # the residual acts on what the actuator can deliver of the base command
                     limit = actuator[0, j]
-                    cmd[i, j] = g * min(max(base[i, j], -limit), limit) + scale[j] * actions[i, j]
+                    cmd[i, j] = g * min(max(base[i, j], -limit), limit) + policy_scale[j] * actions[i, j]
                     tau[i, j] = actuate(cmd[i, j], tau[i, j], j, actuator)
                     base_used[i, j] = base[i, j]
             q = clock[e]
@@ -194,26 +201,23 @@ def _record(q, e, r0, n, state, field, io, ctrl_state, rec):
 
 
 @njit(**INNER)
-def start_envs(envs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
-               recording):
-    """:func:`start_env` of each env in ``envs`` (the records of :func:`run_envs`, most unused)."""
-    n_vessels = call[4]
+def start_envs(envs, loop):
+    """:func:`start_env` of each env in ``envs`` (``loop``: the records of :func:`run_envs`, most unused)."""
+    n_vessels, sensor_normals = loop[L_CALL][4], loop[L_NOISE][1]
     for k in range(envs.shape[0]):
-        start_env(envs[k], n_vessels, state, sensor, controller, io, reference, guard, noise[1])
+        start_env(envs[k], n_vessels, loop[L_STATE], loop[L_SENSOR], loop[L_CONTROLLER], loop[L_IO],
+                  loop[L_REFERENCE], loop[L_GUARD], sensor_normals)
 
 
 @njit(**FAST_JIT)
-def loop_call(envs, start, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard,
-              noise, recording):
+def loop_call(envs, start, loop):
     """The closed loop's one compiled entry point (the runner's; the envs' is ``envs.outputs.task_step``): start
     ``envs`` after a reset, or run their periods. One entry per controller type compiles (and caches) one
     module; separate entries would each compile and link the shared stages again."""
     if start:
-        start_envs(envs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
-                   recording)
+        start_envs(envs, loop)
     else:
-        run_envs(envs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
-                 recording)
+        run_envs(envs, loop)
 
 
 #: Batches at least this large are split over threads (below it, handing work to threads costs more than it saves).
@@ -247,8 +251,10 @@ def run_split(kernel, envs: np.ndarray, threaded: bool, *args) -> None:
 
 
 class LoopArgs(NamedTuple):
-    """The records a call of the loop's kernels takes after ``envs`` (each a plain tuple of arrays, or an array:
-    numba types a plain tuple on its fast path). Built once and updated in place, except the per-call ones."""
+    """The records a call of the loop's kernels takes after ``envs`` (each a plain tuple of arrays, or an array),
+    in the order of the ``L_*`` slots; the kernels get them as one plain tuple (:meth:`kernel_tuple`: numba types a
+    plain tuple on its fast path, a NamedTuple through Python). Built once and updated in place, except the per-call
+    ones."""
 
     call: tuple  # (n_periods, merge, n_phys, dt, n_vessels) of this call
     plant: tuple  # (M, M_inv, D stack): dynamics.plant_params
@@ -257,12 +263,15 @@ class LoopArgs(NamedTuple):
     actuator: np.ndarray  # Actuator.record
     sensor: tuple  # (Sensor.record, sensor state)
     controller: tuple  # (params, state) of the controller stage
-    policy: tuple  # (scale, actions, clipped, base_gain)
+    policy: tuple  # (policy_scale, actions, clipped, base_gain)
     io: np.ndarray  # (8, N, 3): planes TAU, BASE, BASE_USED, ETA_M, NU_M, CMD, ETA_T, NU_T
     reference: tuple  # the slot table (trajectories.ReferenceTable.record)
     guard: tuple  # (max speed^2, diverged, snapshots of rows, controller state, t, clock, sensor state)
     noise: tuple  # (load normals (E, V, G), sensor normals (E, periods, V, D)) of this call
     recording: np.ndarray  # (instants, N, R_CTRL + controller state), or empty
+
+    def kernel_tuple(self) -> tuple:
+        return tuple(self)
 
 
 class ClosedLoop:
@@ -274,14 +283,14 @@ class ClosedLoop:
         controller: the base controller (its own model and gains), or None for no base (force mode).
         actuator, sensor: the thruster and measurement models.
         control_dt: the controller's period [s], a whole multiple of ``sim.dt``.
-        action_scale: ``scale`` of the policy stage, ``tau_cmd = g sat(tau_base) + scale a``.
+        policy_scale: thrust per unit action of the policy stage, ``tau_cmd = g sat(tau_base) + policy_scale a``.
         shadow: the controller runs in shadow (``g = 0``): its command is computed and reported, not applied.
         horizon: control instants of one episode (sizes the shared slot table).
         threads: None (threads for batches of at least ``THREADED_MIN_ENVS`` envs), True or False.
     """
 
     def __init__(self, sim: Simulator, mission: Mission, controller: Controller | None, actuator: Actuator,
-                 sensor: Sensor, control_dt: float, action_scale, horizon: int, threads: bool | None = None,
+                 sensor: Sensor, control_dt: float, policy_scale, horizon: int, threads: bool | None = None,
                  shadow: bool = False):
         from . import _checks
 
@@ -299,7 +308,7 @@ class ClosedLoop:
         self.actuator, self.sensor = actuator, sensor
         self.clock = np.zeros(E, dtype=np.int64)
         self._clock_bound = 0  # >= every env's clock
-        self.scale = _checks.vector("action_scale", action_scale, 3, 0.0, strict=True)
+        self.policy_scale = _checks.vector("policy_scale", policy_scale, 3, 0.0, strict=True)
         if shadow and controller is None:
             raise ValueError("shadow=True needs a controller to run in shadow")
         self.base_gain = np.array([0.0 if shadow else 1.0])
@@ -334,7 +343,7 @@ class ClosedLoop:
         self.actuator_record = self.actuator.record(self.control_dt)
         self.sensor_record = (self.sensor.record(self.control_dt), self.sensor_state)
         self.controller_record = (self.ctrl_params, self.ctrl_state)
-        self.policy_record = (self.scale, self.actions, self.clipped, self.base_gain)
+        self.policy_record = (self.policy_scale, self.actions, self.clipped, self.base_gain)
 
     # ------------------------------------------------------------------- views
     @property
@@ -406,7 +415,7 @@ class ClosedLoop:
             mask[envs] = True
             self.controller.reset(mask)
         if start:
-            run_split(loop_call, envs, self.threaded(len(envs)), True, *self.start_arguments(envs))
+            run_split(loop_call, envs, self.threaded(len(envs)), True, self.start_arguments(envs).kernel_tuple())
 
     def _arguments(self, call: tuple, noise: tuple, recording: np.ndarray) -> LoopArgs:
         return LoopArgs(call, self.sim.plant, self.state_record, self.loads_record, self.actuator_record,
@@ -439,7 +448,7 @@ class ClosedLoop:
         (clipped to [-1, 1] on the way in); ``record``: an array from :meth:`new_record`, filled at instants
         ``< len(record)`` (the runner)."""
         run = self._all if envs is None else envs
-        run_split(loop_call, run, self.threaded(len(run)), False, *self.arguments(n_periods, envs, record))
+        run_split(loop_call, run, self.threaded(len(run)), False, self.arguments(n_periods, envs, record).kernel_tuple())
 
     def threaded(self, n_envs: int) -> bool:
         """Whether a call over ``n_envs`` envs is split over threads."""

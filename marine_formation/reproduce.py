@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .control import make_controller
+from .control import controller_entry, make_controller
 from .control.gains import get_gains
 from .frames import body_to_ned
 from .metrics import fleet_summary, formation_metrics, observer_metrics
@@ -16,7 +16,7 @@ from .runner import Rollout, rollout
 from .scenarios import Scenario, paper_eso_test, paper_formation_test
 from .sim import Simulator
 
-COMPARED = ("eso_dsc", "dsc_no_eso", "pd")
+COMPARED = ("eso_dsc", "dsc_no_eso", "pd")  # the paper's controller, its ablation without the ESO, and a PD rival
 COLUMNS = ("pos_rms", "pos_max", "head_rms", "head_max", "settle_time", "effort", "peak_force", "peak_moment",
            "saturated")
 
@@ -26,7 +26,7 @@ def run_scenario(scenario: Scenario, controller: str = "eso_dsc", gains="default
     """Roll ``controller`` out on ``scenario`` and return the recording."""
     sim = Simulator(scenario.model, n_envs=1, n_vessels=scenario.mission.n_vessels, dt=scenario.physics_dt,
                     disturbance=scenario.disturbance)
-    kwargs = {} if controller == "pd" else {"gains": get_gains(gains)}
+    kwargs = {} if controller_entry(controller).gains is None else {"gains": get_gains(gains)}  # ESO + DSC laws
     ctl = make_controller(controller, scenario.model, scenario.mission, **kwargs)
     return rollout(sim, ctl, scenario.mission, scenario.duration, scenario.control_dt, scenario.eta0,
                    thrust_limit=scenario.thrust_limit, record=record, progress=progress)

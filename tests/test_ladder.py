@@ -12,7 +12,7 @@ import ladder  # noqa: E402
 
 def test_a_tiny_rung_trains_its_seeds_and_is_scored_paired_against_the_expert(tmp_path, monkeypatch):
     tiny = ladder.Rung("tiny single-vessel tracking", "nominal", 64, decision_dt=1.0, episode_seconds=20.0,
-                       env={"n_vessels": 1}, flags=("--fleets", "2", "--eval-seeds", "2", "--target-kl", "0.02"))
+                       env={"n_vessels": 1}, eval_seeds=2, recipe={"fleets": 2, "target_kl": 0.02})
     monkeypatch.setitem(ladder.RUNGS, "tiny", tiny)
     ladder.train("tiny", [0, 1], jobs=2, root=tmp_path)
     for seed in (0, 1):

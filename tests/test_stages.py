@@ -323,3 +323,21 @@ def test_start_draws_fail_clearly_when_the_box_cannot_fit_the_formation():
     # 12 hulls side by side with 1.2 m of clearance, turned up to +-0.3 rad: some pair always overlaps
     with pytest.raises(ValueError, match="init_position_range"):
         marine_formation.parallel_env(n_vessels=12, spacing=20.0, init_position_range=10.0).reset(seed=0)
+
+
+def test_the_loops_records_and_guard_slots_are_named_in_their_order():
+    """The kernels read the records by the ``L_*`` slots and the guard by the ``G_*`` slots: the names stand for the
+    positions ``LoopArgs`` and ``ClosedLoop.guard`` build."""
+    from marine_formation import closed_loop as cl
+
+    slots = {name: getattr(cl, name) for name in dir(cl) if name.startswith("L_")}
+    assert sorted(slots.values()) == list(range(len(cl.LoopArgs._fields)))
+    for name, k in slots.items():
+        assert cl.LoopArgs._fields[k] == name[2:].lower(), name
+    env = marine_formation.parallel_env()
+    env.reset(seed=0)
+    loop = env.task.loop
+    guard = loop.guard
+    assert guard[cl.G_DIVERGED] is loop.diverged and guard[cl.G_MAX_SPEED2] == loop.sim.max_speed ** 2
+    assert guard[cl.G_SNAP_CTRL].shape == loop.ctrl_state.shape
+    assert loop.arguments(1).kernel_tuple()[cl.L_GUARD] is guard

@@ -13,7 +13,8 @@ import numpy as np
 from numba import njit
 
 from .._jit import INNER, JIT, announce_cold_cache
-from ..closed_loop import BASE, ETA_M, ETA_T, NU_M, NU_T, TAU, run_envs, start_envs
+from ..closed_loop import (BASE, ETA_M, ETA_T, G_DIVERGED, L_CALL, L_GUARD, L_IO, L_REFERENCE, L_STATE, NU_M, NU_T, TAU,
+                           run_envs, start_envs)
 from ..frames import unrotate, wrap
 from ..metrics import accumulate
 from ..safety import hull_clearance
@@ -210,7 +211,7 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
     state, io, ref, diverged = loop
     eta, t, clock = state[0], state[2], state[3]
     obs, rew, pos_err, head_err, collided, separation, lost, terminated, truncated, meas, label = out
-    acc, (limit, settle_after, settle_threshold, near_miss) = episode
+    acc, (action_scale, settle_after, settle_threshold, near_miss) = episode
     eta_m, nu_m, tau, base, eta_t, nu_t = io[ETA_M], io[NU_M], io[TAU], io[BASE], io[ETA_T], io[NU_T]
     action_scale = obs_params[0][6]
     for k in range(envs.shape[0]):
@@ -231,7 +232,7 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
                 i = e * n_vessels + v
                 effort, saturated = 0.0, False
                 for j in range(3):
-                    x = tau[i, j] / limit[j]
+                    x = tau[i, j] / action_scale[j]
                     effort += x * x
                     saturated = saturated or abs(x) >= 1.0 - 1e-12
                 accumulate(acc[i], t[e], pos_err[e, v], head_err[e, v], effort, saturated, separation[e, v],
@@ -240,23 +241,21 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
 
 
 @njit(**JIT)
-def task_step(envs, start, outputs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference,
-              guard, noise, recording):
+def task_step(envs, start, outputs, loop):
     """The envs' one compiled entry point. One decision step of each env in ``envs``: the closed loop's periods
-    (:func:`run_envs`, its records after ``outputs``), the decision step count, the task's outputs and the episode
-    metrics; or, with ``start``, the first measurement and command after a reset (:func:`start_envs`) and the
-    outputs, no metric sample. ``outputs = (obs_params, reward_params, end_params, episode, steps, out)``."""
+    (:func:`run_envs`; ``loop``: its records, :class:`~marine_formation.closed_loop.LoopArgs` as a plain tuple), the
+    decision step count, the task's outputs and the episode metrics; or, with ``start``, the first measurement and
+    command after a reset (:func:`start_envs`) and the outputs, no metric sample. ``outputs = (obs_params,
+    reward_params, end_params, episode, steps, out)``."""
     obs_params, reward_params, end_params, episode, steps, out = outputs
     if start:
-        start_envs(envs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
-                   recording)
+        start_envs(envs, loop)
     else:
-        run_envs(envs, call, plant, state, loads, actuator, sensor, controller, policy, io, reference, guard, noise,
-                 recording)
+        run_envs(envs, loop)
         for k in range(envs.shape[0]):
             steps[envs[k]] += 1
-    task_outputs(envs, call[4], (state, io, reference, guard[1]), obs_params, reward_params, end_params, episode,
-                 not start, steps, out)
+    task_outputs(envs, loop[L_CALL][4], (loop[L_STATE], loop[L_IO], loop[L_REFERENCE], loop[L_GUARD][G_DIVERGED]),
+                 obs_params, reward_params, end_params, episode, not start, steps, out)
 
 
 announce_cold_cache(task_step)

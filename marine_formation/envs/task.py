@@ -71,10 +71,10 @@ class FormationTask:
         # the expert's action labels every step: the residual's base, or force mode's controller in shadow
         self.labelled = self.residual or c.expert_labels
         self.base = base_controller(c, E) if self.labelled else None
-        scale = c.residual_gain * c.action_scale if self.residual else c.action_scale
+        policy_scale = c.residual_gain * c.action_scale if self.residual else c.action_scale
         horizon = (c.max_episode_steps + 1) * c.n_control_per_decision + 1
         self.loop = ClosedLoop(self.sim, c.mission, self.base, Actuator(c.thrust_limit, c.thrust_rate_limit,
-                               c.thrust_time_constant), c.sensor, c.control_dt, scale, horizon,
+                               c.thrust_time_constant), c.sensor, c.control_dt, policy_scale, horizon,
                                threads, shadow=self.labelled and not self.residual)
         self.neighbours = neighbour_indices(V, c.n_neighbours, c.neighbour_rule, c.mission.offsets)
         layout = self.base.state_layout if c.observe_base_estimates else None  # the observer's columns
@@ -214,15 +214,17 @@ class FormationTask:
         loop = self.loop
         np.copyto(loop.actions, actions.reshape(-1, 3))
         if active is None:
-            run_split(task_step, self._all, self._threaded, False, self._outputs, *loop.arguments(self._n_ctrl))
+            run_split(task_step, self._all, self._threaded, False, self._outputs,
+                      loop.arguments(self._n_ctrl).kernel_tuple())
         else:
             run_split(task_step, active, loop.threaded(len(active)), False, self._outputs,
-                      *loop.arguments(self._n_ctrl, active))
+                      loop.arguments(self._n_ctrl, active).kernel_tuple())
 
     def _start(self, envs: np.ndarray) -> None:
         """The first measurement and command of ``envs`` after a reset, and their outputs (one compiled call)."""
         loop = self.loop
-        run_split(task_step, envs, loop.threaded(len(envs)), True, self._outputs, *loop.start_arguments(envs))
+        run_split(task_step, envs, loop.threaded(len(envs)), True, self._outputs,
+                  loop.start_arguments(envs).kernel_tuple())
 
     # ----------------------------------------------------------- views of state
     @property
