@@ -58,3 +58,12 @@ def test_docstrings_use_markdown_tables():
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef)) and ast.get_docstring(node):
                 assert not re.search(r"^\s*={3,}\s+={3,}", ast.get_docstring(node), re.M), f"{path}: {node}"
+
+
+def test_the_getting_started_page_owns_its_text_and_its_code_is_the_readmes():
+    """docs/index.md holds its own text (no snippet of the README); its commands and quickstart code are the
+    README's, which tests/test_readme.py runs."""
+    page, readme = (ROOT / "docs" / "index.md").read_text(), (ROOT / "README.md").read_text()
+    assert "--8<--" not in page
+    blocks = re.findall(r"```(?:bash|python)\n(.*?)```", page, re.S)
+    assert len(blocks) == 2 and all(block in readme for block in blocks)

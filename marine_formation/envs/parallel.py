@@ -146,7 +146,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``max_episode_steps`` | 1200 | episode length in decision steps; ``gym.make(ID, max_episode_steps=N)`` sets it too |
     | ``n_neighbours`` | min(2, n_vessels - 1) | neighbours observed (at most n_vessels - 1) |
     | ``neighbour_rule`` | ``"index"`` | ``index`` (i+1, i-1, ...) or ``nearest`` (the nearest slots: large formations) |
-    | ``base_controller`` | ``"eso_dsc"`` | residual mode's base: ``eso_dsc``, ``eso_dsc_robust`` (docs/tuning.md), ``dsc_no_eso`` or ``pd`` |
+    | ``base_controller`` | ``"eso_dsc"`` | residual mode's base: a name of ``marine_formation.control.CONTROLLERS`` (the built-ins and any registered: docs/extending.md) |
     | ``expert_gains`` | None (the base's own) | gains of an ESO + DSC base (``default``, ``paper``, ``robust`` or ``ESODSCGains``) |
     | ``expert_model`` | None (the plant's) | the base controller's vessel model: a preset, a ``VesselModel`` or ``{"mass": f, "damping": f}`` factors on the plant's (model mismatch) |
     | ``thrust_time_constant`` | None | first-order thruster lag ``[s, s, s]`` |
