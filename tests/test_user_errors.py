@@ -277,7 +277,8 @@ def test_a_refused_cache_folder_is_removed_when_the_process_ends(tmp_path):
 
 
 # ---------------------------------------------------------------------------------------------- escaping
-PAYLOAD = '<img src=x onerror="window.pwned=1"><script>window.pwned=2</script>[x](javascript:alert(1))|`$\\frac$'
+PAYLOAD = ('<img src=x onerror="window.pwned=1"><script>window.pwned=2</script>[x](javascript:alert(1))|`$\\frac$'
+           ' {: onclick="window.pwned=3" }')
 
 
 def plant(doc: dict, payload: str = PAYLOAD) -> dict:
@@ -310,7 +311,7 @@ def test_report_escapes_every_string_of_a_planted_run_in_html_and_markdown(tmp_p
     assert "<script>window" not in page and "<img src=x" not in page and "onerror=\"" not in page
     assert "&lt;script&gt;window.pwned=2&lt;/script&gt;" in page
     summary = (tmp_path / "summary.md").read_text()
-    for markup in ("<script", "<img", "](javascript", "`$"):
+    for markup in ("<script", "<img", "](javascript", "`$", "{:"):
         assert markup not in summary, markup
     assert summary.count("&lt;script&gt;") >= 3  # title, machine, each name
 
@@ -383,3 +384,30 @@ def test_a_payload_in_any_field_is_refused_or_shown_escaped(capsys, tmp_path, fi
             text = (folder / name).read_text()
             assert "<script>window" not in text and "<img src=x" not in text, (key, name)
     assert 0 < refused < len(targets)
+
+
+def test_the_planted_summary_renders_with_the_sites_markdown_extensions_as_text(tmp_path, finished):
+    """summary.md (and ``--doc``) as the docs site renders it: Python-Markdown with the site's extensions
+    (mkdocs.yml: attr_list, tables, admonition, toc) makes no element, attribute or link of the payload."""
+    markdown = pytest.importorskip("markdown")
+    (tmp_path / "results.json").write_text(json.dumps(plant(finished)))
+    assert cli(["report", str(tmp_path)]) == 0
+    html = markdown.markdown((tmp_path / "summary.md").read_text(),
+                             extensions=["attr_list", "tables", "admonition", "toc"])
+    from html.parser import HTMLParser
+
+    class Elements(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.tags, self.attributes = set(), set()
+
+        def handle_starttag(self, tag, attrs):
+            self.tags.add(tag)
+            self.attributes.update(f"{k}={v}" for k, v in attrs)
+
+    parsed = Elements()
+    parsed.feed(html)
+    assert parsed.tags <= {"h1", "h2", "p", "code", "table", "thead", "tbody", "tr", "th", "td", "em", "strong"}, \
+        parsed.tags
+    assert all(a.startswith("id=") for a in parsed.attributes), parsed.attributes  # toc's heading ids only
+    assert "&lt;script&gt;" in html and "<table>" in html

@@ -5,9 +5,11 @@ made safe for where it is shown: Markdown that the docs site renders as HTML, an
 from __future__ import annotations
 
 
-# Markdown's own markup that could make a link or an HTML element of plain text: brackets ([x](javascript:...)),
-# angle brackets (raw HTML, autolinks), the ampersand (entities) and the table's column bar
+# Markdown's own markup that could make a link, an attribute or an HTML element of plain text: brackets
+# ([x](javascript:...)), braces (attr_list's {: onclick=...}, which the site enables), angle brackets (raw HTML,
+# autolinks), the ampersand (entities) and the table's column bar
 _MARKDOWN = str.maketrans({"&": "&amp;", "<": "&lt;", ">": "&gt;", "[": "&#91;", "]": "&#93;", "|": "&#124;",
+                           "{": "&#123;", "}": "&#125;",
                            "\\": "&#92;", "`": "&#96;", "\n": " ", "\r": " "})
 
 
@@ -20,7 +22,7 @@ def md_code(value) -> str:
     """``value`` as inline code: a code span where it holds no backtick or line break (its content is shown
     literally), else an HTML ``<code>`` element of the escaped text."""
     text = str(value)
-    if not any(c in text for c in "`\n\r|"):
+    if not any(c in text for c in "`\n\r|{}"):
         return f"`{text}`"
     return f"<code>{md_text(text)}</code>"
 
