@@ -79,4 +79,5 @@ def thruster_preset(name: str, tau_max, froude_scale: float = 1.0) -> tuple[np.n
     return np.asarray(tau_max, dtype=np.float64) / ramp, np.full(3, lag)
 
 
-__all__ = ["Actuator", "actuate", "THRUSTER_PRESETS", "thruster_preset"]
+# actuate is an inner kernel (no Python wrapper: only compiled code calls it), so it is not exported
+__all__ = ["Actuator", "THRUSTER_PRESETS", "thruster_preset"]

@@ -35,7 +35,7 @@ from .frames import body_to_ned, ned_to_body, rotate, rotation_matrix, unrotate,
 from .params import VesselModel
 
 __all__ = [
-    "LoadField", "plant_params", "rk4_row", "rk4_kernel", "body_acceleration", "nu_dot", "rk4_step", "coriolis_matrix",
+    "LoadField", "plant_params", "rk4_kernel", "body_acceleration", "nu_dot", "rk4_step", "coriolis_matrix",
     "damping_matrix", "evaluate_load", "body_to_ned", "ned_to_body", "rotation_matrix", "wrap_angle",
 ]
 

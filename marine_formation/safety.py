@@ -91,4 +91,5 @@ def nearest_clearance(eta, length: float, beam: float) -> float:
     return float(clearance_matrix(eta, length, beam).min())
 
 
-__all__ = ["hull_clearance", "clearance_matrix", "nearest_clearance"]
+# hull_clearance is an inner kernel (no Python wrapper); from Python, clearance_matrix and nearest_clearance
+__all__ = ["clearance_matrix", "nearest_clearance"]

@@ -228,4 +228,5 @@ def start_sensor(i, w, t0, eta, nu, sensor, meas):
 
 CHANNEL_GROUP_ARRAY = np.array(CHANNEL_GROUP, dtype=np.int64)
 
-__all__ = ["Sensor", "SENSOR_PRESETS", "sensor_preset", "sense", "start_sensor", "NOISE_DIM"]
+# sense and start_sensor are inner kernels (no Python wrapper: only compiled code calls them), not exported
+__all__ = ["Sensor", "SENSOR_PRESETS", "sensor_preset", "NOISE_DIM"]

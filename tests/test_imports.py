@@ -63,3 +63,26 @@ def test_the_package_has_no_import_cycle():
 def test_the_cycle_finder_finds_a_planted_cycle():
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c", "a"]]
     assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_module_exports_a_kernel_python_cannot_call():
+    """A kernel compiled without its CPython wrapper (the loop's inner kernels) crashes the interpreter when called
+    from Python; none is in any module's ``__all__`` (an exported kernel has its wrapper: a bad call is a
+    TypeError, not a segfault)."""
+    import importlib
+
+    from numba.core.registry import CPUDispatcher
+
+    exported = []
+    for name in import_graph():
+        if name.endswith("__main__"):
+            continue
+        try:
+            module = importlib.import_module(name)
+        except ImportError:  # an optional extra's integration
+            continue
+        for attr in getattr(module, "__all__", []):
+            value = getattr(module, attr, None)
+            if isinstance(value, CPUDispatcher):
+                exported.append((name, attr, value.targetoptions.get("no_cpython_wrapper", False)))
+    assert exported and not [e for e in exported if e[2]], [e for e in exported if e[2]]

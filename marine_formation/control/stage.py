@@ -78,4 +78,4 @@ def act_envs(params, state, t, n_vessels, measurement, tau_applied, ref, ref_dot
                     ref_ddot[e], tau_out)
 
 
-__all__ = ["register", "control_env", "act_envs", "NoControlParams", "no_control_step", "STEPS"]
+__all__ = ["register", "control_env", "act_envs", "NoControlParams", "STEPS"]  # no_control_step: an inner kernel
