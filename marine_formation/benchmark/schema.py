@@ -13,7 +13,7 @@ from numbers import Integral, Real
 from .._checks import short
 from .series import SERIES, unpack
 
-TEXT_LIMIT = 10_000  # characters of one string field: a command line of many specs fits
+TEXT_LIMIT = 1_000_000  # characters of one string field: far above any command line a run records
 METRIC_LIMIT = 1e15
 
 
