@@ -4,7 +4,7 @@ it), the script and its arguments for the others (``torchrl_ppo.py``, ``rllib_pp
 ``dagger.py``: rerun as ``python SCRIPT ARGS``). Runs of ``train.py`` write their own; this made the ones that
 predate recipes.
 
-    python baselines/write_recipes.py
+    python experiments/scripts/write_recipes.py
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import shlex
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "baselines"))
 from recipe import SCRIPT, Recipe  # noqa: E402
 
 from marine_formation.zoo import POLICY_ROOT  # noqa: E402
