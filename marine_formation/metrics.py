@@ -11,6 +11,11 @@ import math
 import numpy as np
 from numba import njit
 
+#: A thrust channel counts as saturated at this fraction of its limit or more. An interior-point solver stops a hair
+#: inside its bounds (IPOPT's bound_push: the MPC applied >= 0.999 of the limit on 98 % of moderate_sea's decision
+#: steps, which the earlier rule, 1 - 1e-12, counted as 0.000); a clamped command sits at exactly 1.
+SATURATION_FRACTION = 0.999
+
 from ._jit import JIT, INNER
 from .frames import wrap_angle
 
@@ -150,7 +155,7 @@ def formation_metrics(t, eta, eta_ref, tau, tau_max, settle_after: float = 400.0
     acc = new_accumulator(pos.shape[1])
     _accumulate_recording(acc, t, np.ascontiguousarray(pos), np.ascontiguousarray(head),
                           np.ascontiguousarray(np.sum(norm ** 2, axis=-1)),
-                          np.ascontiguousarray(np.any(np.abs(norm) >= 1.0 - 1e-12, axis=-1)),
+                          np.ascontiguousarray(np.any(np.abs(norm) >= SATURATION_FRACTION, axis=-1)),
                           np.ascontiguousarray(np.abs(tau[..., :2]).max(axis=-1)),
                           np.ascontiguousarray(np.abs(tau[..., 2])), float(settle_after), float(settle_threshold))
     dt = float(t[1] - t[0]) if t.size > 1 else 0.0
@@ -189,7 +194,8 @@ EPISODE_METRICS = {
     "heading_rms": ("head_rms_all", "RMS heading error over the episode, worst vessel [rad]"),
     "settling_time": ("settle_time", "time from which every slot error stays below 1 m (full scale) [s]"),
     "effort": ("effort", "mean ||tau / tau_max||^2 over samples and vessels (3: every channel at its limit)"),
-    "saturation": ("saturated", "fraction of decision steps with a channel at its limit, worst vessel"),
+    "saturation": ("saturated", "fraction of decision steps with a channel at 99.9 % of its limit or more (an "
+                   "interior-point solver stops just inside it), worst vessel"),
     "collisions": ("collisions", "decision steps with two hulls closer than safety_distance (clearance)"),
     "near_misses": ("near_misses", "decision steps with a hull clearance below near_miss_distance"),
     "min_separation": ("min_separation", "smallest clearance between two hulls [m] (fleets of 2 or more)"),

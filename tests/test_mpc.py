@@ -78,3 +78,29 @@ def test_an_unconverged_solve_is_counted_and_replaced_by_the_shifted_plan_or_the
     assert np.allclose(first[0, 0], np.clip(plan[0], -good.thrust_limit, good.thrust_limit))
     past = good.act(np.array([good.step * (good.horizon + 1)]), eta, applied, nu=nu)  # beyond the plan
     assert np.array_equal(past, applied)
+
+
+def test_saturation_counts_the_mpcs_interior_point_solutions_at_the_limit():
+    """IPOPT stops just inside its bounds: in the moderate sea the MPC's thrust sits at 0.999-1 of the limit. The
+    episode's saturation (worst vessel's share of decision steps at SATURATION_FRACTION of a limit or more) is the
+    share computed here from the applied thrust, and the old rule (1 - 1e-12) missed those steps."""
+    from marine_formation.benchmark.run import BenchmarkConfig, make_env
+    from marine_formation.metrics import SATURATION_FRACTION
+    from marine_formation.policies import resolve
+
+    config = BenchmarkConfig(("moderate_sea",), ("mpc",), seeds=1, seconds=30.0)
+    spec = resolve("mpc")
+    env = make_env("moderate_sea", spec.env_options, config)
+    policy = spec.build(env)
+    limit = env.unwrapped.config.resolved.action_scale
+    obs, _ = env.reset(seed=10_000)
+    shares, done = [], False
+    while not done:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        shares.append(np.abs(env.unwrapped.task.tau_applied[0] / limit).max(axis=-1))  # per vessel
+        done = terminated or truncated
+    shares = np.array(shares)
+    assert info["saturation"] == pytest.approx(float((shares >= SATURATION_FRACTION).mean(axis=0).max()))
+    assert info["saturation"] > 0.5
+    assert (shares >= 1.0 - 1e-12).mean(axis=0).max() < info["saturation"]

@@ -341,3 +341,15 @@ def test_the_loops_records_and_guard_slots_are_named_in_their_order():
     assert guard[cl.G_DIVERGED] is loop.diverged and guard[cl.G_MAX_SPEED2] == loop.sim.max_speed ** 2
     assert guard[cl.G_SNAP_CTRL].shape == loop.ctrl_state.shape
     assert loop.arguments(1).kernel_tuple()[cl.L_GUARD] is guard
+
+
+@pytest.mark.parametrize("surge, expected", [(0.9995, 1.0), (0.99, 0.0), (1.0, 1.0)])
+def test_a_channel_counts_as_saturated_from_the_saturation_fraction_of_its_limit(surge, expected):
+    from marine_formation.metrics import SATURATION_FRACTION
+
+    assert SATURATION_FRACTION == 0.999
+    env = marine_formation.parallel_env(max_episode_steps=4, disturbance="none")
+    env.reset(seed=0)
+    while env.agents:
+        _, _, _, _, infos = env.step({a: np.array([surge, 0.0, 0.0], np.float32) for a in env.agents})
+    assert infos["vessel_0"]["saturation"] == expected

@@ -19,8 +19,10 @@ import base64
 
 import numpy as np
 
+from ..metrics import SATURATION_FRACTION
+
 SERIES = ("formation_error", "effort", "saturation")
-SATURATED = 1.0 - 1e-12  # a normalised channel this close to 1 is at its limit (the episode metric's rule)
+SATURATED = SATURATION_FRACTION  # a normalised channel this close to 1 is at its limit (the episode metric's rule)
 
 
 def encode(values) -> str:

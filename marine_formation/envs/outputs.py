@@ -16,7 +16,7 @@ from .._jit import INNER, JIT, announce_cold_cache
 from ..closed_loop import (BASE, ETA_M, ETA_T, G_DIVERGED, L_CALL, L_GUARD, L_IO, L_REFERENCE, L_STATE, NU_M, NU_T, TAU,
                            run_envs, start_envs)
 from ..frames import unrotate, wrap
-from ..metrics import accumulate
+from ..metrics import SATURATION_FRACTION, accumulate
 from ..safety import hull_clearance
 from ..trajectories import slot_at
 
@@ -234,7 +234,7 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
                 for j in range(3):
                     x = tau[i, j] / action_scale[j]
                     effort += x * x
-                    saturated = saturated or abs(x) >= 1.0 - 1e-12
+                    saturated = saturated or abs(x) >= SATURATION_FRACTION
                 accumulate(acc[i], t[e], pos_err[e, v], head_err[e, v], effort, saturated, separation[e, v],
                            separation[e, v] < near_miss, collided[e, v], max(abs(tau[i, 0]), abs(tau[i, 1])),
                            abs(tau[i, 2]), settle_after, settle_threshold)
