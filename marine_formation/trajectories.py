@@ -256,7 +256,8 @@ def formation_offsets(shape: str, n_vessels: int, spacing: float = 100.0) -> np.
 
 
 def check_offsets(offsets, n_vessels: int | None = None) -> np.ndarray:
-    arr = np.array(offsets, dtype=np.float64)
+    """Formation offsets ``(n_vessels, 3)`` of finite real numbers (a name is :func:`formation_offsets`')."""
+    arr = _checks.real_array("formation offsets", offsets).copy()
     if arr.ndim != 2 or arr.shape[1] != 3 or (n_vessels is not None and arr.shape[0] != n_vessels):
         want = f"({n_vessels}, 3)" if n_vessels is not None else "(n_vessels, 3)"
         raise ValueError(f"formation offsets must have shape {want} [x m, y m, psi rad], got {arr.shape}")

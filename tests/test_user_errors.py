@@ -192,6 +192,8 @@ def test_a_tampered_journal_line_is_named_by_number_before_the_run_resumes(capsy
     ({"scenario": {"nominal": "3", "hard": 1}}, "the weight of 'nominal' must be a finite number"),
     ({"scenario": "nominal:1_000,hard:1"}, "the weight of 'nominal' must be a finite number"),
     ({"scenario": "nominal," + "x" * 1_000_000}, "unknown scenario 'xxxx"),
+    ({"formation": {"a": 1}}, "formation offsets must hold real numbers"),  # found by a fuzz of 1,500 configs
+    ({"formation": 1 + 2j}, "formation offsets must hold real numbers"),
 ])
 def test_bad_options_are_refused_at_construction_naming_the_option(options, expected):
     with pytest.raises(ValueError, match=None) as info:
