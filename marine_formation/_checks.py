@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .defaults import MAX_EPISODE_STEPS
 
 MAX_SEED = 2**32 - 1  # the largest seed a command takes (numpy's legacy seeding bound, which SB3's VecEnv.seed inherits)
 
@@ -213,8 +214,7 @@ def flags_at_least(**flags: tuple[int, int]) -> None:
 def episode_flags(seconds: float, decision_dt: float, max_steps: int | None = None) -> None:
     """``--seconds`` and ``--decision-dt``: finite and positive, an episode at least one decision long and at
     most ``max_steps`` decisions (the env's ``max_episode_steps`` bound by default)."""
-    if max_steps is None:
-        from .defaults import MAX_EPISODE_STEPS as max_steps
+    max_steps = MAX_EPISODE_STEPS if max_steps is None else max_steps
     for flag, value in (("--seconds", seconds), ("--decision-dt", decision_dt)):
         if not (math.isfinite(value) and value > 0):
             raise UsageError(f"{flag} must be a finite number of seconds > 0, got {value}")

@@ -9,7 +9,6 @@ predate recipes.
 
 from __future__ import annotations
 
-import json
 import shlex
 import sys
 from pathlib import Path
@@ -17,16 +16,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "baselines"))
 from recipe import SCRIPT, Recipe  # noqa: E402
 
-from marine_formation.zoo import POLICY_ROOT  # noqa: E402
-
-
-def command_of(folder: Path) -> str:
-    for name, key in (("best_model.json", "command"), ("run.json", "command"), ("policy.json", None)):
-        path = folder / name
-        if path.exists():
-            meta = json.loads(path.read_text())
-            return meta["command"] if key else meta["config"]["command"]
-    raise ValueError(f"{folder}: no metadata with a command")
+from marine_formation.zoo import POLICY_ROOT, command  # noqa: E402
 
 
 def recipe_toml(command: str) -> str:
@@ -41,7 +31,7 @@ def recipe_toml(command: str) -> str:
 
 def main() -> None:
     for folder in sorted(p for p in POLICY_ROOT.iterdir() if p.is_dir()):
-        (folder / "recipe.toml").write_text(recipe_toml(command_of(folder)))
+        (folder / "recipe.toml").write_text(recipe_toml(command(folder)))
         print(folder.name)
 
 

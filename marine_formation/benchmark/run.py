@@ -160,7 +160,7 @@ def check_controllers(config: BenchmarkConfig) -> None:
 def _failure(exc: BaseException) -> str:
     """An exception as one short line: its type and the first line of its message."""
     text = str(exc).strip().splitlines()
-    return f"{type(exc).__name__}: {_checks.short(text[0], 200)[1:-1]}" if text else type(exc).__name__
+    return f"{type(exc).__name__}: {text[0][:200]}" if text else type(exc).__name__
 
 
 def env_kwargs(scenario: str, options: dict, config: BenchmarkConfig) -> tuple[dict, bool]:

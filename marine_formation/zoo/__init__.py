@@ -24,8 +24,10 @@ from pathlib import Path
 POLICY_ROOT = Path(__file__).resolve().parent / "policies"
 FAMILIES_FILE = Path(__file__).resolve().parent / "families.json"
 
-# the file a folder's kind is known by, and the spec that plays it (export programs need --trust-policy-files)
-KINDS = (("best_model.zip", "sb3"), ("policy.pt", "torch"), ("export/policy.json", "export"))
+# each kind of folder: (the file it is known by and its spec names, its metadata file); export programs need
+# --trust-policy-files, and an export's validation-selected best/ is played where it ships one
+KINDS = {"sb3": ("best_model.zip", "best_model.json"), "torch": ("policy.pt", "policy.json"),
+         "export": ("export", "run.json")}
 
 
 @dataclass(frozen=True)
@@ -52,9 +54,9 @@ class Family:
         """The benchmark's controller spec of each training seed (an export's validation-selected ``best/``
         where it ships one)."""
         def file(folder: Path) -> str:
-            if self.kind == "export":
-                return "best" if (folder / "best" / "policy.json").exists() else "export"
-            return {"sb3": "best_model.zip", "torch": "policy.pt"}[self.kind]
+            if self.kind == "export" and (folder / "best" / "policy.json").exists():
+                return "best"
+            return KINDS[self.kind][0]
 
         return [f"{self.kind}:{folder / file(folder)}" for folder in self.folders]
 
@@ -65,11 +67,16 @@ class Family:
 
 
 def _metadata(folder: Path) -> tuple[str, dict]:
-    for file, kind in KINDS:
+    for kind, (file, meta_file) in KINDS.items():
         if (folder / file).exists():
-            meta_file = {"sb3": "best_model.json", "torch": "policy.json", "export": "run.json"}[kind]
             return kind, json.loads((folder / meta_file).read_text())
-    raise ValueError(f"{folder}: no policy file ({', '.join(f for f, _ in KINDS)})")
+    raise ValueError(f"{folder}: no policy file ({', '.join(f for f, _ in KINDS.values())})")
+
+
+def command(folder: Path) -> str:
+    """The command that trained the policy in ``folder``, as its metadata records it."""
+    _, meta = _metadata(folder)
+    return meta.get("command") or meta.get("config", {}).get("command", "")
 
 
 def _describe(name: str, kind: str, meta: dict) -> dict:
@@ -213,9 +220,8 @@ def index() -> str:
     for f in families().values():
         for folder in f.folders:
             _, meta = _metadata(folder)
-            command = meta.get("command") or meta.get("config", {}).get("command", "")
             wall = meta.get("process_wall_s") or meta.get("wall_s")
-            lines.append(f"| `{folder.name}` | `{command}` | {'-' if wall is None else f'{wall / 60:.1f} min'} |")
+            lines.append(f"| `{folder.name}` | `{command(folder)}` | {'-' if wall is None else f'{wall / 60:.1f} min'} |")
     return "\n".join(lines) + "\n"
 
 
