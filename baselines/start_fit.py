@@ -19,17 +19,16 @@ def actor_parameters(model) -> list:
 
 def average_targets(observations: np.ndarray, window: int, options: dict) -> np.ndarray:
     """The residual actions that replace the base's sway and yaw command by the mean of its last ``window``
-    commands (``experiments/scripts/command_shaping.py``'s ``MovingAverage``), from vessel observations that hold the base's
-    command and at least ``window - 1`` past ones (``observe_base_history``): ``(n, obs_dim) -> (n, 3)``."""
+    commands (what :class:`marine_formation.policies.MovingAverage` plays), from vessel observations that hold the
+    base's command and at least ``window - 1`` past ones (``observe_base_history``): ``(n, obs_dim) -> (n, 3)``."""
     from marine_formation.envs.config import FormationConfig
     from marine_formation.envs.outputs import thrust_column
+    from marine_formation.policies.shaping import shaped_residual
 
     c = FormationConfig.build(**options).resolved
     first = thrust_column(c.n_neighbours) + 3  # the base's current command, then its past ones, newest first
     commands = observations[:, first:first + 3 * window].reshape(len(observations), window, 3)
-    actions = np.zeros((len(observations), 3), dtype=np.float32)
-    actions[:, 1:] = (commands.mean(axis=1) - commands[:, 0])[:, 1:] / c.residual_gain
-    return np.clip(actions, -1.0, 1.0)
+    return shaped_residual(commands.mean(axis=1), commands[:, 0], c.residual_gain)
 
 
 def start_at_average(model, venv, window: int, options: dict, steps: int, epochs: int = 100, batch: int = 512,

@@ -20,6 +20,14 @@ def observation_blocks(env) -> tuple[int, int, slice, slice]:
     return n, dim, slice(k, k + 3), slice(k + 3, k + 6)
 
 
+def shaped_residual(target: np.ndarray, base: np.ndarray, gain: float) -> np.ndarray:
+    """``(n, 3)`` float32: the residual action that turns the base's sway and yaw command ``base`` into ``target``,
+    ``(target - base) / kappa`` clipped to [-1, 1], surge left to the base (both ``(n, 3)``, in units of tau_max)."""
+    action = np.zeros((len(base), 3))
+    action[:, SWAY_YAW] = ((target - base) / gain)[:, SWAY_YAW]
+    return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+
 class MovingAverage:
     """The residual that turns the base's sway and yaw command into the mean of its last ``window`` commands:
     ``a = (mean - tau_base) / (kappa tau_max)`` clipped to [-1, 1] (surge left to the base). Stateful:
@@ -37,9 +45,7 @@ class MovingAverage:
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         base = np.asarray(observation, dtype=float).reshape(self.n, self.dim)[:, self.base]
         self.past = (self.past + [base])[-self.window:]
-        action = np.zeros((self.n, 3))
-        action[:, SWAY_YAW] = ((np.mean(self.past, axis=0) - base) / self.gain)[:, SWAY_YAW]
-        return np.clip(action, -1.0, 1.0).astype(np.float32).reshape(-1), None
+        return shaped_residual(np.mean(self.past, axis=0), base, self.gain).reshape(-1), None
 
 
 class LowPass(MovingAverage):
@@ -49,6 +55,4 @@ class LowPass(MovingAverage):
         base = np.asarray(observation, dtype=float).reshape(self.n, self.dim)[:, self.base]
         self.filtered = base if not self.past else self.filtered + self.dt / self.window * (base - self.filtered)
         self.past = [base]
-        action = np.zeros((self.n, 3))
-        action[:, SWAY_YAW] = ((self.filtered - base) / self.gain)[:, SWAY_YAW]
-        return np.clip(action, -1.0, 1.0).astype(np.float32).reshape(-1), None
+        return shaped_residual(self.filtered, base, self.gain).reshape(-1), None
