@@ -34,12 +34,16 @@ quoted = $(foreach p,$(1),'$(p)')
 	$(PYTHON) -m venv $*
 	$*/bin/python -m pip install -q --upgrade pip
 
+# an editable install, then its kernels compiled once into marine_formation/_kernels (as the wheel's build ships
+# them; skipped while they match the sources): every later process, in every venv of this clone, loads them
 setup: $(BIN)/python
 	$(BIN)/python -m pip install -q -e '.[plot]'
+	$(BIN)/python -m marine_formation.precompile
 
 setup-test: $(BIN)/python
 	$(BIN)/python -m pip install -q '$(TORCH)'
 	$(BIN)/python -m pip install -q -e '.[test,plot]' $(call quoted,$(PINS))
+	$(BIN)/python -m marine_formation.precompile
 
 reproduce: setup
 	$(BIN)/marine-formation reproduce --out results
@@ -68,10 +72,8 @@ test: setup-test
 	@$(PYTHON) .ci/summary.py $(RESULTS)/main.xml $(RESULTS)/rllib.xml $(RESULTS)/torchrl.xml $(RESULTS)/browser.xml \
 	    $(RESULTS)/wheel.xml
 
-# one process compiles every kernel variant first (the workers would each compile the ones they share), then
-# the suite's workers load them from the cache
+# the suite's workers load the kernels setup-test shipped into the clone
 main-suite:
-	$(BIN)/marine-formation warmup
 	$(RUN_MAIN)
 
 

@@ -14,6 +14,12 @@ only if it is a real directory (not a symlink), owned by this user and closed to
 everyone else (mode 0700, checked with ``lstat``); otherwise a fresh private folder is
 made for this process (``tempfile.mkdtemp``), which caches nothing across processes but
 trusts nothing.
+
+Before that cache, every kernel is looked up among the kernels shipped with the package
+(:mod:`marine_formation._shipped`: compiled when the wheel is built, each file checked
+against the SHA-256 its build recorded). They are compiled for numba's ``generic`` CPU,
+so that one build serves every machine of an architecture; to keep them usable, the
+package compiles for that CPU too unless told otherwise (:func:`_portable_target`).
 """
 
 from __future__ import annotations
@@ -27,7 +33,35 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from ._shipped import KERNELS, KernelCache, shipped_source
+
 _PACKAGE = Path(__file__).resolve().parent
+
+
+def _portable_target() -> str:
+    """The CPU this process compiles for: ``generic`` (the architecture's baseline, as the shipped kernels are), or
+    what ``NUMBA_CPU_NAME`` names, or the host's with ``MARINE_FORMATION_KERNELS=compile``.
+
+    numba has one CPU target per process, made when it first compiles or loads a kernel; setting its CPU name
+    later would key host code as generic in every cache. So the name is set only while that target does not exist
+    yet (else the process keeps its host CPU, and the kernels compile). Numba code of the user's own in the same
+    process is compiled for the baseline too: the package's scalar kernels run within 10 % of host-compiled ones
+    (``experiments/scripts/cpu_target.py``), vectorised user code can lose more (``NUMBA_CPU_NAME=host`` opts
+    out)."""
+    from numba.core import config
+    from numba.core.registry import cpu_target
+
+    if config.CPU_NAME is not None:  # the user's choice (NUMBA_CPU_NAME), "host" included
+        return config.CPU_NAME
+    if KERNELS == "compile" or "_toplevel_target_context" in vars(cpu_target):
+        return "host"
+    # set on the config module, not in os.environ: numba's reload keeps values set there while the environment's
+    # NUMBA_ variables do not change
+    config.CPU_NAME, config.CPU_FEATURES = "generic", ""
+    return "generic"
+
+
+CPU = _portable_target()
 
 
 def _writable(folder: Path) -> bool:
@@ -142,17 +176,36 @@ def _tolerate_foreign_index_entries() -> None:
 _tolerate_foreign_index_entries()
 
 #: Options of every kernel. ``error_model="numpy"``: a division by zero gives inf/NaN (caught by the guard)
-#: instead of raising inside compiled code.
-JIT = dict(cache=CACHE, nogil=True, error_model="numpy", _nrt=False, no_cfunc_wrapper=True)
-
-# Reassociation, contraction and approximate functions in the dynamics: +33 % RK4 throughput (bench). NaN and
-# inf keep their IEEE meaning ("nnan"/"ninf" are left out) so the divergence guard sees them.
-FAST_JIT = dict(JIT, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
+#: instead of raising inside compiled code. ``cache``: looked up among the shipped kernels, then in the on-disk
+#: cache (:func:`njit`).
+#: No ``fastmath``: with reassociation or reciprocal approximation, LLVM rounds a kernel differently where it is
+#: inlined into another (a kernel compiled in this process and the same kernel loaded from a cache then gave
+#: last-bit differences: experiments/fingerprints/README.md); IEEE arithmetic gives one result for one source. On
+#: the generic CPU it cost 5-10 % of RK4 throughput (``marine-formation bench``), within the machine's run-to-run
+#: spread.
+JIT = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, no_cfunc_wrapper=True)
 
 #: Options of the kernels that only compiled code calls: no Python wrapper (it would unbox every array of their
 #: tuple arguments, compiled for nothing: measured in docs/architecture.md, "Compile time").
 INNER = dict(JIT, no_cpython_wrapper=True)
-FAST_INNER = dict(FAST_JIT, no_cpython_wrapper=True)
+
+
+def njit(*args, **options):
+    """``numba.njit`` for the package's kernels: with ``cache=True``, a kernel is looked up among the shipped
+    kernels first (:class:`marine_formation._shipped.KernelCache`), then in numba's on-disk cache where one is
+    writable (:data:`CACHE`), and compiled kernels are saved only there. Used as ``@njit(**JIT)`` or
+    ``njit(**JIT)(function)``."""
+    cached = options.pop("cache", False)
+
+    def decorate(function):
+        dispatcher = numba.njit(**options)(function)
+        if cached:
+            dispatcher._cache = KernelCache(dispatcher.py_func, CACHE)  # what numba's enable_caching() sets
+        return dispatcher
+
+    if args:  # @njit without options
+        return decorate(*args)
+    return decorate
 
 
 def kernel_record(record):
@@ -189,19 +242,22 @@ def signature_counts() -> dict[str, int]:
     return counts
 
 
-#: The measured cost of an empty cache (``marine-formation bench``, 2 cores): what the one-line notice says.
+#: The measured cost of an empty cache with no shipped kernels (``marine-formation bench``, 2 cores): what the
+#: one-line notice says.
 COLD_START = "20-26 s for the first env, 6-9 s for each further base controller, on 2 cores"
 
 
 def announce_cold_cache(dispatcher, seconds: str = COLD_START) -> None:
-    """One line on standard error when ``dispatcher``'s cache index does not exist yet: the first use compiles."""
+    """One line on standard error when ``dispatcher``'s kernels will be compiled: neither shipped with the package
+    (for its source as it is now) nor in the on-disk cache yet."""
     cache = getattr(dispatcher, "_cache", None)
-    cache_file = getattr(cache, "_cache_file", cache)  # numba >= 0.57 keeps the index path on the cache file
-    index = getattr(cache_file, "_index_path", None)
+    if shipped_source(dispatcher.py_func.__code__.co_filename):
+        return
+    index = getattr(cache, "index_path", None)
     if CACHE and index is not None and os.path.exists(index):
         return
     where = "cached for later processes" if CACHE else "not cached (see the warning above)"
     import sys
 
-    print(f"marine_formation: compiling its numba kernels on first use ({seconds}; once, {where})",
-          file=sys.stderr)
+    print(f"marine_formation: compiling its numba kernels on first use ({seconds}; once, {where}; a wheel or "
+          "`python -m marine_formation.precompile` ships them compiled)", file=sys.stderr)

@@ -15,10 +15,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from . import _checks
-from ._jit import INNER
+from ._jit import INNER, njit
 
 
 @dataclass(frozen=True, eq=False)

@@ -30,9 +30,8 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
-from numba import njit
 
-from ._jit import FAST_INNER, FAST_JIT, INNER
+from ._jit import INNER, JIT, njit
 from .actuators import Actuator, actuate
 from .control.base import Controller
 from .control.stage import NoControlParams, control_env
@@ -114,7 +113,7 @@ def start_env(e, n_vessels, state, sensor, controller, io, reference, guard, sen
         guard[G_DIVERGED][e] = True
 
 
-@njit(**FAST_INNER)
+@njit(**INNER)
 def run_envs(envs, loop):
     """``n_periods`` control periods of each env in ``envs`` (see the module doc), then the loads' update;
     ``loop``: the records of :class:`LoopArgs`, as a plain tuple.
@@ -209,7 +208,7 @@ def start_envs(envs, loop):
                   loop[L_REFERENCE], loop[L_GUARD], sensor_normals)
 
 
-@njit(**FAST_JIT)
+@njit(**JIT)
 def loop_call(envs, start, loop):
     """The closed loop's one compiled entry point (the runner's; the envs' is ``envs.outputs.task_step``): start
     ``envs`` after a reset, or run their periods. One entry per controller type compiles (and caches) one

@@ -32,10 +32,9 @@ from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
 import numpy as np
-from numba import njit
 
 from . import _checks
-from ._jit import JIT, INNER
+from ._jit import JIT, INNER, njit
 from .dynamics import (DRIFT_GAIN, DRIFT_N, DRIFT_X, DRIFT_Y, WAVE_COLUMNS, WAVE_COS, WAVE_SIN, WAVE_Z, WF_N, WF_X, WF_Y,
                        LoadField)
 from .params import VesselModel

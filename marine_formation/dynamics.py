@@ -28,9 +28,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
-from ._jit import FAST_JIT as _JIT, FAST_INNER as _INNER
+from ._jit import INNER as _INNER, JIT as _JIT, njit
 from .frames import body_to_ned, ned_to_body, rotate, rotation_matrix, unrotate, wrap_angle
 from .params import VesselModel
 

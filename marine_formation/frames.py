@@ -12,9 +12,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from ._jit import JIT
+from ._jit import JIT, njit
 
 TWO_PI = 2.0 * math.pi
 

@@ -9,14 +9,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 #: A thrust channel counts as saturated at this fraction of its limit or more. An interior-point solver stops a hair
 #: inside its bounds (IPOPT's bound_push: the MPC applied >= 0.999 of the limit on 98 % of moderate_sea's decision
 #: steps, which the earlier rule, 1 - 1e-12, counted as 0.000); a clamped command sits at exactly 1.
 SATURATION_FRACTION = 0.999
 
-from ._jit import JIT, INNER
+from ._jit import JIT, INNER, njit
 from .frames import wrap_angle
 
 

@@ -15,9 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from ._jit import JIT, INNER
+from ._jit import JIT, INNER, njit
 
 
 @njit(**JIT)

@@ -23,10 +23,9 @@ from dataclasses import dataclass, fields
 from statistics import NormalDist
 
 import numpy as np
-from numba import njit
 
 from . import _checks
-from ._jit import INNER
+from ._jit import INNER, njit
 
 CHANNEL_GROUP = (0, 0, 1, 2, 2, 3)  # the settings group of each of the 6 measured channels
 #: Normals per vessel and period: 6 white, 6 bias, 4 dropout draws (one per group).

@@ -17,10 +17,9 @@ from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
 import numpy as np
-from numba import njit
 
 from . import _checks
-from ._jit import FAST_JIT, INNER
+from ._jit import INNER, JIT, njit
 from .disturbances import DisturbanceProcess
 from .dynamics import evaluate_load, plant_params, rk4_row
 from .noise import NoiseBlocks
@@ -48,7 +47,7 @@ def state_ok(r0, n, eta, nu, max_speed2):
     return True
 
 
-@njit(**FAST_JIT)  # rk4_row is inlined here: keep the dynamics' fastmath flags
+@njit(**JIT)
 def _integrate(plant, state, field, tau, dt, n_steps, n_vessels, max_speed2, diverged, snapshot):
     """``step``: each env's rows integrated with ``tau`` held; a diverging env keeps its last finite state."""
     eta, nu, t = state

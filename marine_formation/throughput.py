@@ -53,20 +53,28 @@ COLD_VARIANTS = {
 }
 
 
-def compile_cost() -> dict[str, float]:
-    """Seconds of each of :data:`COLD_VARIANTS` in one new process with an empty kernel cache (the import
-    first), then of the whole sequence in a second process that finds the cache."""
+#: The processes of :func:`compile_cost`, in order: ``(label, MARINE_FORMATION_KERNELS, a new empty cache)``.
+START_CASES = (("shipped", "shipped", True), ("compiled", "generic", True), ("cached", "generic", False))
+
+
+def compile_cost() -> dict[str, dict[str, float]]:
+    """Seconds of each of :data:`COLD_VARIANTS` (the import first) in new processes with no numba cache of the
+    user's: ``shipped``, a fresh install's (the package's shipped kernels, :mod:`marine_formation._shipped`);
+    ``compiled``, nothing shipped (every kernel compiled); ``cached``, a process that finds what ``compiled``
+    cached."""
     lines = ["import time, json; t = time.perf_counter()",
              "import numpy as np, gymnasium as gym, marine_formation as mf", "out = {'import': time.perf_counter() - t}"]
     for name, code in COLD_VARIANTS.items():
         lines += ["t = time.perf_counter()", code, f"out[{name!r}] = time.perf_counter() - t"]
     lines.append("print(json.dumps(out))")
     out = {}
-    with tempfile.TemporaryDirectory() as cache:
-        for label in ("cold", "warm"):
-            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+    with tempfile.TemporaryDirectory() as root:
+        for k, (label, kernels, fresh) in enumerate(START_CASES):
+            cache = os.path.join(root, str(k if fresh else k - 1))
+            env = {key: v for key, v in os.environ.items() if key not in ("NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES")}
+            env.update(NUMBA_CACHE_DIR=cache, MARINE_FORMATION_KERNELS=kernels)
             res = subprocess.run([sys.executable, "-c", "\n".join(lines)], capture_output=True, text=True, env=env,
-                                 check=True)
+                                 check=True, cwd=root)
             out[label] = json.loads(res.stdout.strip().splitlines()[-1])
     return out
 
@@ -124,6 +132,23 @@ def parallel_env_rate(min_seconds: float, **config) -> float:
         if not env.agents:
             env.reset()
         env.step(actions)
+
+    return _rate(step, min_seconds)
+
+
+def gym_env_rate(min_seconds: float, env_id: str) -> float:
+    """Steps/s of ``gymnasium.make(env_id)`` with its default wrappers (order enforcing, the passive env checker,
+    the time limit), restarted when an episode ends."""
+    import gymnasium as gym
+
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape, dtype=np.float32)
+
+    def step():
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
 
     return _rate(step, min_seconds)
 
@@ -201,13 +226,15 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
           "machine)\n")
     cc = compile_cost()
     results["compile"] = cc
-    cold, warm = cc["cold"], cc["warm"]
-    print(f"Cold start, 2 cores: one new process with an empty numba cache builds, resets and steps each variant "
-          f"in turn (import {cold['import']:.1f} s first); a second process finds the cache")
-    print(f"{'variant':>40} | {'cold [s]':>8} | {'cached [s]':>10}")
-    for name in COLD_VARIANTS:
-        print(f"{name:>40} | {cold[name]:8.1f} | {warm[name]:10.2f}")
-    print(f"{'total':>40} | {sum(cold.values()):8.1f} | {sum(warm.values()):10.2f}\n")
+    print("Start-up: new processes with no numba cache of the user's build, reset and step each variant in turn, "
+          "the import first: with the kernels a wheel ships (a fresh install), with none shipped (every kernel "
+          "compiled here), and a process that finds what the second one cached")
+    print(f"{'variant':>40} | {'shipped [s]':>11} | {'compiled [s]':>12} | {'cached [s]':>10}")
+    for name in ("import", *COLD_VARIANTS):
+        print(f"{name:>40} | " + " | ".join(f"{cc[label][name]:{w}.2f}" for label, w in
+                                             (("shipped", 11), ("compiled", 12), ("cached", 10))))
+    print(f"{'total':>40} | " + " | ".join(f"{sum(cc[label].values()):{w}.2f}" for label, w in
+                                           (("shipped", 11), ("compiled", 12), ("cached", 10))) + "\n")
 
     print("Bare dynamics (Simulator.step, RK4 of 0.1 s, eq. 35 load evaluated at every stage)")
     print(f"{'(n_envs, n_vessels)':>20} | {'calls/s, 1 substep':>19} | {'vessel-steps/s':>14} | "
@@ -221,11 +248,14 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
           "substeps of 0.1 s (residual: the ESO+DSC expert runs in the loop at 0.1 s, 5 controller steps)")
     force = parallel_env_rate(t)
     residual = parallel_env_rate(t, action_mode="residual")
+    gym_residual = gym_env_rate(t, "MarineFormationResidual-v4")
     mpe, mpe_name = mpe_rate(t) if peers else (None, "skipped (--skip-peers)")
-    results.update(parallel_force=force, parallel_residual=residual, mpe=mpe, mpe_name=mpe_name)
+    results.update(parallel_force=force, parallel_residual=residual, gym_residual=gym_residual, mpe=mpe,
+                   mpe_name=mpe_name)
     print(f"{'env':>40} | {'steps/s':>10} | {'x MPE':>6}")
-    for name, rate in (("marine_formation force", force), ("marine_formation residual", residual),
-                       (f"{mpe_name}, continuous", mpe)):
+    for name, rate in (("marine_formation force (parallel env)", force),
+                       ("marine_formation residual (parallel env)", residual),
+                       ("MarineFormationResidual-v4 (gym.make)", gym_residual), (f"{mpe_name}, continuous", mpe)):
         if rate is None:
             print(f"{name:>40} |")
             continue
@@ -278,18 +308,18 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
 
 def print_targets(results: dict) -> None:
     """The project's throughput and start-up targets against this run (docs/architecture.md says why)."""
-    cold = {k: v for k, v in results["compile"]["cold"].items() if k != "import"}
-    first, *rest = cold.values()
-    first += results["compile"]["cold"]["import"]
+    shipped = {k: v for k, v in results["compile"]["shipped"].items() if k != "import"}
+    first, *rest = shipped.values()
+    first += results["compile"]["shipped"]["import"]
     mpe = results.get("mpe")
     vector = results["vector_1024"] * 1024 * 3
-    rows = [("first env from an empty cache <= 10 s", f"{first:.1f} s", first <= 10.0),
-            ("each further variant <= 10 s", f"at most {max(rest):.1f} s", max(rest) <= 10.0)]
+    rows = [("fresh install: import to first step <= 5 s", f"{first:.1f} s", first <= 5.0),
+            ("fresh install: each further variant <= 3 s", f"at most {max(rest):.1f} s", max(rest) <= 3.0)]
     if mpe:
-        rows += [("parallel env, force >= 10x MPE", f"{results['parallel_force'] / mpe:.1f}x",
-                  results["parallel_force"] >= 10 * mpe),
-                 ("parallel env, residual >= 8x MPE", f"{results['parallel_residual'] / mpe:.1f}x",
-                  results["parallel_residual"] >= 8 * mpe)]
+        rows += [("parallel env, force >= 15x MPE", f"{results['parallel_force'] / mpe:.1f}x",
+                  results["parallel_force"] >= 15 * mpe),
+                 ("residual env through gym.make >= 10x MPE", f"{results['gym_residual'] / mpe:.1f}x",
+                  results["gym_residual"] >= 10 * mpe)]
     rows += [("vector env 1024 x 3 >= 2M vessel decision-steps/s", f"{vector / 1e6:.2f}M", vector >= 2e6),
              ("paper's scenario >= 10,000x real time", f"{results['paper_rtf']:,.0f}x", results["paper_rtf"] >= 1e4)]
     print("\nTargets (this run)")

@@ -18,10 +18,9 @@ from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from . import _checks
-from ._jit import INNER
+from ._jit import INNER, njit
 from .frames import rotate_arrays, wrap_angle
 
 

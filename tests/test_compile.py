@@ -82,7 +82,7 @@ EPISODES = textwrap.dedent("""
 
 
 def test_results_are_bit_identical_whether_kernels_were_compiled_or_loaded_from_the_cache(tmp_path):
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), MARINE_FORMATION_KERNELS="generic")  # none shipped
     runs = [json.loads(subprocess.run([sys.executable, "-c", EPISODES], capture_output=True, text=True, env=env,
                                       check=True).stdout) for _ in range(2)]
     compiled, loaded = runs

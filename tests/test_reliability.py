@@ -189,7 +189,9 @@ def test_import_and_stepping_work_when_the_package_folder_and_home_are_read_only
     (tmp_path / "home").write_text("not a folder")
     (tmp_path / "tmp").mkdir()
     env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    # the kernel compiled, not loaded from the copy's shipped kernels: the cache folder is what is under test
     env.update(HOME=str(tmp_path / "home"), XDG_CACHE_HOME=str(tmp_path / "home" / ".cache"),
+               MARINE_FORMATION_KERNELS="generic",
                PYTHONPATH=os.pathsep.join([str(site), sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]]),
                TMPDIR=str(tmp_path / "tmp"), PYTHONDONTWRITEBYTECODE="1")
     # the simulator's kernel stands for all: one compiled and cached there is the behaviour under test (an env's
@@ -209,15 +211,17 @@ def test_import_and_stepping_work_when_the_package_folder_and_home_are_read_only
     assert cached, "the kernels were cached in the fallback folder"
 
 
-def test_a_cold_kernel_cache_is_announced_in_one_line_and_a_warm_one_is_silent(tmp_path):
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+def test_a_cold_kernel_cache_is_announced_in_one_line_and_a_warm_one_or_shipped_kernels_are_silent(tmp_path):
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), MARINE_FORMATION_KERNELS="generic")
     res = _run_python("import marine_formation", env)
     assert res.returncode == 0, res.stderr[-2000:]
     lines = [line for line in res.stderr.splitlines() if "compiling" in line]
     assert len(lines) == 1 and "once" in lines[0]
-    marine_formation.parallel_env().reset(seed=0)  # compiles (or loads) the loop into this process's cache
-    warm = _run_python("import marine_formation", dict(os.environ))
+    _run_python("import marine_formation as mf; mf.parallel_env().reset(seed=0)", env)  # compiles into the cache
+    warm = _run_python("import marine_formation", env)
     assert warm.returncode == 0 and "compiling" not in warm.stderr, warm.stderr[-2000:]
+    shipped = _run_python("import marine_formation", dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "empty")))
+    assert shipped.returncode == 0 and "compiling" not in shipped.stderr, shipped.stderr[-2000:]
 
 
 configurations = st.fixed_dictionaries({

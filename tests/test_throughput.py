@@ -5,13 +5,13 @@ from marine_formation import throughput as bench
 
 
 def test_the_targets_table_reports_each_target_from_the_results(capsys):
-    results = {"compile": {"cold": {"import": 0.5, "force": 12.0, "residual": 7.0}}, "mpe": 2000.0,
-               "parallel_force": 25_000.0, "parallel_residual": 15_000.0, "vector_1024": 400.0, "paper_rtf": 30_000.0}
+    results = {"compile": {"shipped": {"import": 0.5, "force": 4.0, "residual": 3.5}}, "mpe": 2000.0,
+               "parallel_force": 25_000.0, "gym_residual": 15_000.0, "vector_1024": 400.0, "paper_rtf": 30_000.0}
     bench.print_targets(results)
     out = capsys.readouterr().out
-    assert "12.5 s | MISSED" in out  # import + the first variant
-    assert "at most 7.0 s | met" in out
-    assert "12.5x | met" in out and "7.5x | MISSED" in out
+    assert "4.5 s | met" in out  # import + the first variant
+    assert "at most 3.5 s | MISSED" in out
+    assert "12.5x | MISSED" in out and "7.5x | MISSED" in out  # 15x and 10x asked
     assert "1.23M | MISSED" in out
 
 

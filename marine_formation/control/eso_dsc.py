@@ -23,10 +23,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from .. import _checks
-from .._jit import JIT
+from .._jit import JIT, njit
 from ..frames import rotate, unrotate, wrap
 from ..params import get_vessel_model
 from ..trajectories import Mission

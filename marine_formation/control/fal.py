@@ -16,9 +16,8 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
 
-from .._jit import JIT as _JIT
+from .._jit import JIT as _JIT, njit
 
 
 @njit(**_JIT)

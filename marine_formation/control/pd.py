@@ -6,10 +6,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from .. import _checks
-from .._jit import JIT
+from .._jit import JIT, njit
 from ..dynamics import body_acceleration
 from ..frames import rotate, unrotate, wrap
 from ..trajectories import Mission

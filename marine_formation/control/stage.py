@@ -20,11 +20,10 @@ from __future__ import annotations
 from typing import NamedTuple
 
 
-from numba import njit
 from numba.core.errors import TypingError
 from numba.extending import overload
 
-from .._jit import JIT, INNER
+from .._jit import JIT, INNER, njit
 
 STEPS: dict[type, object] = {}
 

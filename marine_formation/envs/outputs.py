@@ -10,9 +10,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from .._jit import INNER, JIT, announce_cold_cache
+from .._jit import INNER, JIT, announce_cold_cache, njit
 from ..closed_loop import (BASE, ETA_M, ETA_T, G_DIVERGED, L_CALL, L_GUARD, L_IO, L_REFERENCE, L_STATE, NU_M, NU_T, TAU,
                            run_envs, start_envs)
 from ..frames import unrotate, wrap
