@@ -42,7 +42,7 @@ PUBLIC_MODULES = [
     "marine_formation.policies", "marine_formation.policies.specs", "marine_formation.policies.formats",
     "marine_formation.policies.sb3", "marine_formation.policies.shaping",
     "marine_formation.datasets", "marine_formation.imitation", "marine_formation.integrations",
-    "marine_formation.rllib_modules", "marine_formation.plotting", "marine_formation.throughput", "marine_formation.cli", "marine_formation.extras",
+    "marine_formation.rllib_modules", "marine_formation.plotting", "marine_formation.throughput", "marine_formation.precompile", "marine_formation.cli", "marine_formation.extras",
     "marine_formation.evaluation", "marine_formation.catalogue", "marine_formation.zoo",
 ]
 

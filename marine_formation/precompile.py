@@ -31,8 +31,11 @@ PACKAGE = Path(__file__).resolve().parent
 def exercise() -> None:
     """Build, reset and step what a user builds first: every env id through ``gymnasium.make`` (default
     wrappers), the parallel env in force mode and in residual mode over every built-in controller on every
-    scenario of the suite, the vector env, the AEC env, the runner of the paper's scenarios and the exported
+    scenario of the suite, the vector env, the AEC env, the runner of the paper's scenarios (recorded, as the
+    reproduction runs them) and the exported
     numpy functions of the dynamics."""
+    import dataclasses
+
     import gymnasium as gym
     import numpy as np
 
@@ -42,6 +45,12 @@ def exercise() -> None:
     from marine_formation.scenarios import scenario_names
 
     warmup()
+    from marine_formation.reproduce import COMPARED, run_scenario
+    from marine_formation.scenarios import paper_eso_test, paper_formation_test
+
+    for scenario, controllers in ((paper_eso_test(), ("eso_dsc",)), (paper_formation_test(), COMPARED)):
+        for name in controllers:  # recorded, as `marine-formation reproduce` runs them
+            run_scenario(dataclasses.replace(scenario, duration=1.0), name)
     for env_id in mf.ENV_IDS:
         env = gym.make(env_id)
         env.reset(seed=0)

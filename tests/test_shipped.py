@@ -17,7 +17,7 @@ import pytest
 from marine_formation import _shipped
 
 # every stage of the loop in force mode and in residual mode over both controller types (ESO + DSC, PD), through
-# the Gymnasium and PettingZoo views; the digest of observations, rewards and the final state
+# the Gymnasium views, and the reproduction's recorded runner; the digest of observations, rewards and states
 EPISODES = textwrap.dedent("""
     import hashlib, json, sys
     import gymnasium as gym
@@ -39,6 +39,11 @@ EPISODES = textwrap.dedent("""
             if terminated or truncated:
                 break
         digest.update(env.unwrapped.task.sim.state.eta.tobytes())
+    import dataclasses
+    from marine_formation.reproduce import run_scenario
+    from marine_formation.scenarios import paper_formation_test
+    rollout = run_scenario(dataclasses.replace(paper_formation_test(), duration=20.0), "pd")  # the reproduction's
+    digest.update(rollout.eta.tobytes())
     stats = outputs.task_step.stats
     json.dump({"digest": digest.hexdigest(), "hits": sum(stats.cache_hits.values()),
                "misses": sum(stats.cache_misses.values())}, sys.stdout)

@@ -1,6 +1,7 @@
 """The distribution as a user meets it: ``python -m build`` makes an sdist and a wheel that ``twine check`` passes;
 in a fresh virtual environment outside the clone the wheel installs, and ``marine-formation reproduce``,
-``gymnasium.make("MarineFormation-v4")`` and a policy of the zoo work from it alone.
+``gymnasium.make("MarineFormation-v4")`` and a policy of the zoo work from it alone, on the kernels it ships
+(nothing is compiled).
 
 Run by ``make test-wheel`` (CI: beside the main suite). ``WHEEL_PINS`` (the Makefile's) pins the libraries as the
 other suites do; torch is the CPU build, installed first.
@@ -69,9 +70,13 @@ def test_the_wheel_installs_outside_the_clone_and_runs_the_main_job_and_a_zoo_po
     pip = [venv / "bin" / "python", "-m", "pip", "install", "-q"]
     _run(*pip, TORCH)
     _run(*pip, f"{wheels[0]}[rl,plot]", *PINS)
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "NUMBA_CACHE_DIR")}
+    # a new user's: no numba cache of theirs (an empty folder), so every kernel comes from the wheel
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "MARINE_FORMATION_KERNELS")}
+    env["NUMBA_CACHE_DIR"] = str(tmp / "numba-cache")
     out = tmp / "reproduction"
     printed = _run(venv / "bin" / "marine-formation", "reproduce", "--out", out, "--no-progress", cwd=tmp, env=env)
     assert (out / "metrics.md").exists() and len(list(out.glob("fig*.png"))) == 9
     assert "| formation_test | eso_dsc | fleet | 0.0424 | 0.0679 |" in (out / "metrics.md").read_text(), printed
     assert "smoke ok 1.0.0" in _run(venv / "bin" / "python", "-c", SMOKE, cwd=tmp, env=env)
+    compiled = [p.name for p in (tmp / "numba-cache").rglob("*") if p.is_file()]
+    assert compiled == [], f"kernels the wheel did not ship were compiled: {compiled}"
