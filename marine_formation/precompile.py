@@ -48,9 +48,12 @@ def exercise() -> None:
     from marine_formation.reproduce import COMPARED, run_scenario
     from marine_formation.scenarios import paper_eso_test, paper_formation_test
 
+    from marine_formation.metrics import formation_metrics
+
     for scenario, controllers in ((paper_eso_test(), ("eso_dsc",)), (paper_formation_test(), COMPARED)):
-        for name in controllers:  # recorded, as `marine-formation reproduce` runs them
-            run_scenario(dataclasses.replace(scenario, duration=1.0), name)
+        for name in controllers:  # recorded and scored, as `marine-formation reproduce` runs them
+            r = run_scenario(dataclasses.replace(scenario, duration=1.0), name)
+            formation_metrics(r.t, r.eta, r.eta_ref, r.tau, r.tau_max, settle_after=0.5)
     for env_id in mf.ENV_IDS:
         env = gym.make(env_id)
         env.reset(seed=0)

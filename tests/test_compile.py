@@ -1,11 +1,10 @@
 """The compiled core compiles once: copies, pickles, autoresets and every view reuse the specializations already
-compiled (counted on numba's dispatchers), and results do not depend on whether a kernel was compiled or loaded
-from the on-disk cache (two processes compared bit for bit)."""
+compiled (counted on numba's dispatchers). That results do not depend on whether a kernel was compiled, loaded
+from the on-disk cache or shipped is tests/test_shipped.py's."""
 
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import textwrap
@@ -53,39 +52,3 @@ def test_copies_pickles_autoresets_and_every_view_reuse_the_compiled_signatures(
     # one specialization per controller type (force: none; residual: ESO + DSC)
     assert counts["first"]["marine_formation.envs.outputs.task_step"] == 2
     assert max(counts["after"].values()) <= 2, counts["after"]
-
-
-EPISODES = textwrap.dedent("""
-    import hashlib, json, sys
-    import numpy as np
-    import marine_formation as mf
-    from marine_formation._jit import signature_counts
-    from marine_formation.envs import outputs
-
-    digest = hashlib.sha256()
-    # the last case is the one where an earlier release measured a last-bit difference (docs/architecture.md)
-    # one variant (residual over the ESO + DSC family) compiled by the first process: every stage of the loop
-    for options, seed in (({"scenario": "hard"}, 11), ({"scenario": "rtk"}, 12),
-                          ({"scenario": "nominal", "base_controller": "dsc_no_eso"}, 10_000)):
-        env = mf.parallel_env(action_mode="residual", max_episode_steps=40, **options)
-        obs, _ = env.reset(seed=seed)
-        rng = np.random.default_rng(0)
-        while env.agents:
-            obs, rew, *_ = env.step({a: rng.uniform(-1, 1, 3).astype(np.float32) for a in env.agents})
-            for a in sorted(obs):
-                digest.update(obs[a].tobytes()); digest.update(np.float64(rew[a]).tobytes())
-        digest.update(env.task.sim.state.eta.tobytes())
-    stats = outputs.task_step.stats
-    json.dump({"digest": digest.hexdigest(), "hits": sum(stats.cache_hits.values()),
-               "misses": sum(stats.cache_misses.values())}, sys.stdout)
-""")
-
-
-def test_results_are_bit_identical_whether_kernels_were_compiled_or_loaded_from_the_cache(tmp_path):
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), MARINE_FORMATION_KERNELS="generic")  # none shipped
-    runs = [json.loads(subprocess.run([sys.executable, "-c", EPISODES], capture_output=True, text=True, env=env,
-                                      check=True).stdout) for _ in range(2)]
-    compiled, loaded = runs
-    assert compiled["misses"] == 1 and compiled["hits"] == 0  # the first process compiled the variant
-    assert loaded["hits"] == 1 and loaded["misses"] == 0  # the second loaded it
-    assert compiled["digest"] == loaded["digest"]

@@ -1,6 +1,7 @@
 """The shipped kernels (marine_formation/_shipped.py): a new process with an empty numba cache loads every kernel it
-needs from the package, compiles nothing, and gets the results of kernels compiled on the spot bit for bit; a
-shipped file is unpickled only if its bytes have the SHA-256 the build recorded."""
+needs from the package, compiles nothing, and gets the results of kernels compiled on the spot, and of kernels
+loaded from numba's cache, bit for bit; a shipped file is unpickled only if its bytes have the SHA-256 the build
+recorded."""
 
 from __future__ import annotations
 
@@ -29,7 +30,9 @@ EPISODES = textwrap.dedent("""
     for env_id, options, seed in (("MarineFormation-v4", {"scenario": "hard"}, 11),
                                   ("MarineFormationResidual-v4", {"scenario": "nominal"}, 2),
                                   ("MarineFormationResidual-v4", {"scenario": "rtk", "base_controller": "pd"}, 12),
-                                  ("MarineVesselTracking-v4", {"scenario": "moderate_sea"}, 3)):
+                                  ("MarineVesselTracking-v4", {"scenario": "moderate_sea"}, 3),
+                                  # where an earlier release measured a last-bit difference (docs/architecture.md)
+                                  ("MarineFormationResidual-v4", {"base_controller": "dsc_no_eso"}, 10_000)):
         env = gym.make(env_id, max_episode_steps=40, **options)
         obs, _ = env.reset(seed=seed)
         rng = np.random.default_rng(seed)
@@ -42,8 +45,12 @@ EPISODES = textwrap.dedent("""
     import dataclasses
     from marine_formation.reproduce import run_scenario
     from marine_formation.scenarios import paper_formation_test
-    rollout = run_scenario(dataclasses.replace(paper_formation_test(), duration=20.0), "pd")  # the reproduction's
-    digest.update(rollout.eta.tobytes())
+    from marine_formation.metrics import formation_metrics
+    scenario = dataclasses.replace(paper_formation_test(), duration=20.0)
+    r = run_scenario(scenario, "pd")  # as the reproduction runs and scores it
+    digest.update(r.eta.tobytes())
+    metrics = formation_metrics(r.t, r.eta, r.eta_ref, r.tau, r.tau_max, settle_after=5.0)
+    digest.update(np.asarray(metrics["pos_rms"], np.float64).tobytes())
     stats = outputs.task_step.stats
     json.dump({"digest": digest.hexdigest(), "hits": sum(stats.cache_hits.values()),
                "misses": sum(stats.cache_misses.values())}, sys.stdout)
@@ -72,21 +79,27 @@ def test_the_package_ships_its_kernels_for_its_sources():
     assert manifest["cpu"] == "generic" and len(manifest["files"]) > 50
 
 
-def test_shipped_kernels_compile_nothing_and_equal_kernels_compiled_on_the_spot(tmp_path):
+def test_shipped_compiled_and_cached_kernels_give_the_same_results_to_the_bit(tmp_path):
+    """Three new processes, each with no kernel of its own cached: one loads the shipped kernels and compiles
+    nothing; one ignores them and compiles every kernel here (for the same generic CPU), caching them; one loads
+    what that one cached."""
     assert _shipped.manifest() is not None, "run `python -m marine_formation.precompile`"
-    (tmp_path / "shipped").mkdir()
+    for name in ("shipped", "compiled"):
+        (tmp_path / name).mkdir()
     shipped = _run(EPISODES, tmp_path / "shipped")
     assert "compiling" not in shipped.stderr, shipped.stderr[-2000:]
     assert _files(tmp_path / "shipped") == [], "a kernel was compiled and cached: the build missed a variant"
     loaded = json.loads(shipped.stdout)
     assert loaded["hits"] >= 2 and loaded["misses"] == 0
 
-    (tmp_path / "compiled").mkdir()
     compiled = _run(EPISODES, tmp_path / "compiled", MARINE_FORMATION_KERNELS="generic")
     assert "compiling" in compiled.stderr  # the first-use notice: nothing was shipped for this process
     on_the_spot = json.loads(compiled.stdout)
     assert on_the_spot["misses"] >= 2 and on_the_spot["hits"] == 0
-    assert on_the_spot["digest"] == loaded["digest"]
+
+    cached = json.loads(_run(EPISODES, tmp_path / "compiled", MARINE_FORMATION_KERNELS="generic").stdout)
+    assert cached["hits"] >= 2 and cached["misses"] == 0
+    assert on_the_spot["digest"] == loaded["digest"] == cached["digest"]
 
 
 @pytest.fixture
