@@ -244,7 +244,7 @@ def signature_counts() -> dict[str, int]:
 
 #: The measured cost of an empty cache with no shipped kernels (``marine-formation bench``, 2 cores): what the
 #: one-line notice says.
-COLD_START = "20-26 s for the first env, 6-9 s for each further base controller, on 2 cores"
+COLD_START = "about 22 s for the first env, 5-8 s for each further base controller, on 2 cores"
 
 
 def announce_cold_cache(dispatcher, seconds: str = COLD_START) -> None:
