@@ -26,7 +26,7 @@ ENV_TESTS    := tests/test_envs.py tests/test_conditions.py tests/test_task.py t
 
 quoted = $(foreach p,$(1),'$(p)')
 
-.PHONY: setup setup-test setup-rllib setup-torchrl setup-docs setup-browser reproduce test test-main test-rllib \
+.PHONY: setup setup-test kernels setup-rllib setup-torchrl setup-docs setup-browser reproduce test test-main test-rllib \
         test-torchrl test-browser test-wheel setup-wheel docs docs-serve notebooks bench clean main-suite other-venvs rllib-suite \
         torchrl-suite-and-docs
 
@@ -43,6 +43,10 @@ setup: $(BIN)/python
 setup-test: $(BIN)/python
 	$(BIN)/python -m pip install -q '$(TORCH)'
 	$(BIN)/python -m pip install -q -e '.[test,plot]' $(call quoted,$(PINS))
+
+# the clone's shipped kernels (a no-op while they match the sources); make test builds them beside the other venvs'
+# installs, the suites load them
+kernels:
 	$(BIN)/python -m marine_formation.precompile
 
 reproduce: setup
@@ -72,8 +76,8 @@ test: setup-test
 	@$(PYTHON) .ci/summary.py $(RESULTS)/main.xml $(RESULTS)/rllib.xml $(RESULTS)/torchrl.xml $(RESULTS)/browser.xml \
 	    $(RESULTS)/wheel.xml
 
-# the suite's workers load the kernels setup-test shipped into the clone
-main-suite:
+# the suite's workers load the kernels shipped into the clone
+main-suite: kernels
 	$(RUN_MAIN)
 
 
@@ -94,7 +98,7 @@ torchrl-suite-and-docs:
 	$(RUN_TORCHRL)
 	$(BUILD_DOCS)
 
-test-main: setup-test
+test-main: setup-test kernels
 	@mkdir -p $(RESULTS)
 	$(RUN_MAIN)
 
@@ -104,6 +108,7 @@ setup-rllib: $(RLLIB_VENV)/bin/python
 
 test-rllib: setup-rllib
 	@mkdir -p $(RESULTS)
+	$(RLLIB_VENV)/bin/python -m marine_formation.precompile
 	$(RUN_RLLIB)
 
 setup-torchrl: $(TORCHRL_VENV)/bin/python
@@ -112,6 +117,7 @@ setup-torchrl: $(TORCHRL_VENV)/bin/python
 
 test-torchrl: setup-torchrl
 	@mkdir -p $(RESULTS)
+	$(TORCHRL_VENV)/bin/python -m marine_formation.precompile
 	$(RUN_TORCHRL)
 
 # Playwright in the main venv (not an editable reinstall: the main suite is running from it) and, under CI,
@@ -122,7 +128,7 @@ setup-browser: $(BIN)/python
 	  if [ "$$CI" = "true" ]; then apt-get update -qq && apt-get install -y -qq chromium >/dev/null; \
 	  else echo "setup-browser: no $(CHROMIUM): the browser test will skip (Debian: apt-get install chromium)"; fi; fi
 
-test-browser: setup-test setup-browser
+test-browser: setup-test kernels setup-browser
 	@mkdir -p $(RESULTS)
 	$(RUN_BROWSER)
 
@@ -130,7 +136,7 @@ test-browser: setup-test setup-browser
 setup-wheel: $(BIN)/python
 	$(BIN)/python -m pip install -q $(PACKAGING)
 
-test-wheel: setup-test setup-wheel
+test-wheel: setup-test kernels setup-wheel
 	@mkdir -p $(RESULTS)
 	$(RUN_WHEEL)
 

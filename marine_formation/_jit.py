@@ -16,7 +16,7 @@ made for this process (``tempfile.mkdtemp``), which caches nothing across proces
 trusts nothing.
 
 Before that cache, every kernel is looked up among the kernels shipped with the package
-(:mod:`marine_formation._shipped`: compiled when the wheel is built, each file checked
+(``marine_formation/_shipped.py``: compiled when the wheel is built, each file checked
 against the SHA-256 its build recorded). They are compiled for numba's ``generic`` CPU,
 so that one build serves every machine of an architecture; to keep them usable, the
 package compiles for that CPU too unless told otherwise (:func:`_portable_target`).
@@ -192,8 +192,8 @@ INNER = dict(JIT, no_cpython_wrapper=True)
 
 def njit(*args, **options):
     """``numba.njit`` for the package's kernels: with ``cache=True``, a kernel is looked up among the shipped
-    kernels first (:class:`marine_formation._shipped.KernelCache`), then in numba's on-disk cache where one is
-    writable (:data:`CACHE`), and compiled kernels are saved only there. Used as ``@njit(**JIT)`` or
+    kernels first (``_shipped.KernelCache``), then in numba's on-disk cache where one is
+    writable (``CACHE``), and compiled kernels are saved only there. Used as ``@njit(**JIT)`` or
     ``njit(**JIT)(function)``."""
     cached = options.pop("cache", False)
 

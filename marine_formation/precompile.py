@@ -1,4 +1,4 @@
-"""Compile the kernels a user meets and ship them with the package (:mod:`marine_formation._shipped`).
+"""Compile the kernels a user meets and ship them with the package (``marine_formation/_shipped.py``).
 
     python -m marine_formation.precompile            # into marine_formation/_kernels (make setup runs it)
     python -m marine_formation.precompile --out DIR  # elsewhere (the wheel's build: setup.py)

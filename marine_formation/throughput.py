@@ -59,7 +59,7 @@ START_CASES = (("shipped", "shipped", True), ("compiled", "generic", True), ("ca
 
 def compile_cost() -> dict[str, dict[str, float]]:
     """Seconds of each of :data:`COLD_VARIANTS` (the import first) in new processes with no numba cache of the
-    user's: ``shipped``, a fresh install's (the package's shipped kernels, :mod:`marine_formation._shipped`);
+    user's: ``shipped``, a fresh install's (the package's shipped kernels, ``marine_formation/_shipped.py``);
     ``compiled``, nothing shipped (every kernel compiled); ``cached``, a process that finds what ``compiled``
     cached."""
     lines = ["import time, json; t = time.perf_counter()",

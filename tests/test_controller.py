@@ -157,3 +157,41 @@ def test_pd_tracks_without_disturbance():
 def test_bad_gains_fail_at_construction(make, message):
     with pytest.raises(ValueError, match=message):
         make()
+
+
+def test_froude_scaling_moves_every_rate_by_its_power_of_the_time_scale():
+    """Under Froude similarity a rate of 1/s^k scales with lambda^(k/2) and a time with lambda^(-1/2)."""
+    from marine_formation.control.gains import ROBUST_GAINS, froude_scaled
+
+    lam = 70.0
+    scaled = froude_scaled(ROBUST_GAINS, lam)
+    assert scaled.eso.beta == pytest.approx([b * lam ** (k / 2) for k, b in enumerate(ROBUST_GAINS.eso.beta, 1)])
+    assert scaled.dsc.Lambda1 == pytest.approx(np.array(ROBUST_GAINS.dsc.Lambda1) * lam ** 0.5)
+    assert scaled.dsc.K_D == pytest.approx(np.array(ROBUST_GAINS.dsc.K_D) * lam ** 0.5)
+    assert scaled.dsc.T == pytest.approx(np.array(ROBUST_GAINS.dsc.T) / lam ** 0.5)
+    assert froude_scaled(ROBUST_GAINS, 1.0) is ROBUST_GAINS
+    with pytest.raises(ValueError, match="linear observer"):
+        froude_scaled(ESODSCGains(), lam)  # the paper's fal observer: delta is a length and an angle
+
+
+@pytest.mark.parametrize("controller", ["eso_dsc_robust", "pd"])
+def test_a_model_ship_holds_the_formation_as_its_full_scale_twin_in_full_scale_metres(controller):
+    """CyberShip II (1:70) on `nominal` under the analytical controllers: its late formation RMS times lambda within
+    10 % of the full-scale vessel's on the same seeds (issue 41: the robust gains unscaled gave 24 m against 0.12 m)."""
+    import gymnasium as gym
+
+    from marine_formation.params import get_vessel_model
+
+    def late_rms(model):
+        env = gym.make_vec("MarineFormationResidual-v4", num_envs=4, vectorization_mode="vector_entry_point",
+                           scenario="nominal", base_controller=controller, model=model)
+        env.reset(seed=20_000)
+        zero = np.zeros(env.action_space.shape, dtype=np.float32)
+        while True:
+            _, _, term, trunc, info = env.step(zero)
+            if (term | trunc).all():
+                assert not term.any()
+                return np.mean(info["formation_rms_settled"]) * get_vessel_model(model).froude_scale
+
+    full, model = late_rms("northern_clipper"), late_rms("cybership2")
+    assert model == pytest.approx(full, rel=0.10), (full, model)

@@ -31,7 +31,7 @@ from ..params import get_vessel_model
 from ..trajectories import Mission
 from .base import Controller
 from .fal import fal, solve_injection
-from .gains import ESODSCGains, get_gains
+from .gains import ROBUST_GAINS, ESODSCGains, froude_scaled, get_gains
 from .stage import register
 
 # State layout, one row per vessel: the observer's estimates, the filter, the last error, the last
@@ -296,9 +296,13 @@ def DSCWithoutESO(model, mission: Mission, n_envs: int = 1, gains="default", act
 def ESODSCRobust(model, mission: Mission, n_envs: int = 1, gains="robust", action_scale=None) -> ESODSC:
     """The paper's ESO + DSC with the robust tuning (docs/tuning.md): the same structure, its bandwidths chosen
     for noisy, slow and mis-modelled vessels, the observer sample-aware, compensating each sample's latency from
-    its time tag, and started from the measured speed."""
+    its time tag, and started from the measured speed. On a model ship the ``"robust"`` preset (by name or equal to
+    ``ROBUST_GAINS``) is Froude-scaled (:func:`~marine_formation.control.gains.froude_scaled`), as the wave
+    filter's period is; other gains are used as they are."""
     lam = get_vessel_model(model).froude_scale
     period, zero, pole = ROBUST_WAVE_FILTER
+    if get_gains(gains) == ROBUST_GAINS:
+        gains = froude_scaled(ROBUST_GAINS, lam)
     return ESODSC(model, mission, n_envs, gains, use_velocity=True, action_scale=action_scale, sample_aware=True,
                   latency_aware=True, wave_filter=(period / math.sqrt(lam), zero, pole))
 

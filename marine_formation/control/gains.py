@@ -100,6 +100,29 @@ ROBUST_GAINS = ESODSCGains(
 GAIN_PRESETS = {"paper": PAPER_GAINS, "default": DEFAULT_GAINS, "robust": ROBUST_GAINS}
 
 
+def froude_scaled(gains: ESODSCGains, froude_scale: float) -> ESODSCGains:
+    """A full-scale design's gains for a 1:``froude_scale`` model ship. Under Froude similarity times scale with
+    ``1 / sqrt(lambda)``, so a rate of ``1/s^k`` with ``lambda^(k/2)``: the linear observer's ``beta_k``
+    (``1/s^k``) by ``lambda^(k/2)``, ``Lambda1`` and ``K_D`` (1/s) by ``sqrt(lambda)``, ``T`` (s) by
+    ``1 / sqrt(lambda)``; the closed loop's poles move with the model's time scale, and every error in metres
+    scales with ``1 / lambda`` (issue 41: CyberShip II under the full-scale robust gains lost the formation,
+    23.9 m full-scale equivalent against the supply vessel's 0.13 m).
+
+    Only for a linear observer (``alpha = 1``): ``fal``'s linear zone ``delta`` is a length on surge and sway and
+    an angle on yaw, so one ``delta`` cannot scale for all three channels."""
+    lam = _checks.positive("froude_scale", froude_scale)
+    if lam == 1.0:
+        return gains
+    if any(a != 1.0 for a in gains.eso.alpha):
+        raise ValueError(f"froude_scaled needs a linear observer (alpha = 1), got alpha = {gains.eso.alpha}")
+    r = lam ** 0.5
+    beta = tuple(b * r ** (k + 1) for k, b in enumerate(gains.eso.beta))
+    dsc = gains.dsc
+    return ESODSCGains(replace(gains.eso, beta=beta), DSCGains(Lambda1=tuple(x * r for x in dsc.Lambda1),
+                                                            T=tuple(x / r for x in dsc.T),
+                                                            K_D=tuple(x * r for x in dsc.K_D)))
+
+
 def get_gains(spec) -> ESODSCGains:
     if isinstance(spec, ESODSCGains):
         return spec

@@ -53,7 +53,9 @@ def built():
         # suite running from the editable install
         shutil.copytree(ROOT, tree, ignore=shutil.ignore_patterns(".git", ".venv*", "build", "dist", "site", "results",
                                                                    "runs", "__pycache__", "*.egg-info", ".cache"))
-        _run(sys.executable, "-m", "build", "--outdir", dist, tree)
+        # both from the tree (not the wheel from the sdist): the wheel's build then copies the clone's shipped
+        # kernels where they were built for these sources (setup.py, precompile --reuse) instead of compiling them
+        _run(sys.executable, "-m", "build", "--sdist", "--wheel", "--outdir", dist, tree)
         yield Path(tmp), sorted(dist.glob("*.whl")), sorted(dist.glob("*.tar.gz"))
 
 
