@@ -15,6 +15,17 @@ import numpy as np
 #: steps, which the earlier rule, 1 - 1e-12, counted as 0.000); a clamped command sits at exactly 1.
 SATURATION_FRACTION = 0.999
 
+#: The low-frequency formation error: the slot error vector low-passed by two cascaded first-order lags whose
+#: response is -3 dB at this period [s, full scale; Froude-scaled on a model ship]. Wave-frequency motion (periods
+#: of 4-20 s in the suite's seas) is first-order motion no dynamic-positioning controller removes, and none should
+#: try: DP practice filters it out of the feedback and judges station keeping on the slow motion (Fossen 2011,
+#: ch. 11, "wave filtering"; Sorensen 2011, "A survey of dynamic positioning control systems", Annu. Rev. Control
+#: 35). At a 10 s period the filter passes 28 % of the amplitude, at 5 s 9 %, at 100 s 95 % (closed form,
+#: tests/test_metrics.py).
+LOW_FREQUENCY_PERIOD = 25.0
+#: Each lag's time constant: ``|H(w)| = 1 / (1 + (w tau)^2)`` is ``1 / sqrt(2)`` at ``w tau = sqrt(sqrt(2) - 1)``.
+LOW_FREQUENCY_TAU = LOW_FREQUENCY_PERIOD * math.sqrt(math.sqrt(2.0) - 1.0) / (2.0 * math.pi)
+
 from ._jit import JIT, INNER, njit
 from .frames import wrap_angle
 
@@ -50,8 +61,8 @@ def _integral(t, y):
 # formation metrics: `formation_metrics` runs it over a recording, the environments once per decision step.
 (N_SAMPLES, SUM_POS2, MAX_POS, N_LATE, SUM_POS2_LATE, MAX_POS_LATE, SUM_HEAD2, SUM_HEAD2_LATE, MAX_HEAD_LATE,
  SUM_EFFORT, N_SATURATED, LAST_ABOVE, N_NEAR, N_COLLIDED, MIN_SEPARATION, FIRST_T, PEAK_FORCE,
- PEAK_MOMENT) = range(18)
-ACC_DIM = 18
+ PEAK_MOMENT, LAST_T, LF_N1, LF_E1, LF_N2, LF_E2, SUM_LF2, SUM_LF2_LATE) = range(25)
+ACC_DIM = 25
 
 
 def new_accumulator(n: int) -> np.ndarray:
@@ -69,14 +80,26 @@ def reset_accumulator(acc: np.ndarray) -> None:
 
 
 @njit(**INNER)
-def accumulate(acc, t, pos, head, effort, saturated, separation, near, collided, force, moment, settle_after,
-               settle_threshold):
-    """Add one sample at time ``t`` [s] to a vessel's accumulator row ``acc (ACC_DIM,)``: position error
-    ``pos`` [m], wrapped heading error ``head`` [rad], ``effort = ||tau / tau_max||^2``, ``saturated`` (a channel
-    at its limit), the distance to the nearest other vessel [m], near miss / collision flags, the peak
-    force [N] and moment [N m] of the sample."""
+def accumulate(acc, t, pos, dn, de, head, effort, saturated, separation, near, collided, force, moment, settle_after,
+               settle_threshold, lf_tau):
+    """Add one sample at time ``t`` [s] to a vessel's accumulator row ``acc (ACC_DIM,)``: the position error ``pos``
+    [m] and its north and east components ``dn, de``, wrapped heading error ``head`` [rad], ``effort = ||tau / tau_max||^2``, ``saturated`` (a
+    channel at its limit), the distance to the nearest other vessel [m], near miss / collision flags, the peak
+    force [N] and moment [N m] of the sample. ``lf_tau`` [s]: the time constant of the low-frequency error's two
+    lags (:data:`LOW_FREQUENCY_TAU`, Froude-scaled), each the exact response to a sample held since the last."""
     if acc[N_SAMPLES] == 0.0:
         acc[FIRST_T] = t
+        acc[LF_N1] = acc[LF_N2] = dn  # started at the first error: no transient from zero
+        acc[LF_E1] = acc[LF_E2] = de
+    else:
+        a = math.exp(-(t - acc[LAST_T]) / lf_tau)
+        acc[LF_N1] = a * acc[LF_N1] + (1.0 - a) * dn
+        acc[LF_E1] = a * acc[LF_E1] + (1.0 - a) * de
+        acc[LF_N2] = a * acc[LF_N2] + (1.0 - a) * acc[LF_N1]
+        acc[LF_E2] = a * acc[LF_E2] + (1.0 - a) * acc[LF_E1]
+    acc[LAST_T] = t
+    lf2 = acc[LF_N2] * acc[LF_N2] + acc[LF_E2] * acc[LF_E2]
+    acc[SUM_LF2] += lf2
     acc[N_SAMPLES] += 1.0
     acc[SUM_POS2] += pos * pos
     acc[MAX_POS] = max(acc[MAX_POS], pos)
@@ -93,17 +116,19 @@ def accumulate(acc, t, pos, head, effort, saturated, separation, near, collided,
     if t >= settle_after:
         acc[N_LATE] += 1.0
         acc[SUM_POS2_LATE] += pos * pos
+        acc[SUM_LF2_LATE] += lf2
         acc[MAX_POS_LATE] = max(acc[MAX_POS_LATE], pos)
         acc[SUM_HEAD2_LATE] += head * head
         acc[MAX_HEAD_LATE] = max(acc[MAX_HEAD_LATE], abs(head))
 
 
 @njit(**JIT)
-def _accumulate_recording(acc, t, pos, head, effort, saturated, force, moment, settle_after, settle_threshold):
+def _accumulate_recording(acc, t, pos, dn, de, head, effort, saturated, force, moment, settle_after,
+                          settle_threshold, lf_tau):
     for k in range(t.shape[0]):
         for i in range(acc.shape[0]):
-            accumulate(acc[i], t[k], pos[k, i], head[k, i], effort[k, i], saturated[k, i], math.inf, False, False,
-                       force[k, i], moment[k, i], settle_after, settle_threshold)
+            accumulate(acc[i], t[k], pos[k, i], dn[k, i], de[k, i], head[k, i], effort[k, i], saturated[k, i], math.inf, False,
+                       False, force[k, i], moment[k, i], settle_after, settle_threshold, lf_tau)
 
 
 def summarize(acc: np.ndarray, t_last: float, dt: float) -> dict[str, np.ndarray]:
@@ -117,6 +142,7 @@ def summarize(acc: np.ndarray, t_last: float, dt: float) -> dict[str, np.ndarray
     late = acc[:, N_LATE]
     with np.errstate(invalid="ignore", divide="ignore"):
         late_rms = np.where(late > 0, np.sqrt(acc[:, SUM_POS2_LATE] / late), np.nan)
+        late_lf = np.where(late > 0, np.sqrt(acc[:, SUM_LF2_LATE] / late), np.nan)
         head_late = np.where(late > 0, np.sqrt(acc[:, SUM_HEAD2_LATE] / late), np.nan)
     settle = np.where(acc[:, LAST_ABOVE] == -np.inf, acc[:, FIRST_T],
                       np.where(acc[:, LAST_ABOVE] >= t_last - 1e-9 * max(1.0, abs(t_last)), np.inf,
@@ -124,6 +150,7 @@ def summarize(acc: np.ndarray, t_last: float, dt: float) -> dict[str, np.ndarray
     return {
         "pos_rms_all": np.sqrt(acc[:, SUM_POS2] / n), "pos_max_all": acc[:, MAX_POS],
         "pos_rms": late_rms, "pos_max": np.where(late > 0, acc[:, MAX_POS_LATE], np.nan),
+        "pos_rms_lf_all": np.sqrt(acc[:, SUM_LF2] / n), "pos_rms_lf": late_lf,
         "head_rms_all": np.sqrt(acc[:, SUM_HEAD2] / n), "head_rms": head_late,
         "head_max": np.where(late > 0, acc[:, MAX_HEAD_LATE], np.nan), "settle_time": settle,
         "effort": acc[:, SUM_EFFORT] / n, "saturated": acc[:, N_SATURATED] / n,
@@ -133,11 +160,13 @@ def summarize(acc: np.ndarray, t_last: float, dt: float) -> dict[str, np.ndarray
 
 
 def formation_metrics(t, eta, eta_ref, tau, tau_max, settle_after: float = 400.0,
-                      settle_threshold: float = 1.0) -> dict[str, np.ndarray]:
+                      settle_threshold: float = 1.0, lf_tau: float = LOW_FREQUENCY_TAU) -> dict[str, np.ndarray]:
     """Per-vessel metrics of a recording sampled uniformly at ``t``; each value has shape ``(n_vessels,)``.
 
     ``pos_rms``, ``pos_iae``, ``pos_max`` [m] and ``head_rms``, ``head_max`` [rad]
     after ``settle_after`` seconds (``pos_rms_all``, ``pos_max_all``, ``head_rms_all``: the whole run);
+    ``pos_rms_lf`` (and ``pos_rms_lf_all``) [m]: the RMS of the low-frequency slot error (:data:`LOW_FREQUENCY_PERIOD`;
+    ``lf_tau`` [s] is each lag's time constant, :data:`LOW_FREQUENCY_TAU` at full scale);
     ``settle_time`` [s] to stay within ``settle_threshold`` m; ``effort`` = mean of ``||tau / tau_max||^2``
     over the samples (dimensionless, 3 means every channel at its limit throughout); ``peak_force``
     [N] (surge and sway) and ``peak_moment`` [N m]; ``saturated`` fraction of samples in which
@@ -146,17 +175,21 @@ def formation_metrics(t, eta, eta_ref, tau, tau_max, settle_after: float = 400.0
     """
     t = np.asarray(t, dtype=np.float64)
     pos, head = tracking_errors(eta, eta_ref)
+    err = np.asarray(eta, dtype=np.float64) - np.asarray(eta_ref, dtype=np.float64)
     late = t >= settle_after
     if not late.any():
         raise ValueError(f"settle_after={settle_after} s is beyond the last record ({t[-1]} s)")
     tau = np.asarray(tau, dtype=np.float64)
     norm = tau / np.asarray(tau_max)
     acc = new_accumulator(pos.shape[1])
-    _accumulate_recording(acc, t, np.ascontiguousarray(pos), np.ascontiguousarray(head),
+    _accumulate_recording(acc, t, np.ascontiguousarray(pos), np.ascontiguousarray(err[..., 0]),
+                          np.ascontiguousarray(err[..., 1]),
+                          np.ascontiguousarray(head),
                           np.ascontiguousarray(np.sum(norm ** 2, axis=-1)),
                           np.ascontiguousarray(np.any(np.abs(norm) >= SATURATION_FRACTION, axis=-1)),
                           np.ascontiguousarray(np.abs(tau[..., :2]).max(axis=-1)),
-                          np.ascontiguousarray(np.abs(tau[..., 2])), float(settle_after), float(settle_threshold))
+                          np.ascontiguousarray(np.abs(tau[..., 2])), float(settle_after), float(settle_threshold),
+                          float(lf_tau))
     dt = float(t[1] - t[0]) if t.size > 1 else 0.0
     out = summarize(acc, float(t[-1]), dt)
     out["pos_iae"] = _integral(t[late], pos[late])
@@ -190,6 +223,8 @@ EPISODE_METRICS = {
     "formation_max": ("pos_max_all", "largest slot position error over the episode, worst vessel [m]"),
     "formation_rms_settled": ("pos_rms", "RMS slot position error from settle_after on, worst vessel [m]"),
     "formation_max_settled": ("pos_max", "largest slot position error from settle_after on, worst vessel [m]"),
+    "formation_rms_lf_settled": ("pos_rms_lf", "RMS of the low-frequency slot error (periods above 25 s, full "
+                                 "scale: first-order wave motion filtered out) from settle_after on, worst vessel [m]"),
     "heading_rms": ("head_rms_all", "RMS heading error over the episode, worst vessel [rad]"),
     "settling_time": ("settle_time", "time from which every slot error stays below 1 m (full scale) [s]"),
     "effort": ("effort", "mean ||tau / tau_max||^2 over samples and vessels (3: every channel at its limit)"),
@@ -211,6 +246,7 @@ def episode_summary(acc: np.ndarray, t_last: float, dt: float) -> dict[str, floa
     out = {key: fleet[name] for key, (name, _) in EPISODE_METRICS.items()}
     if not np.isfinite(out["formation_rms_settled"]):
         out["formation_rms_settled"], out["formation_max_settled"] = out["formation_rms"], out["formation_max"]
+        out["formation_rms_lf_settled"] = fleet["pos_rms_lf_all"]
     out["settled"] = bool(np.isfinite(out["settling_time"]))
     if not out["settled"]:
         out["settling_time"] = float(t_last)

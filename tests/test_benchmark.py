@@ -148,8 +148,9 @@ def test_bad_specs_fail_before_any_cell_runs():
 
 def test_summaries_pair_by_seed():
     records = [{"scenario": "s", "scenario_version": 1, "controller": c, "seed": k, "terminated": False,
-                **{m: v for m in ("formation_rms_settled", "formation_max_settled", "heading_rms", "settling_time",
-                                  "effort", "saturation", "collisions", "near_misses", "min_separation", "return")}}
+                **{m: v for m in ("formation_rms_settled", "formation_rms_lf_settled", "formation_max_settled",
+                                  "heading_rms", "settling_time", "effort", "saturation", "collisions", "near_misses",
+                                  "min_separation", "return")}}
                for c, values in (("a", [1.0, 2.0, 3.0]), ("b", [1.5, 2.5, 3.5])) for k, v in enumerate(values)]
     rows = summarize(records, "a")
     diff = next(r for r in rows if r["controller"] == "b")["formation_rms_settled_diff"]

@@ -210,7 +210,7 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
     state, io, ref, diverged = loop
     eta, t, clock = state[0], state[2], state[3]
     obs, rew, pos_err, head_err, collided, separation, lost, terminated, truncated, meas, label = out
-    acc, (action_scale, settle_after, settle_threshold, near_miss) = episode
+    acc, (action_scale, settle_after, settle_threshold, near_miss, lf_tau) = episode
     eta_m, nu_m, tau, base, eta_t, nu_t = io[ETA_M], io[NU_M], io[TAU], io[BASE], io[ETA_T], io[NU_T]
     action_scale = obs_params[0][6]
     for k in range(envs.shape[0]):
@@ -234,9 +234,10 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
                     x = tau[i, j] / action_scale[j]
                     effort += x * x
                     saturated = saturated or abs(x) >= SATURATION_FRACTION
-                accumulate(acc[i], t[e], pos_err[e, v], head_err[e, v], effort, saturated, separation[e, v],
-                           separation[e, v] < near_miss, collided[e, v], max(abs(tau[i, 0]), abs(tau[i, 1])),
-                           abs(tau[i, 2]), settle_after, settle_threshold)
+                accumulate(acc[i], t[e], pos_err[e, v], eta[i, 0] - slot[v, 0], eta[i, 1] - slot[v, 1],
+                           head_err[e, v], effort, saturated, separation[e, v], separation[e, v] < near_miss,
+                           collided[e, v], max(abs(tau[i, 0]), abs(tau[i, 1])), abs(tau[i, 2]), settle_after,
+                           settle_threshold, lf_tau)
 
 
 @njit(**JIT)

@@ -186,7 +186,9 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     At every episode end, in every view, the episode's physical
     metrics (``marine_formation.metrics.EPISODE_METRICS``; sampled at each decision step,
     "settled" from ``settle_after``, default 100 s): ``formation_rms``, ``formation_max``,
-    ``formation_rms_settled``, ``formation_max_settled`` [m], ``heading_rms`` [rad],
+    ``formation_rms_settled``, ``formation_max_settled`` [m], ``formation_rms_lf_settled`` [m] (the
+    low-frequency slot error: periods above 25 s full scale, the waves' first-order motion filtered out),
+    ``heading_rms`` [rad],
     ``settling_time`` [s] and ``settled``, ``effort``, ``saturation``, ``collisions``,
     ``near_misses`` (hull clearance below ``near_miss_distance``, default half a hull length),
     ``min_separation`` [m] (the smallest hull clearance, 2 or more vessels) and ``episode_seconds`` — e.g. for SB3's

@@ -19,7 +19,7 @@ from ..closed_loop import ClosedLoop, run_split
 from ..control import controller_entry, make_controller
 from ..control.base import MEASUREMENT_DIM
 from ..frames import ned_to_body, wrap_angle
-from ..metrics import episode_summary, new_accumulator, reset_accumulator
+from ..metrics import LOW_FREQUENCY_TAU, episode_summary, new_accumulator, reset_accumulator
 from ..safety import nearest_clearance
 from ..sim import Simulator
 from ..trajectories import Reference
@@ -100,7 +100,8 @@ class FormationTask:
         # episode metrics: one accumulator row per vessel (metrics.accumulate), settling window and threshold
         self.episode_acc = new_accumulator(E * V)
         lam = c.model.froude_scale
-        self._episode_params = (c.action_scale, c.settle_after, 1.0 / lam, c.near_miss_distance)
+        self._episode_params = (c.action_scale, c.settle_after, 1.0 / lam, c.near_miss_distance,
+                                LOW_FREQUENCY_TAU * math.sqrt(lam))
         self._outputs = (self._obs_params, self._reward_params, self._end_params,
                          (self.episode_acc, self._episode_params), self.steps, self._out)
         self._n_ctrl = c.n_control_per_decision
