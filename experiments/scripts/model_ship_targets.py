@@ -21,6 +21,7 @@ import numpy as np
 import marine_formation  # noqa: F401  (registers the ids)
 from marine_formation.params import get_vessel_model
 from marine_formation.scenarios import get_scenario, scenario_names
+from scenario_targets import SEED_START, interval  # this folder's: the same seeds and interval
 
 MODELS = ("northern_clipper", "cybership2")
 
@@ -46,19 +47,12 @@ def late_rms(scenario: str, controller: str, model: str, seeds: int, seed_start:
     return rms * get_vessel_model(model).froude_scale, int(hit.sum())
 
 
-def interval(x: np.ndarray) -> str:
-    from scipy import stats
-
-    half = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)
-    return f"{x.mean():.3g} ± {half:.2g}"
-
-
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--scenarios", default=",".join(scenario_names()))
     p.add_argument("--controllers", default="eso_dsc_robust,pd")
     p.add_argument("--seeds", type=int, default=10)
-    p.add_argument("--seed-start", type=int, default=10_000)
+    p.add_argument("--seed-start", type=int, default=SEED_START)
     p.add_argument("--env", default="MarineFormationResidual-v4", help="or MarineVesselTracking-v4 (one vessel)")
     args = p.parse_args(argv)
     print("| scenario | controller | full scale [m] | CyberShip II, full-scale equivalent [m] | ratio | collisions "
@@ -69,7 +63,8 @@ def main(argv=None) -> None:
         for controller in args.controllers.split(","):
             (full, hit_full), (model, hit_model) = (late_rms(name, controller, m, args.seeds, args.seed_start,
                                                              args.env) for m in MODELS)
-            print(f"| {get_scenario(name).id} | {controller} | {interval(full)} | {interval(model)} | "
+            cells = [f"{m:.3g} ± {h:.2g}" for m, h in (interval(full), interval(model))]
+            print(f"| {get_scenario(name).id} | {controller} | {cells[0]} | {cells[1]} | "
                   f"{model.mean() / full.mean():.2f} | {hit_full}, {hit_model} |", flush=True)
     print(f"\n{args.env}, {args.seeds} seeds from {args.seed_start}, {time.perf_counter() - t0:.0f} s wall")
 
