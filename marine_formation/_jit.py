@@ -180,9 +180,8 @@ _tolerate_foreign_index_entries()
 #: cache (:func:`njit`).
 #: No ``fastmath``: with reassociation or reciprocal approximation, LLVM rounds a kernel differently where it is
 #: inlined into another (a kernel compiled in this process and the same kernel loaded from a cache then gave
-#: last-bit differences: experiments/fingerprints/README.md); IEEE arithmetic gives one result for one source. On
-#: the generic CPU it cost 5-10 % of RK4 throughput (``marine-formation bench``), within the machine's run-to-run
-#: spread.
+#: last-bit differences); IEEE arithmetic gives one result for one source. On the generic CPU it cost 5-10 % of
+#: RK4 throughput, within the machine's run-to-run spread (both measured in experiments/engine-log.md).
 JIT = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, no_cfunc_wrapper=True)
 
 #: Options of the kernels that only compiled code calls: no Python wrapper (it would unbox every array of their
