@@ -29,9 +29,9 @@ def _point_segment2(px, py, ax, ay, bx, by):
 
 
 @njit(**INNER)
-def _corners(n, e, psi, length, beam):
-    """The rectangle's four corners, in order around it: ``(x0, x1, x2, x3), (y0, y1, y2, y3)`` (north, east)."""
-    c, s = math.cos(psi), math.sin(psi)
+def _corners(n, e, c, s, length, beam):
+    """The rectangle's four corners at heading ``(c, s) = (cos psi, sin psi)``, in order around it:
+    ``(x0, x1, x2, x3), (y0, y1, y2, y3)`` (north, east)."""
     hl, hb = 0.5 * length, 0.5 * beam
     return ((n + c * hl - s * hb, n + c * hl + s * hb, n - c * hl + s * hb, n - c * hl - s * hb),
             (e + s * hl + c * hb, e + s * hl - c * hb, e - s * hl - c * hb, e - s * hl + c * hb))
@@ -50,10 +50,12 @@ def _axis_gap(ax_, ay_, bx_, by_, ux, uy):
 
 @njit(**INNER)
 def hull_clearance(n1, e1, psi1, n2, e2, psi2, length, beam):
-    """Clearance [m] between two ``length x beam`` rectangular hulls at ``(n, e, psi)`` (see the module doc)."""
-    ax_, ay_ = _corners(n1, e1, psi1, length, beam)
-    bx_, by_ = _corners(n2, e2, psi2, length, beam)
+    """Clearance [m] between two ``length x beam`` rectangular hulls at ``(n, e, psi)`` (see the module doc).
+    Symmetric to the bit: every term is computed the same way with the hulls swapped (``nearest_clearances``
+    computes each pair once)."""
     c1, s1, c2, s2 = math.cos(psi1), math.sin(psi1), math.cos(psi2), math.sin(psi2)
+    ax_, ay_ = _corners(n1, e1, c1, s1, length, beam)
+    bx_, by_ = _corners(n2, e2, c2, s2, length, beam)
     # the separating axes: each rectangle's two edge normals
     gap = max(max(_axis_gap(ax_, ay_, bx_, by_, c1, s1), _axis_gap(ax_, ay_, bx_, by_, -s1, c1)),
               max(_axis_gap(ax_, ay_, bx_, by_, c2, s2), _axis_gap(ax_, ay_, bx_, by_, -s2, c2)))
@@ -66,6 +68,21 @@ def hull_clearance(n1, e1, psi1, n2, e2, psi2, length, beam):
             dist2 = min(dist2, _point_segment2(ax_[j], ay_[j], bx_[k], by_[k], bx_[m], by_[m]),
                         _point_segment2(bx_[j], by_[j], ax_[k], ay_[k], ax_[m], ay_[m]))
     return math.sqrt(dist2)
+
+
+@njit(**INNER)
+def nearest_clearances(eta, r0, n, length, beam, out, k):
+    """``out[k, v]`` = the clearance of vessel ``v`` (row ``r0 + v`` of ``eta``) to its nearest other vessel of the
+    ``n`` (``inf`` alone), each pair's clearance computed once."""
+    for v in range(n):
+        out[k, v] = math.inf
+    for v in range(n):
+        i = r0 + v
+        for w in range(v + 1, n):
+            j = r0 + w
+            d = hull_clearance(eta[i, 0], eta[i, 1], eta[i, 2], eta[j, 0], eta[j, 1], eta[j, 2], length, beam)
+            out[k, v] = min(out[k, v], d)
+            out[k, w] = min(out[k, w], d)
 
 
 @njit(**JIT)

@@ -16,7 +16,7 @@ from ..closed_loop import (BASE, ETA_M, ETA_T, G_DIVERGED, L_CALL, L_GUARD, L_IO
                            run_envs, start_envs)
 from ..frames import unrotate, wrap
 from ..metrics import SATURATION_FRACTION, accumulate
-from ..safety import hull_clearance
+from ..safety import nearest_clearances
 from ..trajectories import slot_at
 
 
@@ -159,19 +159,13 @@ def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided
     ``[0, decision_dt]`` (the fleet mean if ``team``)."""
     weights, action_scale, team, safety, decision_dt, length, beam, inv_max_rate = params
     r0 = e * n_vessels
+    nearest_clearances(eta, r0, n_vessels, length, beam, separation, e)
     for v in range(n_vessels):
         i = r0 + v
         dn, de = eta[i, 0] - slot[v, 0], eta[i, 1] - slot[v, 1]
         pos_err[e, v] = math.sqrt(dn * dn + de * de)
         head_err[e, v] = wrap(eta[i, 2] - slot[v, 2])
-        nearest = math.inf
-        for w in range(n_vessels):
-            if w != v:
-                j = r0 + w
-                nearest = min(nearest, hull_clearance(eta[i, 0], eta[i, 1], eta[i, 2], eta[j, 0], eta[j, 1],
-                                                      eta[j, 2], length, beam))
-        separation[e, v] = nearest
-        collided[e, v] = nearest < safety
+        collided[e, v] = separation[e, v] < safety
         effort = 0.0
         for j in range(3):
             x = tau[i, j] / action_scale[j]
