@@ -6,7 +6,7 @@ against the residual env with ``a = 0``.)
 
     python baselines/evaluate_controllers.py --episodes 10
 
-Every policy acts through SB3's ``predict`` protocol on ``MarineFormation-v4`` with the
+Every policy acts through SB3's ``predict`` protocol on ``MarineFormation-v5`` with the
 controller rate as decision rate (0.1 s) and 300 s episodes (``max_episode_steps=3000``,
 which ``gym.make`` gives the env itself); the analytical controllers read the
 measurement observation (``MeasurementObservation``). Episode ``k`` of every policy is
@@ -62,11 +62,11 @@ def run(episodes: int = 3, seed: int = SEED_START, env_kwargs: dict | None = Non
     seeds = range(seed, seed + episodes)
     results = {}
     for name in ("eso_dsc", "dsc_no_eso", "pd"):
-        env = MeasurementObservation(gym.make("MarineFormation-v4", **kwargs))
+        env = MeasurementObservation(gym.make("MarineFormation-v5", **kwargs))
         cfg = env.unwrapped.config.resolved
         policy = make_controller(name, cfg.model, cfg.mission, action_scale=cfg.action_scale)
         results[name] = episodes_of(policy, env, seeds)
-    env = gym.make("MarineFormationResidual-v4", **kwargs)
+    env = gym.make("MarineFormationResidual-v5", **kwargs)
     results["residual, a = 0"] = episodes_of(ZeroPolicy(env.action_space.shape), env, seeds)
     if verbose:
         seconds = kwargs["max_episode_steps"] * kwargs["decision_dt"]

@@ -23,12 +23,17 @@ __version__ = "1.0.0"
 MAX_EPISODE_STEPS = EPISODE_STEPS  # of every registered id
 
 ENV_IDS = {
-    "MarineFormation-v4": {},
-    "MarineFormationResidual-v4": {"action_mode": "residual"},
-    "MarineVesselTracking-v4": {"n_vessels": 1},
+    "MarineFormation-v5": {},
+    "MarineFormationResidual-v5": {"action_mode": "residual"},
+    "MarineVesselTracking-v5": {"n_vessels": 1},
 }
+#: The previous version, still registered so that results measured on it (the shipped policy families were trained
+#: and scored on v4) can be rerun: v5 with each vessel's own mean wind (``wind="per_vessel"``). Its episodes match
+#: v4's to the last bits (numba's fast-math flags are gone), except over an ``eso_dsc_robust`` base on a model ship,
+#: whose gains are now Froude-scaled.
+LEGACY_ENV_IDS = {name.replace("-v5", "-v4"): {**kwargs, "wind": "per_vessel"} for name, kwargs in ENV_IDS.items()}
 
-for _id, _kwargs in ENV_IDS.items():
+for _id, _kwargs in {**ENV_IDS, **LEGACY_ENV_IDS}.items():
     if _id not in registry:
         register(
             id=_id,
@@ -52,7 +57,7 @@ def env(**config):
 
 
 __all__ = [
-    "parallel_env", "env", "ENV_IDS", "FormationConfig", "MarineFormationEnv", "MarineFormationParallelEnv",
+    "parallel_env", "env", "ENV_IDS", "LEGACY_ENV_IDS", "FormationConfig", "MarineFormationEnv", "MarineFormationParallelEnv",
     "MarineFormationVectorEnv", "ESODSC", "DSCWithoutESO", "NonlinearPD", "VesselModel", "VESSEL_MODELS",
     "northern_clipper", "fss_supply_vessel", "cybership2", "get_vessel_model", "Simulator", "Mission",
     "scenario_names", "get_scenario", "SUITE", "DECISION_DT", "EPISODE_STEPS",

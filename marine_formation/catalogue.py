@@ -5,9 +5,9 @@ suite and the controllers. The README and the docs hold these lists between ``<!
 from __future__ import annotations
 
 WHAT = {
-    "MarineFormation-v4": "the fleet as one agent (centralised), thrust commands",
-    "MarineFormationResidual-v4": "the fleet as one agent, corrections on top of the expert (`a = 0` is the expert)",
-    "MarineVesselTracking-v4": "one vessel tracking the path",
+    "MarineFormation-v5": "the fleet as one agent (centralised), thrust commands",
+    "MarineFormationResidual-v5": "the fleet as one agent, corrections on top of the expert (`a = 0` is the expert)",
+    "MarineVesselTracking-v5": "one vessel tracking the path",
 }
 
 

@@ -4,7 +4,7 @@
         --dataset-id marine_formation/nominal-eso_dsc_robust-v0 --npz nominal.npz
 
 **Layout: one fleet per episode, vessels stacked.** An episode is one fleet in the centralised Gymnasium env
-(``MarineFormation-v4``): observation ``(n_vessels * obs_dim,)``, action ``(n_vessels * 3,)``, the fleet's mean
+(``MarineFormation-v5``): observation ``(n_vessels * obs_dim,)``, action ``(n_vessels * 3,)``, the fleet's mean
 reward and its episode end, so ``dataset.recover_environment()`` rebuilds exactly the env and scenario that
 produced it, and a shared per-vessel policy reads its samples as ``reshape(T, n_vessels, -1)``. One dataset
 per vessel would repeat the fleet's reward and episode ends per vessel and lose which vessels flew together.
@@ -39,7 +39,7 @@ import numpy as np
 from .defaults import DECISION_DT, EPISODE_SECONDS
 from .metrics import EPISODE_METRICS
 
-ENV_ID = "MarineFormation-v4"
+ENV_ID = "MarineFormation-v5"
 REFERENCE_SEED = 10_000
 AUTHOR = "marine_formation developers"
 

@@ -8,4 +8,7 @@ EPISODE_STEPS = 1200  # decision steps of an episode: 600 s at DECISION_DT
 EPISODE_SECONDS = EPISODE_STEPS * DECISION_DT  # s: the benchmark's, the datasets' and the training scripts' episode
 MAX_EPISODE_STEPS = 10**9  # memory does not grow with the episode (ReferenceTable); 16 years at 0.5 s
 
-__all__ = ["PHYSICS_DT", "CONTROL_DT", "DECISION_DT", "EPISODE_STEPS", "EPISODE_SECONDS", "MAX_EPISODE_STEPS"]
+__all__ = ["PHYSICS_DT", "CONTROL_DT", "DECISION_DT", "EPISODE_STEPS", "EPISODE_SECONDS", "MAX_EPISODE_STEPS", "ENV_ID"]
+
+#: The newest force-mode env id: what the benchmark scores every controller in (its results record it).
+ENV_ID = "MarineFormation-v5"

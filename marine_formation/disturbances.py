@@ -226,6 +226,9 @@ class BiasLoad(Component):
     ``time_constant``: correlation time [s] at full scale (Froude-scaled).
     ``moment_arm``: None (the moment scale is ``disturbance_scale[2]``, the paper's 1e6 N m) or a
     fraction of the hull length: the moment scale is then the force scale times ``moment_arm * L``.
+    ``per_vessel``: False (one mean per env: the fleet's vessels, a few hulls apart, meet one wind; their gusts,
+    the Gauss-Markov variation, are each vessel's own), True (each vessel draws its own mean: env v4 and earlier),
+    or None (the env's ``wind`` option decides; False elsewhere).
     """
 
     mean_range: tuple[float, float] = (0.0, 0.05)
@@ -233,6 +236,7 @@ class BiasLoad(Component):
     sigma: float = 0.01
     time_constant: float = 300.0
     moment_arm: float | None = None
+    per_vessel: bool | None = None
 
     gm_kinds = (BIAS_N, BIAS_E, BIAS_YAW)
 
@@ -247,14 +251,17 @@ class BiasLoad(Component):
         _checks.number("BiasLoad.sigma", self.sigma, 0.0)
         _checks.positive("BiasLoad.time_constant", self.time_constant)
         _checks.positive("BiasLoad.moment_arm", self.moment_arm, allow_none=True)
+        if self.per_vessel not in (None, True, False):
+            raise ValueError(f"BiasLoad.per_vessel must be True, False or None, got {self.per_vessel!r}")
 
     def sample(self, state, env, rng, model, gm):
         n = gm.value.shape[0]
         scale = load_scale(model, self.moment_arm)
-        mag = rng.uniform(*self.mean_range, size=n) * scale[0]
-        angle = rng.uniform(-math.pi, math.pi, size=n)
-        moment = rng.uniform(*self.mean_moment_range, size=n) * scale[2] * rng.choice([-1.0, 1.0], size=n)
-        mean = np.stack([mag * np.cos(angle), mag * np.sin(angle), moment], axis=-1)
+        k = n if self.per_vessel else 1  # the means drawn: one per vessel, or one for the env's fleet
+        mag = rng.uniform(*self.mean_range, size=k) * scale[0]
+        angle = rng.uniform(-math.pi, math.pi, size=k)
+        moment = rng.uniform(*self.mean_moment_range, size=k) * scale[2] * rng.choice([-1.0, 1.0], size=k)
+        mean = np.broadcast_to(np.stack([mag * np.cos(angle), mag * np.sin(angle), moment], axis=-1), (n, 3))
         std = self.sigma * scale
         gm.mean[:] = mean
         gm.std[:] = std

@@ -36,7 +36,7 @@ def _rate(fn, min_seconds: float) -> float:
 #: What a new user builds first, in this order, each as ``make + reset + first step`` (a view of a kernel
 #: already compiled costs nothing: the vector env and the Gymnasium env share the parallel env's).
 COLD_VARIANTS = {
-    "force (gym.make MarineFormation-v4)": "e = gym.make('MarineFormation-v4'); e.reset(seed=0); "
+    "force (gym.make MarineFormation-v5)": "e = gym.make('MarineFormation-v5'); e.reset(seed=0); "
                                            "e.step(e.action_space.sample())",
     "residual over eso_dsc (parallel env)": "e = mf.parallel_env(action_mode='residual'); e.reset(seed=0); "
                                             "e.step({a: np.zeros(3) for a in e.agents})",
@@ -248,14 +248,14 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
           "substeps of 0.1 s (residual: the ESO+DSC expert runs in the loop at 0.1 s, 5 controller steps)")
     force = parallel_env_rate(t)
     residual = parallel_env_rate(t, action_mode="residual")
-    gym_residual = gym_env_rate(t, "MarineFormationResidual-v4")
+    gym_residual = gym_env_rate(t, "MarineFormationResidual-v5")
     mpe, mpe_name = mpe_rate(t) if peers else (None, "skipped (--skip-peers)")
     results.update(parallel_force=force, parallel_residual=residual, gym_residual=gym_residual, mpe=mpe,
                    mpe_name=mpe_name)
     print(f"{'env':>40} | {'steps/s':>10} | {'x MPE':>6}")
     for name, rate in (("marine_formation force (parallel env)", force),
                        ("marine_formation residual (parallel env)", residual),
-                       ("MarineFormationResidual-v4 (gym.make)", gym_residual), (f"{mpe_name}, continuous", mpe)):
+                       ("MarineFormationResidual-v5 (gym.make)", gym_residual), (f"{mpe_name}, continuous", mpe)):
         if rate is None:
             print(f"{name:>40} |")
             continue

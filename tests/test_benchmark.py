@@ -105,7 +105,7 @@ def test_the_command_writes_every_output_and_scores_plugins_and_sb3_models(tmp_p
 
     import gymnasium as gym
 
-    env = gym.make("MarineFormationResidual-v4", max_episode_steps=20)
+    env = gym.make("MarineFormationResidual-v5", max_episode_steps=20)
     model = PPO("MlpPolicy", env, n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu")
     model.learn(32)
     model.save(tmp_path / "tiny.zip")
@@ -187,7 +187,7 @@ def test_a_glob_scores_a_family_and_the_command_writes_its_aggregate(tmp_path):
 
     from marine_formation.benchmark import aggregate as agg
 
-    env = gym.make("MarineFormationResidual-v4", max_episode_steps=20)
+    env = gym.make("MarineFormationResidual-v5", max_episode_steps=20)
     for seed in (0, 1):
         model = PPO("MlpPolicy", env, n_steps=32, batch_size=32, n_epochs=1, seed=seed, device="cpu")
         model.learn(32)

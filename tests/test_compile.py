@@ -27,7 +27,7 @@ SIGNATURES = textwrap.dedent("""
     for env in (force, residual):
         steps(copy.deepcopy(env)); steps(pickle.loads(pickle.dumps(env)))
     steps(mf.parallel_env(expert_labels=True))  # force mode with the controller in shadow
-    g = gym.make("MarineFormation-v4"); g.reset(seed=0); g.step(g.action_space.sample())
+    g = gym.make("MarineFormation-v5"); g.reset(seed=0); g.step(g.action_space.sample())
     g2 = copy.deepcopy(g); g2.step(g2.action_space.sample())
     venv = mf.MarineFormationVectorEnv(4, action_mode="residual", max_episode_steps=2, sensor="rtk",
                                        disturbance="rough")

@@ -259,8 +259,8 @@ def test_scenarios_are_listed_versioned_and_overridable():
     assert env.config.scenario == "hard"
     with pytest.raises(ValueError, match="unknown scenario 'stormy'.*nominal"):
         marine_formation.parallel_env(scenario="stormy")
-    assert gym.make("MarineFormation-v4", scenario="fleet10").unwrapped.config.n_vessels == 10
-    venv = gym.make_vec("MarineFormation-v4", num_envs=2, vectorization_mode="vector_entry_point", scenario="rtk")
+    assert gym.make("MarineFormation-v5", scenario="fleet10").unwrapped.config.n_vessels == 10
+    venv = gym.make_vec("MarineFormation-v5", num_envs=2, vectorization_mode="vector_entry_point", scenario="rtk")
     assert venv.unwrapped.task.resolved.sensor is SENSOR_PRESETS["rtk"]
     from marine_formation.envs.sb3 import SharedPolicyVecEnv
 
@@ -290,7 +290,7 @@ def test_every_model_runs_every_scenario_at_its_froude_scaled_rates(model):
 @pytest.mark.parametrize("name", marine_formation.scenario_names())
 def test_every_scenario_passes_the_pettingzoo_and_gymnasium_checkers(name):
     parallel_api_test(marine_formation.parallel_env(scenario=name, max_episode_steps=30), num_cycles=30)
-    check_env(gym.make("MarineFormationResidual-v4", scenario=name, max_episode_steps=30).unwrapped,
+    check_env(gym.make("MarineFormationResidual-v5", scenario=name, max_episode_steps=30).unwrapped,
               skip_render_check=True)
 
 
@@ -361,7 +361,7 @@ def test_the_sample_aware_observer_does_not_correct_on_a_held_sample():
 
 def _robust_expert_rms(seconds: float = 300.0, seeds: int = 4, **options) -> np.ndarray:
     """Settled formation RMS [m] of ``eso_dsc_robust`` (the residual env, zero action), per seed from 10 000."""
-    env = gym.make_vec("MarineFormationResidual-v4", num_envs=seeds, vectorization_mode="vector_entry_point",
+    env = gym.make_vec("MarineFormationResidual-v5", num_envs=seeds, vectorization_mode="vector_entry_point",
                        base_controller="eso_dsc_robust", decision_dt=0.1, max_episode_steps=int(seconds / 0.1),
                        **options)
     env.reset(seed=10_000)
@@ -409,10 +409,12 @@ def test_the_wave_filter_is_the_notch_it_states():
 
 
 def test_the_robust_expert_filters_the_waves(monkeypatch):
-    # in Beaufort 5 the unfiltered law chases the first-order wave motion into saturation (measured 2.8 m against
-    # 0.50 m filtered, 6 seeds); the filter costs nominal conditions nothing measurable (0.115 against 0.117 m)
+    # in Beaufort 5 the unfiltered law chases the first-order wave motion into saturation. Env v4 (each vessel's
+    # own mean wind): 2.8 m against 0.50 m filtered, 6 seeds. v5 (one wind per fleet), 10 seeds from 10000, 300 s:
+    # 0.279 against 0.173 m (1.6x), its low-frequency part 0.236 against 0.091 m, saturation 0.20 against 0.13; on
+    # these 4 seeds 1.8x. The filter costs nominal conditions nothing measurable (0.115 against 0.117 m)
     import marine_formation.control.eso_dsc as eso_dsc
 
     filtered = _robust_expert_rms(scenario="moderate_sea")
     monkeypatch.setattr(eso_dsc, "ROBUST_WAVE_FILTER", (1e9, 1.0, 1.0))  # zeros on the poles: no filter
-    assert 2 * filtered.mean() < _robust_expert_rms(scenario="moderate_sea").mean()
+    assert 1.5 * filtered.mean() < _robust_expert_rms(scenario="moderate_sea").mean()

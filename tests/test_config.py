@@ -16,7 +16,7 @@ from marine_formation.scenarios import SUITE
 # A value other than the default for every option (the test below fails when an option is added without one).
 NON_DEFAULT = {
     "n_vessels": 4, "formation": "wedge", "spacing": 150.0, "path": "straight", "model": "cybership2",
-    "disturbance": "none", "physics_dt": 0.05, "control_dt": 0.1, "decision_dt": 1.0, "max_episode_steps": 300,
+    "disturbance": "none", "wind": "per_vessel", "physics_dt": 0.05, "control_dt": 0.1, "decision_dt": 1.0, "max_episode_steps": 300,
     "action_mode": "residual", "residual_gain": 0.3, "thrust_limit": [1.0e5, 1.0e5, 1.0e6],
     "thrust_rate_limit": [1.0e4, 1.0e4, 1.0e5], "measurement_noise": (0.5, 0.01, 0.02, 0.001),
     "init_position_range": 5.0, "init_heading_range": 0.1, "init_speed_range": 0.05, "safety_distance": 1.0,

@@ -174,16 +174,19 @@ def test_froude_scaling_moves_every_rate_by_its_power_of_the_time_scale():
         froude_scaled(ESODSCGains(), lam)  # the paper's fal observer: delta is a length and an angle
 
 
-@pytest.mark.parametrize("controller", ["eso_dsc_robust", "pd"])
-def test_a_model_ship_holds_the_formation_as_its_full_scale_twin_in_full_scale_metres(controller):
+@pytest.mark.parametrize("controller, tolerance", [("eso_dsc_robust", 0.10), ("pd", 0.15)])
+def test_a_model_ship_holds_the_formation_as_its_full_scale_twin_in_full_scale_metres(controller, tolerance):
     """CyberShip II (1:70) on `nominal` under the analytical controllers: its late formation RMS times lambda within
-    10 % of the full-scale vessel's on the same seeds (issue 41: the robust gains unscaled gave 24 m against 0.12 m)."""
+    10 % of the full-scale vessel's on the same seeds (issue 41: the robust gains unscaled gave 24 m against 0.12 m).
+    The PD, with no disturbance estimate, holds an offset of the load over its gains, and the hulls differ
+    (CyberShip II's sway time constant is 318 s full scale, the Northern Clipper's 30 s): 0.90-0.92x on 10 seeds
+    (experiments/scripts/model_ship_targets.py), so 15 %."""
     import gymnasium as gym
 
     from marine_formation.params import get_vessel_model
 
     def late_rms(model):
-        env = gym.make_vec("MarineFormationResidual-v4", num_envs=4, vectorization_mode="vector_entry_point",
+        env = gym.make_vec("MarineFormationResidual-v5", num_envs=4, vectorization_mode="vector_entry_point",
                            scenario="nominal", base_controller=controller, model=model)
         env.reset(seed=20_000)
         zero = np.zeros(env.action_space.shape, dtype=np.float32)
@@ -194,4 +197,4 @@ def test_a_model_ship_holds_the_formation_as_its_full_scale_twin_in_full_scale_m
                 return np.mean(info["formation_rms_settled"]) * get_vessel_model(model).froude_scale
 
     full, model = late_rms("northern_clipper"), late_rms("cybership2")
-    assert model == pytest.approx(full, rel=0.10), (full, model)
+    assert model == pytest.approx(full, rel=tolerance), (full, model)

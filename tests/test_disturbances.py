@@ -128,3 +128,30 @@ def test_varying_current_has_its_stationary_statistics():
     speeds, directions = np.array(speeds)[100:], np.array(directions)[100:]
     assert speeds.mean() == pytest.approx(0.5, abs=0.01) and speeds.std() == pytest.approx(0.05, rel=0.1)
     assert directions.mean() == pytest.approx(1.0, abs=0.02) and directions.std() == pytest.approx(0.2, rel=0.1)
+
+
+def test_the_mean_wind_is_one_per_fleet_and_the_gusts_each_vessels_own():
+    """Issue 41: hulls 100 m apart met independent mean winds (v4); v5 draws one per env, the v4 ids keep theirs."""
+    import gymnasium as gym
+
+    import marine_formation as mf
+    from marine_formation.disturbances import BIAS_E, BIAS_N, BIAS_YAW
+
+    def bias(env):
+        gm = env.task.sim.disturbance.gm
+        cols = [int(np.flatnonzero(gm.kinds == k)[0]) for k in (BIAS_N, BIAS_E, BIAS_YAW)]
+        return gm.mean[:, cols], gm.value[:, cols]
+
+    fleet = mf.MarineFormationVectorEnv(2)
+    fleet.reset(seed=5)
+    mean, value = bias(fleet)
+    assert np.all(mean[0] == mean[1]) and np.all(mean[0] == mean[2])  # one wind over env 0's three vessels
+    assert np.all(mean[3] == mean[5]) and not np.allclose(mean[0], mean[3])  # env 1 has its own
+    assert len({tuple(v) for v in value[:3]}) == 3  # each vessel's gust
+    legacy = gym.make("MarineFormation-v4").unwrapped
+    legacy.reset(seed=5)
+    mean, _ = bias(legacy)
+    assert len({tuple(m) for m in mean[:3]}) == 3
+    assert mf.LEGACY_ENV_IDS["MarineFormation-v4"] == {"wind": "per_vessel"}
+    with pytest.raises(ValueError, match="wind"):
+        mf.parallel_env(wind="gusty")

@@ -161,7 +161,7 @@ def test_rgb_array_rendering_changes_as_vessels_move():
 
 
 def test_residual_with_zero_action_is_the_expert():
-    env = gym.make("MarineFormationResidual-v4").unwrapped
+    env = gym.make("MarineFormationResidual-v5").unwrapped
     _, info = env.reset(seed=0)
     for _ in range(400):  # 200 s
         _, _, term, trunc, info = env.step(np.zeros(9))

@@ -54,7 +54,7 @@ def test_the_shadow_does_not_act_and_its_label_is_its_command():
 def test_every_view_labels_and_the_option_is_checked():
     import gymnasium as gym
 
-    env = gym.make("MarineFormation-v4", expert_labels=True)
+    env = gym.make("MarineFormation-v5", expert_labels=True)
     _, info = env.reset(seed=0)
     assert info["expert_action"].shape == (3, 3) and info["expert_action"].dtype == np.float32
     env.close()

@@ -41,12 +41,22 @@ def test_the_filter_passes_half_the_power_at_its_period_and_keeps_a_constant_err
     assert m["pos_rms_lf"][0] == pytest.approx(0.7, rel=1e-12) and m["pos_rms"][0] == pytest.approx(0.7, rel=1e-12)
 
 
-def test_every_env_view_reports_the_low_frequency_error_beside_the_total_one():
-    import marine_formation as mf
+def test_the_low_frequency_error_removes_the_waves_and_only_the_waves():
+    """The robust expert over 6 held-out seeds, every view's episode info: in calm water the low-frequency error is
+    the total one; in the moderate sea well below it (the first-order wave motion filtered out)."""
+    import gymnasium as gym
 
-    env = mf.parallel_env(scenario="moderate_sea", action_mode="residual", max_episode_steps=400)
-    env.reset(seed=10_000)
-    while env.agents:
-        _, _, _, _, infos = env.step({a: np.zeros(3, np.float32) for a in env.agents})
-    info = next(iter(infos.values()))
-    assert 0.0 < info["formation_rms_lf_settled"] < info["formation_rms_settled"]  # waves filtered out
+    def settled(scenario):
+        env = gym.make_vec("MarineFormationResidual-v5", num_envs=6, vectorization_mode="vector_entry_point",
+                           scenario=scenario, base_controller="eso_dsc_robust")
+        env.reset(seed=10_000)
+        zero = np.zeros(env.action_space.shape, dtype=np.float32)
+        while True:
+            _, _, term, trunc, info = env.step(zero)
+            if (term | trunc).all():
+                return np.asarray(info["formation_rms_settled"]), np.asarray(info["formation_rms_lf_settled"])
+
+    total, low = settled("nominal")
+    assert low == pytest.approx(total, rel=0.05)
+    total, low = settled("moderate_sea")
+    assert low.mean() < 0.8 * total.mean()

@@ -81,7 +81,7 @@ def test_draws_follow_the_weights_and_a_zero_weight_is_never_drawn():
 
 def test_the_vector_env_draws_per_env_and_per_episode_reproducibly():
     def run(seed):
-        env = gym.make_vec("MarineFormation-v4", num_envs=6, scenario="nominal,rtk,mismatch", **RESIDUAL)
+        env = gym.make_vec("MarineFormation-v5", num_envs=6, scenario="nominal,rtk,mismatch", **RESIDUAL)
         _, info = env.reset(seed=seed)
         seen = [info["scenario"].tolist()]
         for _ in range(2 * 8 + 1):  # two episodes of 8 steps and the autoreset steps
@@ -125,8 +125,8 @@ def test_concatenated_vec_envs_report_each_parts_scenarios():
 
 
 def test_single_envs_report_the_drawn_scenario_and_observe_its_index_when_asked():
-    env = gym.make("MarineFormation-v4", scenario="nominal,rtk", observe_scenario=True, **RESIDUAL)
-    plain = gym.make("MarineFormation-v4", scenario="nominal,rtk", **RESIDUAL)
+    env = gym.make("MarineFormation-v5", scenario="nominal,rtk", observe_scenario=True, **RESIDUAL)
+    plain = gym.make("MarineFormation-v5", scenario="nominal,rtk", **RESIDUAL)
     for seed in range(4):
         obs, info = env.reset(seed=seed)
         bare, _ = plain.reset(seed=seed)

@@ -30,7 +30,7 @@ def test_the_prediction_model_is_the_compiled_plant(model):
 
 
 def test_the_mpc_holds_its_slots_within_the_thrust_and_rate_limits():
-    env = MeasurementObservation(gym.make("MarineFormation-v4", scenario="slow_thrusters", max_episode_steps=300))
+    env = MeasurementObservation(gym.make("MarineFormation-v5", scenario="slow_thrusters", max_episode_steps=300))
     cfg = env.unwrapped.config.resolved
     mpc = FormationMPC(cfg.expert_model, cfg.mission, action_scale=cfg.action_scale, thrust_rate_limit=cfg.thrust_rate_limit,
                        thrust_time_constant=cfg.thrust_time_constant)

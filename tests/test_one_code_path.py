@@ -62,7 +62,7 @@ def _rollout_single(make, seeds, steps, actions):
 ])
 def test_vector_env_equals_a_loop_of_single_envs_across_autoresets(config):
     n, steps = 4, 23
-    venv = gym.make_vec("MarineFormation-v4", num_envs=n, **config)
+    venv = gym.make_vec("MarineFormation-v5", num_envs=n, **config)
     assert isinstance(venv, marine_formation.MarineFormationVectorEnv)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1.2, 1.2, size=(steps,) + venv.action_space.shape)

@@ -62,8 +62,8 @@ def _views():
     return {
         "parallel": lambda: marine_formation.parallel_env(measurement_noise=(0.1, 0.001, 0.01, 0.0001)),
         "residual": lambda: marine_formation.parallel_env(action_mode="residual", thrust_rate_limit=(1e5, 1e5, 1e6)),
-        "gym": lambda: gym.make("MarineFormationResidual-v4").unwrapped,
-        "vector": lambda: gym.make_vec("MarineFormation-v4", num_envs=3, measurement_noise=(0.1, 0, 0, 0)),
+        "gym": lambda: gym.make("MarineFormationResidual-v5").unwrapped,
+        "vector": lambda: gym.make_vec("MarineFormation-v5", num_envs=3, measurement_noise=(0.1, 0, 0, 0)),
         "sb3": lambda: SharedPolicyVecEnv(n_fleets=2, action_mode="residual"),
     }
 
@@ -106,8 +106,8 @@ def test_a_copied_env_continues_bit_identically(view, how):
 
 @pytest.mark.parametrize("make", [
     lambda: marine_formation.parallel_env(),
-    lambda: gym.make("MarineFormation-v4").unwrapped,
-    lambda: gym.make_vec("MarineFormation-v4", num_envs=2),
+    lambda: gym.make("MarineFormation-v5").unwrapped,
+    lambda: gym.make_vec("MarineFormation-v5", num_envs=2),
     lambda: SharedPolicyVecEnv(n_fleets=1),
 ])
 def test_stepping_before_reset_is_a_clear_error(make):
@@ -124,10 +124,10 @@ def test_stepping_before_reset_is_a_clear_error(make):
 def test_numpy_integer_seeds_are_accepted_and_equal_python_ints():
     a, b = marine_formation.parallel_env(), marine_formation.parallel_env()
     assert np.array_equal(a.reset(seed=np.int64(7))[0]["vessel_1"], b.reset(seed=7)[0]["vessel_1"])
-    g = gym.make("MarineFormation-v4")
-    assert np.array_equal(g.reset(seed=np.uint32(7))[0], gym.make("MarineFormation-v4").reset(seed=7)[0])
-    v = gym.make_vec("MarineFormation-v4", num_envs=2)
-    assert np.array_equal(v.reset(seed=np.int32(7))[0], gym.make_vec("MarineFormation-v4", num_envs=2).reset(seed=7)[0])
+    g = gym.make("MarineFormation-v5")
+    assert np.array_equal(g.reset(seed=np.uint32(7))[0], gym.make("MarineFormation-v5").reset(seed=7)[0])
+    v = gym.make_vec("MarineFormation-v5", num_envs=2)
+    assert np.array_equal(v.reset(seed=np.int32(7))[0], gym.make_vec("MarineFormation-v5", num_envs=2).reset(seed=7)[0])
     with pytest.raises(ValueError, match="seed"):
         a.reset(seed=-1)
 

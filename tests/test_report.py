@@ -49,7 +49,7 @@ def test_the_track_resolves_the_slot_error_along_and_across_the_slots_heading():
     """A vessel started 5 m ahead of its slot and 3 m to its starboard, whatever the slot's heading."""
     import gymnasium as gym
 
-    env = gym.make("MarineFormation-v4", max_episode_steps=3)
+    env = gym.make("MarineFormation-v5", max_episode_steps=3)
     env.reset(seed=0)
     slot = env.unwrapped.task.slots().eta[0].copy()
     psi = slot[:, 2]

@@ -27,12 +27,12 @@ EPISODES = textwrap.dedent("""
     from marine_formation.envs import outputs
 
     digest = hashlib.sha256()
-    for env_id, options, seed in (("MarineFormation-v4", {"scenario": "hard"}, 11),
-                                  ("MarineFormationResidual-v4", {"scenario": "nominal"}, 2),
-                                  ("MarineFormationResidual-v4", {"scenario": "rtk", "base_controller": "pd"}, 12),
-                                  ("MarineVesselTracking-v4", {"scenario": "moderate_sea"}, 3),
+    for env_id, options, seed in (("MarineFormation-v5", {"scenario": "hard"}, 11),
+                                  ("MarineFormationResidual-v5", {"scenario": "nominal"}, 2),
+                                  ("MarineFormationResidual-v5", {"scenario": "rtk", "base_controller": "pd"}, 12),
+                                  ("MarineVesselTracking-v5", {"scenario": "moderate_sea"}, 3),
                                   # where an earlier release measured a last-bit difference (docs/architecture.md)
-                                  ("MarineFormationResidual-v4", {"base_controller": "dsc_no_eso"}, 10_000)):
+                                  ("MarineFormationResidual-v5", {"base_controller": "dsc_no_eso"}, 10_000)):
         env = gym.make(env_id, max_episode_steps=40, **options)
         obs, _ = env.reset(seed=seed)
         rng = np.random.default_rng(seed)

@@ -91,7 +91,7 @@ def test_a_terminating_step_forgoes_the_rest_of_the_episode():
 
 
 def test_the_gym_env_refuses_a_step_after_its_episode_ended():
-    env = gym.make("MarineFormation-v4", max_episode_steps=2)
+    env = gym.make("MarineFormation-v5", max_episode_steps=2)
     env.reset(seed=0)
     for _ in range(2):
         *_, trunc, _ = env.step(np.zeros(env.action_space.shape))
@@ -114,7 +114,7 @@ def _steps_until_truncation(step, reset):
 
 @pytest.mark.parametrize("n", [7, 1300])  # shorter and longer than the registered 1200
 def test_gym_make_max_episode_steps_reaches_the_env(n):
-    env = gym.make("MarineFormationResidual-v4", max_episode_steps=n)
+    env = gym.make("MarineFormationResidual-v5", max_episode_steps=n)
     assert env.unwrapped.config.max_episode_steps == n
     env.reset(seed=0)
     for k in range(1, n + 1):
@@ -128,7 +128,7 @@ def test_gym_make_max_episode_steps_reaches_the_env(n):
 
 def test_every_entry_point_truncates_at_max_episode_steps():
     n = 9
-    venv = gym.make_vec("MarineFormation-v4", num_envs=2, max_episode_steps=n)
+    venv = gym.make_vec("MarineFormation-v5", num_envs=2, max_episode_steps=n)
     venv.reset(seed=0)
     truncs = [venv.step(np.zeros(venv.action_space.shape))[3] for _ in range(n)]
     assert not any(t.any() for t in truncs[:-1]) and truncs[-1].all()
@@ -190,13 +190,13 @@ def test_episode_metrics_in_info_equal_metrics_py_on_the_same_rollout():
 
 def test_every_view_reports_the_episode_metrics_at_its_end():
     n = 6
-    gym_env = gym.make("MarineFormation-v4", max_episode_steps=n)
+    gym_env = gym.make("MarineFormation-v5", max_episode_steps=n)
     gym_env.reset(seed=0)
     for _ in range(n):
         _, _, term, trunc, info = gym_env.step(np.zeros(gym_env.action_space.shape))
     assert trunc and "formation_rms" in info and info["episode_seconds"] == pytest.approx(n * 0.5)
 
-    venv = gym.make_vec("MarineFormation-v4", num_envs=2, max_episode_steps=n)
+    venv = gym.make_vec("MarineFormation-v5", num_envs=2, max_episode_steps=n)
     venv.reset(seed=0)
     for k in range(n):
         _, _, _, trunc, infos = venv.step(np.zeros(venv.action_space.shape))
@@ -277,7 +277,7 @@ def test_the_base_history_is_the_base_commands_of_the_last_steps_and_changes_no_
 
 
 def test_a_vector_env_refills_the_base_history_of_the_env_it_resets():
-    venv = gym.make_vec("MarineFormationResidual-v4", num_envs=2, base_controller="eso_dsc_robust",
+    venv = gym.make_vec("MarineFormationResidual-v5", num_envs=2, base_controller="eso_dsc_robust",
                         observe_base_history=2, max_episode_steps=5)
     obs, _ = venv.reset(seed=0)
     V, D = 3, venv.single_observation_space.shape[0] // 3

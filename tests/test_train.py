@@ -77,7 +77,7 @@ def test_observation_normalisation_is_saved_and_applied_as_vecnormalize_does(tmp
     assert np.allclose(norm(obs), vn.normalize_obs(obs), atol=1e-6)
     # the benchmark's sb3: spec wraps the model with it
     spec = resolve(f"sb3:{out / 'model.zip'}")
-    env = gym.make("MarineFormation-v4", **{k: v for k, v in spec.env_options.items() if k != "scenario"})
+    env = gym.make("MarineFormation-v5", **{k: v for k, v in spec.env_options.items() if k != "scenario"})
     policy = spec.build(env)
     assert policy.normalizer is not None and np.array_equal(policy.normalizer.mean, norm.mean)
 
@@ -139,7 +139,7 @@ def test_start_average_fits_the_policy_mean_to_the_average_of_the_base_commands(
     train.train(train.parse(["--algo", "ppo", "--scenario", "hard", "--timesteps", "0", "--start-average", "4",
                              "--env-options", options, "--out", str(out), *TINY]))
     model = PPO.load(out / "model.zip", device="cpu")
-    env = gym.make("MarineFormationResidual-v4", scenario="hard", base_controller="eso_dsc_robust",
+    env = gym.make("MarineFormationResidual-v5", scenario="hard", base_controller="eso_dsc_robust",
                    observe_base_history=3, max_episode_steps=80)
     obs, _ = env.reset(seed=123)
     average = MovingAverage(env, 4)

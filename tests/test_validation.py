@@ -64,13 +64,13 @@ def test_a_bad_option_fails_at_construction_naming_it(kwargs, message):
 
 
 def test_counts_of_envs_and_fleets_refuse_booleans_and_nan():
-    for make in (lambda n: gym.make_vec("MarineFormation-v4", num_envs=n),
+    for make in (lambda n: gym.make_vec("MarineFormation-v5", num_envs=n),
                  lambda n: SharedPolicyVecEnv(n_fleets=n)):
         for n in (True, float("nan"), 0, 2.5):
             with pytest.raises(ValueError, match="must be an integer >= 1"):
                 make(n)
     with pytest.raises(ValueError, match="max_episode_steps must be an integer >= 1, got True"):
-        gym.make("MarineFormation-v4", max_episode_steps=True)
+        gym.make("MarineFormation-v5", max_episode_steps=True)
 
 
 def test_a_scenarios_own_options_serve_every_mode():
@@ -98,11 +98,11 @@ def test_the_parallel_env_refuses_actions_that_are_not_a_dict_of_real_triples(ac
 
 @pytest.mark.parametrize("action", [np.array(["0.1"] * 9), np.zeros(9, dtype=complex), np.zeros(9, dtype=bool)])
 def test_the_gym_and_vector_envs_refuse_non_real_actions(action):
-    env = gym.make("MarineFormation-v4").unwrapped
+    env = gym.make("MarineFormation-v5").unwrapped
     env.reset(seed=0)
     with pytest.raises(ValueError, match="must hold real numbers"):
         env.step(action)
-    venv = gym.make_vec("MarineFormation-v4", num_envs=2)
+    venv = gym.make_vec("MarineFormation-v5", num_envs=2)
     venv.reset(seed=0)
     with pytest.raises(ValueError, match="must hold real numbers"):
         venv.step(np.stack([action, action]))

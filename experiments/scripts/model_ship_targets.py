@@ -3,7 +3,7 @@ formation RMS of CyberShip II (1:70) in full-scale metres (times lambda) beside 
 
     python experiments/scripts/model_ship_targets.py                  # docs/scenarios.md ("Model ships"), 10 seeds
     python experiments/scripts/model_ship_targets.py --scenarios nominal --seeds 3
-    python experiments/scripts/model_ship_targets.py --env MarineVesselTracking-v4 --scenarios nominal  # one vessel
+    python experiments/scripts/model_ship_targets.py --env MarineVesselTracking-v5 --scenarios nominal  # one vessel
 
 Each episode is the residual env with the zero action over the controller, the env's defaults otherwise (its
 time steps, episode length and settling window Froude-scale with the model: the same number of decisions),
@@ -27,9 +27,9 @@ MODELS = ("northern_clipper", "cybership2")
 
 
 def late_rms(scenario: str, controller: str, model: str, seeds: int, seed_start: int,
-             env_id: str = "MarineFormationResidual-v4") -> tuple[np.ndarray, int]:
+             env_id: str = "MarineFormationResidual-v5") -> tuple[np.ndarray, int]:
     """(full-scale late RMS per seed [m], episodes with a collision)."""
-    residual = {} if env_id == "MarineFormationResidual-v4" else {"action_mode": "residual"}
+    residual = {} if env_id == "MarineFormationResidual-v5" else {"action_mode": "residual"}
     env = gym.make_vec(env_id, **residual, num_envs=seeds, vectorization_mode="vector_entry_point",
                        scenario=scenario, base_controller=controller, model=model)
     env.reset(seed=seed_start)
@@ -53,7 +53,7 @@ def main(argv=None) -> None:
     p.add_argument("--controllers", default="eso_dsc_robust,pd")
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--seed-start", type=int, default=SEED_START)
-    p.add_argument("--env", default="MarineFormationResidual-v4", help="or MarineVesselTracking-v4 (one vessel)")
+    p.add_argument("--env", default="MarineFormationResidual-v5", help="or MarineVesselTracking-v5 (one vessel)")
     args = p.parse_args(argv)
     print("| scenario | controller | full scale [m] | CyberShip II, full-scale equivalent [m] | ratio | collisions "
           "(full scale, model) |")

@@ -33,7 +33,7 @@ def run_scenario(scenario: str, controller: str, seeds: int, seed_start: int, se
     steps = int(round(seconds / 0.1))
     kwargs = dict(scenario=scenario, base_controller=controller, decision_dt=0.1, max_episode_steps=steps,
                   **(overrides or {}))
-    env = gym.make_vec("MarineFormationResidual-v4", num_envs=seeds, vectorization_mode="vector_entry_point",
+    env = gym.make_vec("MarineFormationResidual-v5", num_envs=seeds, vectorization_mode="vector_entry_point",
                        **kwargs)
     env.reset(seed=seed_start)  # env k is seeded seed_start + k
     zero = np.zeros(env.action_space.shape, dtype=np.float32)

@@ -45,8 +45,8 @@ def first_order_force(hs: float, draws: int, seconds: float = 3600.0, dt: float 
 def rough_sea_outcomes(seeds: int) -> None:
     import gymnasium as gym
 
-    env = gym.make_vec("MarineFormationResidual-v4", num_envs=seeds, vectorization_mode="vector_entry_point",
-                       scenario="rough_sea")
+    env = gym.make_vec("MarineFormationResidual-v5", num_envs=seeds, vectorization_mode="vector_entry_point",
+                       scenario="rough_sea", base_controller="eso_dsc_robust")
     env.reset(seed=10_000)
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
     rms, done = np.full(seeds, np.nan), np.zeros(seeds, dtype=bool)

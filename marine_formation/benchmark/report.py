@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..defaults import ENV_ID
 from .aggregate import aggregate, interval
 from .escape import md_code, md_text
 from .aggregate import markdown as aggregate_markdown
@@ -83,6 +84,7 @@ def versions() -> dict[str, str]:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             continue
+    out["env"] = ENV_ID
     return out
 
 

@@ -27,7 +27,7 @@ from .. import _checks
 from ..envs.config import FormationConfig
 from ..evaluation import play
 from ..metrics import EPISODE_METRICS
-from ..defaults import DECISION_DT, EPISODE_SECONDS
+from ..defaults import DECISION_DT, ENV_ID, EPISODE_SECONDS
 from ..params import get_vessel_model
 from ..scenarios import ScenarioMixture, get_scenario, scenario_names
 from ..policies import BUILTIN, MPC, ZeroAction, mpc_available, resolve
@@ -186,7 +186,7 @@ def make_env(scenario: str, options: dict, config: BenchmarkConfig):
     from ..envs import MeasurementObservation
 
     kwargs, measurement = env_kwargs(scenario, options, config)
-    env = gym.make("MarineFormation-v4", **kwargs)
+    env = gym.make(ENV_ID, **kwargs)
     return MeasurementObservation(env) if measurement else env
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import MISSING, dataclass, field, fields
 from types import SimpleNamespace
@@ -12,7 +13,7 @@ from .. import _checks
 from ..control import CONTROLLERS
 from ..control.gains import get_gains
 from ..defaults import CONTROL_DT, DECISION_DT, EPISODE_STEPS, MAX_EPISODE_STEPS, PHYSICS_DT
-from ..disturbances import as_components
+from ..disturbances import BiasLoad, as_components
 from ..params import VesselModel, get_vessel_model
 from ..actuators import thruster_preset
 from ..safety import nearest_clearance
@@ -22,6 +23,9 @@ from ..trajectories import Mission, check_offsets, formation_offsets, make_path
 
 ACTION_MODES = ("force", "residual")
 NEIGHBOUR_RULES = ("index", "nearest")
+#: ``wind``: the mean wind force of the loads (``disturbances.BiasLoad``) drawn once per env for its whole fleet
+#: (v5), or once per vessel (v4 and earlier: hulls 100 m apart met independent winds, found by issue 41's audit).
+WIND_MODES = ("fleet", "per_vessel")
 BASE_CONTROLLERS = CONTROLLERS  # the registry itself: a controller registered after import is a base too
 #: the options that are whole numbers: stored as ``int`` in the spec whatever numeric type was given
 INTEGER_OPTIONS = ("n_vessels", "max_episode_steps", "n_neighbours", "observe_base_history", "observe_thrust_history")
@@ -131,6 +135,7 @@ class FormationConfig:
     path: object = "paper"
     model: object = "northern_clipper"
     disturbance: object = "default"
+    wind: str = "fleet"  # the mean wind (BiasLoad): one per env's fleet ("fleet") or one per vessel (env v4)
     physics_dt: float | None = None  # s; default 0.1 s at full scale (Froude-scaled: 0.012 s on CyberShip II)
     control_dt: float | None = None  # s; default 0.1 s at full scale
     decision_dt: float | None = None  # s; default 0.5 s at full scale
@@ -285,6 +290,7 @@ class ResolvedConfig:
     mission: Mission  # the leader path and the formation's offsets
     spacing: float  # m
     disturbance: tuple  # the load components (marine_formation.disturbances)
+    wind: str
     physics_dt: float  # s
     control_dt: float  # s
     decision_dt: float  # s
@@ -355,6 +361,10 @@ def resolve(spec: "FormationConfig") -> "ResolvedConfig":
         offsets = check_offsets(r.formation, r.n_vessels)
     r.mission = Mission(make_path(r.path, length_scale), offsets)
     r.disturbance = as_components(r.disturbance)
+    _checks.choice("wind", r.wind, WIND_MODES)
+    per_vessel = r.wind == "per_vessel"  # for the wind loads that leave it to the env
+    r.disturbance = tuple(dataclasses.replace(c, per_vessel=per_vessel)
+                          if isinstance(c, BiasLoad) and c.per_vessel is None else c for c in r.disturbance)
     for name, top in MAX_DT.items():  # the full-scale defaults Froude-scaled: a model ship runs at model rates
         value = getattr(r, name)
         setattr(r, name, _checks.number(name, FULL_SCALE_DT[name] * time_scale if value is None else value,

@@ -51,8 +51,8 @@ class MarineFormationEnv(RenderMixin, gym.Env):
     arguments are those of the parallel env; ``info`` holds the per-vessel arrays
     ``(n_vessels, ...)``.
 
-    Registered as ``MarineFormation-v4`` (force mode), ``MarineFormationResidual-v4``
-    (``action_mode="residual"``) and ``MarineVesselTracking-v4`` (one vessel), 1200 steps;
+    Registered as ``MarineFormation-v5`` (force mode), ``MarineFormationResidual-v5``
+    (``action_mode="residual"``) and ``MarineVesselTracking-v5`` (one vessel), 1200 steps;
     ``gym.make(ID, max_episode_steps=N)`` gives the env itself N steps, as ``make_vec`` does.
     """
 

@@ -145,6 +145,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``reward_weights`` / ``team_reward`` | see Rewards / False | reward |
     | ``max_episode_steps`` | 1200 | episode length in decision steps; ``gym.make(ID, max_episode_steps=N)`` sets it too |
     | ``n_neighbours`` | min(2, n_vessels - 1) | neighbours observed (at most n_vessels - 1) |
+    | ``wind`` | ``"fleet"`` | the mean wind force: one per env's fleet (``fleet``) or one per vessel (``per_vessel``: v4) |
     | ``neighbour_rule`` | ``"index"`` | ``index`` (i+1, i-1, ...) or ``nearest`` (the nearest slots: large formations) |
     | ``base_controller`` | ``"eso_dsc"`` | residual mode's base: a name of ``marine_formation.control.CONTROLLERS`` (the built-ins and any registered: docs/extending.md) |
     | ``expert_gains`` | None (the base's own) | gains of an ESO + DSC base (``default``, ``paper``, ``robust`` or ``ESODSCGains``) |
@@ -196,6 +197,11 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
 
     ## Version History
 
+    * v5: the mean wind (``disturbances.BiasLoad``) is drawn once per env for its whole fleet, not per vessel
+      (hulls 100 m apart met independent winds; the gusts stay each vessel's own); ``wind="per_vessel"`` restores
+      it, and the v4 ids stay registered with it (``LEGACY_ENV_IDS``: their episodes as before to the last bits,
+      the kernels having lost their fast-math flags, except over an ``eso_dsc_robust`` base on a model ship, now
+      Froude-scaled); ``info`` adds ``formation_rms_lf_settled``.
     * v4: measurements carry their time tags (``info["measurement"]`` ``(n_vessels, 16)``: the sample time of each
       channel of eta and nu), and ``eso_dsc_robust`` compensates the latency from them; the default time steps
       are Froude-scaled on model ships (0.012 / 0.012 / 0.060 s on CyberShip II), so every model runs every
@@ -218,7 +224,7 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     * v0: initial release.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "name": "marine_formation_v4", "is_parallelizable": True,
+    metadata = {"render_modes": ["human", "rgb_array"], "name": "marine_formation_v5", "is_parallelizable": True,
                 "render_fps": 10}
 
     def __init__(self, config: FormationConfig | None = None, **kwargs):

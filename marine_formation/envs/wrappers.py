@@ -16,7 +16,7 @@ class MeasurementObservation(gym.ObservationWrapper):
     ``action_scale=env.unwrapped.config.resolved.action_scale`` then scores with SB3's
     ``evaluate_policy`` like a learned policy::
 
-        env = MeasurementObservation(gymnasium.make("MarineFormation-v4"))
+        env = MeasurementObservation(gymnasium.make("MarineFormation-v5"))
         expert = ESODSC(cfg.model, cfg.mission, action_scale=cfg.action_scale)
         evaluate_policy(expert, env)
     """

@@ -178,6 +178,7 @@ class ZooPolicy:
 
         options = {**self.env_options, **overrides}
         measurement = options.pop("observation", None) == "measurement"
+        # the env the families were trained and scored on (v4: each vessel's own mean wind), still registered
         env = gym.make("MarineFormation-v4", **options)
         return MeasurementObservation(env) if measurement else env
 

@@ -1,6 +1,6 @@
 """The distribution as a user meets it: ``python -m build`` makes an sdist and a wheel that ``twine check`` passes;
 in a fresh virtual environment outside the clone the wheel installs, and ``marine-formation reproduce``,
-``gymnasium.make("MarineFormation-v4")`` and a policy of the zoo work from it alone, on the kernels it ships
+``gymnasium.make("MarineFormation-v5")`` and a policy of the zoo work from it alone, on the kernels it ships
 (nothing is compiled).
 
 Run by ``make test-wheel`` (CI: beside the main suite). ``WHEEL_PINS`` (the Makefile's) pins the libraries as the
@@ -27,7 +27,7 @@ import marine_formation
 from marine_formation import zoo
 
 assert "site-packages" in marine_formation.__file__, marine_formation.__file__
-env = gym.make("MarineFormation-v4")
+env = gym.make("MarineFormation-v5")
 obs, _ = env.reset(seed=0)
 obs, reward, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
 assert np.isfinite(obs).all() and not terminated
