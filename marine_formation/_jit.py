@@ -33,7 +33,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from ._shipped import KERNELS, KernelCache, shipped_source
+from ._shipped import KERNELS, KernelCache
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -199,7 +199,8 @@ def njit(*args, **options):
     def decorate(function):
         dispatcher = numba.njit(**options)(function)
         if cached:
-            dispatcher._cache = KernelCache(dispatcher.py_func, CACHE)  # what numba's enable_caching() sets
+            # what numba's enable_caching() sets; a kernel neither tier has is announced before numba compiles it
+            dispatcher._cache = KernelCache(dispatcher.py_func, CACHE, on_miss=announce_compiling)
         return dispatcher
 
     if args:  # @njit without options
@@ -246,17 +247,18 @@ def signature_counts() -> dict[str, int]:
 COLD_START = "about 22 s for the first env, 5-8 s for each further base controller, on 2 cores"
 
 
-def announce_cold_cache(dispatcher, seconds: str = COLD_START) -> None:
-    """One line on standard error when ``dispatcher``'s kernels will be compiled: neither shipped with the package
-    (for its source as it is now) nor in the on-disk cache yet."""
-    cache = getattr(dispatcher, "_cache", None)
-    if shipped_source(dispatcher.py_func.__code__.co_filename):
+def announce_compiling(seconds: str = COLD_START) -> None:
+    """One line on standard error, once per process, when a kernel is about to be compiled: found neither among the
+    shipped kernels nor in the on-disk cache (``_shipped.KernelCache`` calls it on such a miss)."""
+    global _ANNOUNCED
+    if _ANNOUNCED:
         return
-    index = getattr(cache, "index_path", None)
-    if CACHE and index is not None and os.path.exists(index):
-        return
+    _ANNOUNCED = True
     where = "cached for later processes" if CACHE else "not cached (see the warning above)"
     import sys
 
     print(f"marine_formation: compiling its numba kernels on first use ({seconds}; once, {where}; a wheel or "
           "`python -m marine_formation.precompile` ships them compiled)", file=sys.stderr)
+
+
+_ANNOUNCED = False

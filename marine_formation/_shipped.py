@@ -167,9 +167,11 @@ class _NoFile:
 class KernelCache(FunctionCache):
     """numba's function cache with the shipped kernels in front: ``load_overload`` looks there first, then in the
     user tier (numba's own locators and files: the folder :mod:`marine_formation._jit` chose); ``save_overload``
-    writes the user tier only. With ``user_tier=False`` (no writable folder) only the shipped kernels are used."""
+    writes the user tier only. With ``user_tier=False`` (no writable folder) only the shipped kernels are used.
+    ``on_miss``: called when neither tier has the kernel (numba compiles it next)."""
 
-    def __init__(self, py_func, user_tier: bool = True):  # numba's Cache.__init__, with two tiers
+    def __init__(self, py_func, user_tier: bool = True, on_miss=None):  # numba's Cache.__init__, with two tiers
+        self._on_miss = on_miss
         self._name = repr(py_func)
         self._py_func = py_func
         self._impl = _ShippedImpl(py_func)
@@ -203,9 +205,11 @@ class KernelCache(FunctionCache):
         data = self._shipped.load(key) if manifest() is not None else None
         if data is None:
             data = self._cache_file.load(key)
-        if data is not None:
-            data = self._impl.rebuild(target_context, data)
-        return data
+        if data is None:  # numba compiles it next
+            if self._on_miss is not None:
+                self._on_miss()
+            return None
+        return self._impl.rebuild(target_context, data)
 
     def _save_overload(self, sig, data):
         if not self._enabled or self._user_impl is None or not self._impl.check_cachable(data):

@@ -212,15 +212,15 @@ def test_import_and_stepping_work_when_the_package_folder_and_home_are_read_only
 
 
 def test_a_cold_kernel_cache_is_announced_in_one_line_and_a_warm_one_or_shipped_kernels_are_silent(tmp_path):
+    step = "import marine_formation as mf; mf.parallel_env().reset(seed=0)"
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), MARINE_FORMATION_KERNELS="generic")
-    res = _run_python("import marine_formation", env)
+    res = _run_python(step, env)  # compiles into the cache, said once for all its kernels
     assert res.returncode == 0, res.stderr[-2000:]
     lines = [line for line in res.stderr.splitlines() if "compiling" in line]
     assert len(lines) == 1 and "once" in lines[0]
-    _run_python("import marine_formation as mf; mf.parallel_env().reset(seed=0)", env)  # compiles into the cache
-    warm = _run_python("import marine_formation", env)
+    warm = _run_python(step, env)
     assert warm.returncode == 0 and "compiling" not in warm.stderr, warm.stderr[-2000:]
-    shipped = _run_python("import marine_formation", dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "empty")))
+    shipped = _run_python(step, dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "empty")))
     assert shipped.returncode == 0 and "compiling" not in shipped.stderr, shipped.stderr[-2000:]
 
 

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .._jit import INNER, JIT, announce_cold_cache, njit
+from .._jit import INNER, JIT, njit
 from ..closed_loop import (BASE, ETA_M, ETA_T, G_DIVERGED, L_CALL, L_GUARD, L_IO, L_REFERENCE, L_STATE, NU_M, NU_T, TAU,
                            run_envs, start_envs)
 from ..frames import unrotate, wrap
@@ -251,5 +251,3 @@ def task_step(envs, start, outputs, loop):
     task_outputs(envs, loop[L_CALL][4], (loop[L_STATE], loop[L_IO], loop[L_REFERENCE], loop[L_GUARD][G_DIVERGED]),
                  obs_params, reward_params, end_params, episode, not start, steps, out)
 
-
-announce_cold_cache(task_step)
