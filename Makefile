@@ -28,7 +28,7 @@ quoted = $(foreach p,$(1),'$(p)')
 
 .PHONY: setup setup-test kernels setup-rllib setup-torchrl setup-docs setup-browser reproduce test test-main test-rllib \
         test-torchrl test-browser test-wheel setup-wheel docs docs-serve notebooks bench clean main-suite other-venvs rllib-suite \
-        torchrl-suite-and-docs
+        the-rest
 
 %/bin/python:
 	$(PYTHON) -m venv $*
@@ -55,7 +55,8 @@ reproduce: setup
 # one worker per core, a test file per worker (its module fixtures built once); a cold run is mostly numba
 # compiling the kernels' variants, which the workers share through the on-disk cache
 RUN_MAIN    = $(BIN)/python -m pytest -q -n auto --dist loadfile --junitxml=$(RESULTS)/main.xml
-RUN_RLLIB   = $(RLLIB_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/rllib.xml tests/compat/test_rllib.py $(ENV_TESTS)
+RUN_RLLIB   = $(RLLIB_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/rllib.xml tests/compat/test_rllib.py
+RUN_RLLIB_ENVS = $(RLLIB_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/rllib-envs.xml $(ENV_TESTS)
 RUN_TORCHRL = $(TORCHRL_VENV)/bin/python -m pytest -q --junitxml=$(RESULTS)/torchrl.xml tests/compat/test_torchrl.py
 RUN_BROWSER = CHROMIUM=$(CHROMIUM) $(BIN)/python -m pytest -q --junitxml=$(RESULTS)/browser.xml tests/browser
 RUN_WHEEL   = TORCH='$(TORCH)' WHEEL_PINS='$(WHEEL_PINS)' $(BIN)/python -m pytest -q --junitxml=$(RESULTS)/wheel.xml \
@@ -64,17 +65,16 @@ RUN_WHEEL   = TORCH='$(TORCH)' WHEEL_PINS='$(WHEEL_PINS)' $(BIN)/python -m pytes
 MKDOCS      = NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(DOCS_VENV)/bin/mkdocs
 BUILD_DOCS  = $(MKDOCS) build --strict
 
-# CI's command: the main suite while the other venvs and the browser install (measured: 6 min 55 s to 7 min 54 s
-# in all on 2 cores before the browser step), then the RLlib suite beside the TorchRL suite, the strict docs
-# build and the report page in Chromium (on the kernels the main suite compiled), and one closing line over the
-# four suites
+# CI's command: the clone's kernels and the main suite while the other venvs install and the wheel is tested,
+# then the RLlib integration tests beside the TorchRL suite, the strict docs build, the report page in Chromium
+# and the env tests under RLlib's gymnasium (the kernels shipped into the clone serve every venv), and one
+# closing line over the suites. Its critical path, measured: experiments/engine-log.md ("CI").
 test: setup-test
 	@mkdir -p $(RESULTS)
 	$(MAKE) --no-print-directory -j2 --output-sync=target main-suite other-venvs
-	$(MAKE) --no-print-directory -j2 --output-sync=target rllib-suite torchrl-suite-and-docs
-	$(RUN_BROWSER)
-	@$(PYTHON) .ci/summary.py $(RESULTS)/main.xml $(RESULTS)/rllib.xml $(RESULTS)/torchrl.xml $(RESULTS)/browser.xml \
-	    $(RESULTS)/wheel.xml
+	$(MAKE) --no-print-directory -j2 --output-sync=target rllib-suite the-rest
+	@$(PYTHON) .ci/summary.py $(RESULTS)/main.xml $(RESULTS)/rllib.xml $(RESULTS)/rllib-envs.xml \
+	    $(RESULTS)/torchrl.xml $(RESULTS)/browser.xml $(RESULTS)/wheel.xml
 
 # the suite's workers load the kernels shipped into the clone
 main-suite: kernels
@@ -94,9 +94,11 @@ other-venvs:
 rllib-suite:
 	$(RUN_RLLIB)
 
-torchrl-suite-and-docs:
+the-rest:
 	$(RUN_TORCHRL)
 	$(BUILD_DOCS)
+	$(RUN_BROWSER)
+	$(RUN_RLLIB_ENVS)
 
 test-main: setup-test kernels
 	@mkdir -p $(RESULTS)
@@ -110,6 +112,7 @@ test-rllib: setup-rllib
 	@mkdir -p $(RESULTS)
 	$(RLLIB_VENV)/bin/python -m marine_formation.precompile
 	$(RUN_RLLIB)
+	$(RUN_RLLIB_ENVS)
 
 setup-torchrl: $(TORCHRL_VENV)/bin/python
 	$(TORCHRL_VENV)/bin/python -m pip install -q '$(TORCH)'
