@@ -31,8 +31,8 @@ def run_scenario(scenario: str, controller: str, seeds: int, seed_start: int, se
                  overrides: dict | None = None) -> dict[str, np.ndarray]:
     """Per-seed episode metrics ``{metric: (seeds,)}`` of ``controller`` on ``scenario``."""
     steps = int(round(seconds / 0.1))
-    kwargs = dict(scenario=scenario, base_controller=controller, decision_dt=0.1, max_episode_steps=steps,
-                  **(overrides or {}))
+    kwargs = {"scenario": scenario, "base_controller": controller, "decision_dt": 0.1, "max_episode_steps": steps,
+              **(overrides or {})}  # an override wins (a model ship's Froude-scaled decision step)
     env = gym.make_vec("MarineFormationResidual-v5", num_envs=seeds, vectorization_mode="vector_entry_point",
                        **kwargs)
     env.reset(seed=seed_start)  # env k is seeded seed_start + k
