@@ -13,7 +13,6 @@ vessel's late RMS.
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
 
@@ -21,8 +20,8 @@ import numpy as np
 
 import marine_formation  # noqa: F401  (registers the ids)
 from marine_formation.params import get_vessel_model
-from marine_formation.scenarios import get_scenario, scenario_names
-from scenario_targets import SEED_START, interval, run_scenario  # this folder's: the same episodes
+from marine_formation.scenarios import get_scenario
+from scenario_targets import interval, run_scenario, suite_arguments  # this folder's: the same episodes
 
 MODELS = ("northern_clipper", "cybership2")
 
@@ -38,11 +37,7 @@ def late_rms(scenario: str, controller: str, model: str, seeds: int, seed_start:
 
 
 def main(argv=None) -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--scenarios", default=",".join(scenario_names()))
-    p.add_argument("--controllers", default="eso_dsc_robust,pd")
-    p.add_argument("--seeds", type=int, default=10)
-    p.add_argument("--seed-start", type=int, default=SEED_START)
+    p = suite_arguments(__doc__.split("\n\n")[0], "eso_dsc_robust,pd")
     p.add_argument("--single", action="store_true", help="one vessel (MarineVesselTracking's task)")
     args = p.parse_args(argv)
     print("| scenario | controller | full scale [m] | CyberShip II, full-scale equivalent [m] | ratio | collisions "

@@ -62,12 +62,18 @@ def interval(x: np.ndarray) -> tuple[float, float]:
     return float(x.mean()), float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size))
 
 
-def main(argv=None) -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def suite_arguments(description: str, controllers: str) -> argparse.ArgumentParser:
+    """The flags of the scripts that play the suite's scenarios: scenarios, controllers, seeds, first seed."""
+    p = argparse.ArgumentParser(description=description)
     p.add_argument("--scenarios", default=",".join(scenario_names()))
-    p.add_argument("--controllers", default="eso_dsc_robust,eso_dsc")
+    p.add_argument("--controllers", default=controllers)
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--seed-start", type=int, default=SEED_START)
+    return p
+
+
+def main(argv=None) -> None:
+    p = suite_arguments(__doc__.split("\n\n")[0], "eso_dsc_robust,eso_dsc")
     p.add_argument("--seconds", type=float, default=600.0)
     args = p.parse_args(argv)
     print("| scenario | controller | formation RMS settled [m] | max settled [m] | heading RMS [rad] | "
