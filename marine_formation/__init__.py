@@ -15,7 +15,7 @@ from .envs import FormationConfig, MarineFormationEnv, MarineFormationParallelEn
 from .params import VESSEL_MODELS, VesselModel, cybership2, fss_supply_vessel, get_vessel_model, northern_clipper
 from .scenarios import SUITE, get_scenario, scenario_names
 from .sim import Simulator
-from .defaults import DECISION_DT, EPISODE_STEPS
+from .defaults import DECISION_DT, ENV_ID, ENV_VERSION, EPISODE_STEPS, RESIDUAL_ENV_ID, TRACKING_ENV_ID
 from .trajectories import Mission
 
 __version__ = "1.0.0"
@@ -23,15 +23,16 @@ __version__ = "1.0.0"
 MAX_EPISODE_STEPS = EPISODE_STEPS  # of every registered id
 
 ENV_IDS = {
-    "MarineFormation-v5": {},
-    "MarineFormationResidual-v5": {"action_mode": "residual"},
-    "MarineVesselTracking-v5": {"n_vessels": 1},
+    ENV_ID: {},
+    RESIDUAL_ENV_ID: {"action_mode": "residual"},
+    TRACKING_ENV_ID: {"n_vessels": 1},
 }
 #: The previous version, still registered so that results measured on it (the shipped policy families were trained
 #: and scored on v4) can be rerun: v5 with each vessel's own mean wind (``wind="per_vessel"``). Its episodes match
 #: v4's to the last bits (numba's fast-math flags are gone), except over an ``eso_dsc_robust`` base on a model ship,
 #: whose gains are now Froude-scaled.
-LEGACY_ENV_IDS = {name.replace("-v5", "-v4"): {**kwargs, "wind": "per_vessel"} for name, kwargs in ENV_IDS.items()}
+LEGACY_ENV_IDS = {name.replace(f"-v{ENV_VERSION}", "-v4"): {**kwargs, "wind": "per_vessel"}
+                  for name, kwargs in ENV_IDS.items()}
 
 for _id, _kwargs in {**ENV_IDS, **LEGACY_ENV_IDS}.items():
     if _id not in registry:

@@ -12,7 +12,7 @@ recorded in the manifest (a file changed or added since is ignored, with one war
 kernel whose source has changed since the build (the stamp numba records is the source file's hash), a kernel
 variant the build did not compile (a controller of the user's own), another numba version or another CPU
 target finds nothing here and is compiled, then cached in numba's folder as before (:mod:`marine_formation._jit`).
-``MARINE_FORMATION_KERNELS=compile`` ignores the shipped kernels altogether.
+``MARINE_FORMATION_KERNELS=generic`` (or ``compile``) ignores the shipped kernels altogether.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ MANIFEST = FOLDER / "manifest.json"
 FORMAT = 1
 
 
-def _sha256(data: bytes) -> str:
+def sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
@@ -63,18 +63,6 @@ def manifest() -> dict | None:
             or not isinstance(data.get("files"), dict):
         return None
     return data
-
-
-def shipped_source(py_file: str) -> bool:
-    """Whether the manifest lists kernels of this source file as it is now (its content hash unchanged)."""
-    data = manifest()
-    if data is None:
-        return False
-    try:
-        rel = Path(py_file).resolve().relative_to(PACKAGE).as_posix()
-        return data.get("sources", {}).get(rel) == _sha256(Path(py_file).read_bytes())
-    except (OSError, ValueError):
-        return False
 
 
 @functools.lru_cache(maxsize=None)
@@ -100,7 +88,7 @@ def verified_bytes(path: str | Path) -> bytes | None:
         raw = path.read_bytes()
     except OSError:
         return None
-    if _sha256(raw) != expected:
+    if sha256(raw) != expected:
         _warn_once(str(path))
         return None
     return raw
@@ -192,11 +180,6 @@ class KernelCache(FunctionCache):
             self._cache_path = locator.get_cache_path()
             self._cache_file = _NoFile()
         self.enable()
-
-    @property
-    def index_path(self) -> str | None:
-        """The user tier's index file (None without one)."""
-        return getattr(self._cache_file, "_index_path", None)
 
     def _load_overload(self, sig, target_context):
         if not self._enabled:

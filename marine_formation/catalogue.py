@@ -4,10 +4,12 @@ suite and the controllers. The README and the docs hold these lists between ``<!
 
 from __future__ import annotations
 
+from .defaults import ENV_ID, RESIDUAL_ENV_ID, TRACKING_ENV_ID
+
 WHAT = {
-    "MarineFormation-v5": "the fleet as one agent (centralised), thrust commands",
-    "MarineFormationResidual-v5": "the fleet as one agent, corrections on top of the expert (`a = 0` is the expert)",
-    "MarineVesselTracking-v5": "one vessel tracking the path",
+    ENV_ID: "the fleet as one agent (centralised), thrust commands",
+    RESIDUAL_ENV_ID: "the fleet as one agent, corrections on top of the expert (`a = 0` is the expert)",
+    TRACKING_ENV_ID: "one vessel tracking the path",
 }
 
 

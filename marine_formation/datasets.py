@@ -36,10 +36,9 @@ from typing import Callable
 
 import numpy as np
 
-from .defaults import DECISION_DT, EPISODE_SECONDS
+from .defaults import DECISION_DT, ENV_ID, EPISODE_SECONDS
 from .metrics import EPISODE_METRICS
 
-ENV_ID = "MarineFormation-v5"
 REFERENCE_SEED = 10_000
 AUTHOR = "marine_formation developers"
 

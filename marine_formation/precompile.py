@@ -13,7 +13,6 @@ wheel's build reuses the clone's). About a minute on 2 cores.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import os
 import shutil
@@ -24,6 +23,8 @@ import time
 from pathlib import Path
 
 from numba.core.caching import _CacheLocator
+
+from ._shipped import sha256
 
 PACKAGE = Path(__file__).resolve().parent
 
@@ -80,7 +81,7 @@ def exercise() -> None:
 
 
 def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    return sha256(path.read_bytes())
 
 
 def _sources() -> dict[str, str]:

@@ -20,6 +20,8 @@ import time
 
 import numpy as np
 
+from .defaults import ENV_ID, RESIDUAL_ENV_ID
+
 
 def _rate(fn, min_seconds: float) -> float:
     """Calls of ``fn`` per second, timed for at least ``min_seconds`` after one warm-up call."""
@@ -36,7 +38,7 @@ def _rate(fn, min_seconds: float) -> float:
 #: What a new user builds first, in this order, each as ``make + reset + first step`` (a view of a kernel
 #: already compiled costs nothing: the vector env and the Gymnasium env share the parallel env's).
 COLD_VARIANTS = {
-    "force (gym.make MarineFormation-v5)": "e = gym.make('MarineFormation-v5'); e.reset(seed=0); "
+    f"force (gym.make {ENV_ID})": f"e = gym.make('{ENV_ID}'); e.reset(seed=0); "
                                            "e.step(e.action_space.sample())",
     "residual over eso_dsc (parallel env)": "e = mf.parallel_env(action_mode='residual'); e.reset(seed=0); "
                                             "e.step({a: np.zeros(3) for a in e.agents})",
@@ -230,11 +232,10 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
           "the import first: with the kernels a wheel ships (a fresh install), with none shipped (every kernel "
           "compiled here), and a process that finds what the second one cached")
     print(f"{'variant':>40} | {'shipped [s]':>11} | {'compiled [s]':>12} | {'cached [s]':>10}")
+    columns = (("shipped", 11), ("compiled", 12), ("cached", 10))  # the header's widths
     for name in ("import", *COLD_VARIANTS):
-        print(f"{name:>40} | " + " | ".join(f"{cc[label][name]:{w}.2f}" for label, w in
-                                             (("shipped", 11), ("compiled", 12), ("cached", 10))))
-    print(f"{'total':>40} | " + " | ".join(f"{sum(cc[label].values()):{w}.2f}" for label, w in
-                                           (("shipped", 11), ("compiled", 12), ("cached", 10))) + "\n")
+        print(f"{name:>40} | " + " | ".join(f"{cc[label][name]:{w}.2f}" for label, w in columns))
+    print(f"{'total':>40} | " + " | ".join(f"{sum(cc[label].values()):{w}.2f}" for label, w in columns) + "\n")
 
     print("Bare dynamics (Simulator.step, RK4 of 0.1 s, eq. 35 load evaluated at every stage)")
     print(f"{'(n_envs, n_vessels)':>20} | {'calls/s, 1 substep':>19} | {'vessel-steps/s':>14} | "
@@ -248,14 +249,14 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
           "substeps of 0.1 s (residual: the ESO+DSC expert runs in the loop at 0.1 s, 5 controller steps)")
     force = parallel_env_rate(t)
     residual = parallel_env_rate(t, action_mode="residual")
-    gym_residual = gym_env_rate(t, "MarineFormationResidual-v5")
+    gym_residual = gym_env_rate(t, RESIDUAL_ENV_ID)
     mpe, mpe_name = mpe_rate(t) if peers else (None, "skipped (--skip-peers)")
     results.update(parallel_force=force, parallel_residual=residual, gym_residual=gym_residual, mpe=mpe,
                    mpe_name=mpe_name)
     print(f"{'env':>40} | {'steps/s':>10} | {'x MPE':>6}")
     for name, rate in (("marine_formation force (parallel env)", force),
                        ("marine_formation residual (parallel env)", residual),
-                       ("MarineFormationResidual-v5 (gym.make)", gym_residual), (f"{mpe_name}, continuous", mpe)):
+                       (f"{RESIDUAL_ENV_ID} (gym.make)", gym_residual), (f"{mpe_name}, continuous", mpe)):
         if rate is None:
             print(f"{name:>40} |")
             continue

@@ -16,6 +16,7 @@ import textwrap
 import pytest
 
 from marine_formation import _shipped
+from marine_formation.precompile import reusable
 
 # every stage of the loop in force mode and in residual mode over both controller types (ESO + DSC, PD), through
 # the Gymnasium views, and the reproduction's recorded runner; the digest of observations, rewards and states
@@ -75,7 +76,7 @@ def test_the_package_ships_its_kernels_for_its_sources():
     manifest = _shipped.manifest()
     assert manifest is not None, ("no shipped kernels for this numba: run `python -m marine_formation.precompile` "
                                   "(make setup does)")
-    assert _shipped.shipped_source(_shipped.PACKAGE / "closed_loop.py")
+    assert reusable(_shipped.FOLDER), "the shipped kernels are stale or damaged: run the command again"
     assert manifest["cpu"] == "generic" and len(manifest["files"]) > 50
 
 

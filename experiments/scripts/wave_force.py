@@ -1,6 +1,6 @@
 """The sea's first-order wave force on the Northern Clipper beam on, against its sway thrust, and how much of it
 comes from waves shorter than twice the beam (where the slender-hull long-wave model of the load overstates it),
-plus how often `rough_sea`'s expert holds or loses the formation by wave direction.
+plus how often `rough_sea`'s robust expert holds or loses the formation (scenario_targets.py's episodes).
 
     python experiments/scripts/wave_force.py              # 64 sea draws per height; rough_sea over 40 seeds
 
@@ -20,6 +20,7 @@ import numpy as np
 from marine_formation.disturbances import GRAVITY, WAVE_COS, WAVE_SIN, DisturbanceProcess, Sea
 from marine_formation.dynamics import evaluate_load
 from marine_formation.params import get_vessel_model
+from scenario_targets import SEED_START, run_scenario  # this folder's: the suite's episodes
 
 
 def first_order_force(hs: float, draws: int, seconds: float = 3600.0, dt: float = 0.1) -> dict:
@@ -43,22 +44,10 @@ def first_order_force(hs: float, draws: int, seconds: float = 3600.0, dt: float 
 
 
 def rough_sea_outcomes(seeds: int) -> None:
-    import gymnasium as gym
-
-    env = gym.make_vec("MarineFormationResidual-v5", num_envs=seeds, vectorization_mode="vector_entry_point",
-                       scenario="rough_sea", base_controller="eso_dsc_robust")
-    env.reset(seed=10_000)
-    zero = np.zeros(env.action_space.shape, dtype=np.float32)
-    rms, done = np.full(seeds, np.nan), np.zeros(seeds, dtype=bool)
-    while not done.all():
-        _, _, term, trunc, info = env.step(zero)
-        ended = (term | trunc) & ~done
-        if ended.any():
-            rms[ended] = np.asarray(info["formation_rms_settled"])[ended]
-        done |= ended
+    rms = run_scenario("rough_sea", "eso_dsc_robust", seeds, SEED_START, 600.0)["formation_rms_settled"]
     held, lost = int((rms <= 1.0).sum()), int((rms > 5.0).sum())
-    print(f"rough_sea, eso_dsc_robust, {seeds} seeds from 10000: late RMS <= 1 m in {held}, > 5 m in {lost}, "
-          f"between in {seeds - held - lost}; median {np.median(rms):.2f} m, mean {rms.mean():.1f} m")
+    print(f"rough_sea, eso_dsc_robust, {seeds} seeds from {SEED_START}: late RMS <= 1 m in {held}, > 5 m in "
+          f"{lost}, between in {seeds - held - lost}; median {np.median(rms):.2f} m, mean {rms.mean():.1f} m")
 
 
 def main(argv=None) -> None:

@@ -32,8 +32,8 @@ SUMMARY_METRICS = ("formation_rms_settled", "formation_rms_lf_settled", "formati
                    "settling_time", "effort",
                    "saturation", "collisions", "near_misses", "min_separation", "return")
 TABLE = (("formation_rms_settled", "formation RMS settled [m]", ".3g"),
-         ("formation_rms_lf_settled", "low-frequency RMS settled [m]", ".3g"), ("formation_max_settled",
-                                                                               "max settled [m]", ".3g"), ("heading_rms", "heading RMS [rad]", ".2g"), ("settling_time", "settling [s]", ".0f"),
+         ("formation_rms_lf_settled", "low-frequency RMS settled [m]", ".3g"),
+         ("formation_max_settled", "max settled [m]", ".3g"), ("heading_rms", "heading RMS [rad]", ".2g"), ("settling_time", "settling [s]", ".0f"),
          ("effort", "effort", ".3f"), ("saturation", "saturation", ".2f"))
 
 
