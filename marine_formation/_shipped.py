@@ -9,7 +9,8 @@ env takes a few seconds from a fresh install instead of half a minute (``marine-
 
 Trust: numba unpickles its cache files, so a shipped file is read only if its bytes have the SHA-256 the build
 recorded in the manifest (a file changed or added since is ignored, with one warning); it is never written. A
-kernel whose source has changed since the build (the stamp numba records is the source file's hash), a kernel
+kernel whose sources have changed since the build (the stamp is its file's hash and the hash of every source of
+the package: :func:`sources_fingerprint`), a kernel
 variant the build did not compile (a controller of the user's own), another numba version or another CPU
 target finds nothing here and is compiled, then cached in numba's folder as before (:mod:`marine_formation._jit`).
 ``MARINE_FORMATION_KERNELS=generic`` (or ``compile``) ignores the shipped kernels altogether.
@@ -47,6 +48,22 @@ FORMAT = 1
 
 def sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
+
+
+def package_sources() -> dict[str, str]:
+    """The SHA-256 of every Python source of the package, by its path in it."""
+    return {p.relative_to(PACKAGE).as_posix(): sha256(p.read_bytes()) for p in sorted(PACKAGE.rglob("*.py"))}
+
+
+@functools.lru_cache(maxsize=None)
+def sources_fingerprint() -> str:
+    """One hash of every source of the package that compiles kernels (those that call ``njit``). numba keys a
+    cached kernel by its own file's hash only, so a kernel whose callee in another module changed would load stale
+    (an edited ``hazards/outputs.py`` under the cached ``envs/outputs.py:task_step``); both tiers key by this too,
+    so an edit to any kernel's module compiles every kernel afresh."""
+    kernels = {name: digest for name, digest in package_sources().items()
+               if b"njit" in (PACKAGE / name).read_bytes()}
+    return sha256(json.dumps(kernels, sort_keys=True).encode())
 
 
 @functools.lru_cache(maxsize=None)
@@ -164,7 +181,8 @@ class KernelCache(FunctionCache):
         self._py_func = py_func
         self._impl = _ShippedImpl(py_func)
         locator = self._impl.locator
-        self._shipped = _ShippedFile(locator.get_cache_path(), self._impl.filename_base, locator.get_source_stamp())
+        self._shipped = _ShippedFile(locator.get_cache_path(), self._impl.filename_base,
+                                     (locator.get_source_stamp(), sources_fingerprint()))
         self._user_impl = self._cache_file = None
         if user_tier:
             try:
@@ -175,7 +193,7 @@ class KernelCache(FunctionCache):
             user = self._user_impl.locator
             self._cache_path = user.get_cache_path()
             self._cache_file = IndexDataCacheFile(self._cache_path, self._user_impl.filename_base,
-                                                  user.get_source_stamp())
+                                                  (user.get_source_stamp(), sources_fingerprint()))
         else:
             self._cache_path = locator.get_cache_path()
             self._cache_file = _NoFile()

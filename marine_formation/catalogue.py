@@ -37,10 +37,15 @@ def envs() -> str:
 
 
 def scenarios() -> str:
-    """The suite, one line each: ``name`` (version): what it is."""
+    """The suite, one line each: ``name`` (version): what it is; the hazard scenarios on one line."""
     from .scenarios import SUITE
 
-    return "\n".join(f"- `{s.name}` (v{s.version}): {s.summary}" for s in SUITE.values())
+    lines = [f"- `{s.name}` (v{s.version}): {s.summary}" for s in SUITE.values() if s.group == "formation"]
+    hazards = [s for s in SUITE.values() if s.group == "hazards"]
+    versions = sorted({s.version for s in hazards})
+    names = ", ".join(f"`{s.name}`" if len(versions) == 1 else f"`{s.name}` (v{s.version})" for s in hazards)
+    version = f" (v{versions[0]})" if len(versions) == 1 else ""
+    return "\n".join(lines + [f"- obstacles and traffic{version}, [docs/hazards.md](docs/hazards.md): {names}"])
 
 
 def controllers() -> str:

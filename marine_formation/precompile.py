@@ -24,7 +24,7 @@ from pathlib import Path
 
 from numba.core.caching import _CacheLocator
 
-from ._shipped import sha256
+from ._shipped import package_sources, sha256
 
 PACKAGE = Path(__file__).resolve().parent
 
@@ -78,14 +78,14 @@ def exercise() -> None:
     dynamics.rk4_step(eta, nu, tau, model, 0.1)
     dynamics.coriolis_matrix(nu, model)
     dynamics.damping_matrix(nu, model)
+    from marine_formation import hazards
+
+    hazards.cpa_tcpa(100.0, 0.0, -1.0, 0.0)
+    hazards.in_domain(100.0, 0.0, 0.0, 76.2)
 
 
 def _sha256(path: Path) -> str:
     return sha256(path.read_bytes())
-
-
-def _sources() -> dict[str, str]:
-    return {p.relative_to(PACKAGE).as_posix(): _sha256(p) for p in sorted(PACKAGE.rglob("*.py"))}
 
 
 def _cache_folders() -> dict[str, str]:
@@ -126,7 +126,7 @@ def write(cache: Path, out: Path) -> dict:
                 shutil.copyfile(f, tmp / name)
                 files[name] = _sha256(f)
     manifest = {"format": 1, "numba": numba.__version__, "python": list(sys.version_info[:2]),
-                "triple": ll.get_process_triple(), "cpu": "generic", "sources": _sources(), "files": files}
+                "triple": ll.get_process_triple(), "cpu": "generic", "sources": package_sources(), "files": files}
     (tmp / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
     if out.exists():
         shutil.rmtree(out)
@@ -146,7 +146,7 @@ def reusable(folder: Path) -> bool:
 
     try:
         manifest = json.loads((folder / "manifest.json").read_text())
-        return (manifest.get("numba") == numba.__version__ and manifest.get("sources") == _sources()
+        return (manifest.get("numba") == numba.__version__ and manifest.get("sources") == package_sources()
                 and manifest.get("python") == list(sys.version_info[:2])
                 and all(_sha256(folder / name) == digest for name, digest in manifest["files"].items()))
     except (OSError, ValueError, KeyError, TypeError, AttributeError):

@@ -38,36 +38,73 @@ def _corners(n, e, c, s, length, beam):
 
 
 @njit(**INNER)
-def _axis_gap(ax_, ay_, bx_, by_, ux, uy):
-    """The gap between the projections of two corner sets on the axis ``(ux, uy)`` (negative: they overlap)."""
-    lo_a = hi_a = ax_[0] * ux + ay_[0] * uy
-    lo_b = hi_b = bx_[0] * ux + by_[0] * uy
-    for k in range(1, 4):
-        pa, pb = ax_[k] * ux + ay_[k] * uy, bx_[k] * ux + by_[k] * uy
-        lo_a, hi_a, lo_b, hi_b = min(lo_a, pa), max(hi_a, pa), min(lo_b, pb), max(hi_b, pb)
-    return max(lo_b - hi_a, lo_a - hi_b)
+def _edges(n):
+    """The edges of a convex polygon of ``n`` vertices: ``n`` (a polygon), 1 (a segment) or 0 (a point)."""
+    return n if n >= 3 else n - 1
+
+
+@njit(**INNER)
+def _max_gap(ax_, ay_, na, bx_, by_, nb, px, py, npoly):
+    """The largest gap between the projections of polygons ``a`` and ``b`` on the edge normals of polygon ``p``
+    (one of them); negative: they overlap on every one of those axes."""
+    gap = -math.inf
+    for k in range(_edges(npoly)):
+        m = (k + 1) % npoly
+        ux, uy = py[k] - py[m], px[m] - px[k]
+        norm = math.sqrt(ux * ux + uy * uy)
+        if norm == 0.0:
+            continue
+        ux, uy = ux / norm, uy / norm
+        lo_a = hi_a = ax_[0] * ux + ay_[0] * uy
+        for j in range(1, na):
+            p = ax_[j] * ux + ay_[j] * uy
+            lo_a, hi_a = min(lo_a, p), max(hi_a, p)
+        lo_b = hi_b = bx_[0] * ux + by_[0] * uy
+        for j in range(1, nb):
+            p = bx_[j] * ux + by_[j] * uy
+            lo_b, hi_b = min(lo_b, p), max(hi_b, p)
+        gap = max(gap, max(lo_b - hi_a, lo_a - hi_b))
+    return gap
+
+
+@njit(**INNER)
+def _vertex_edge2(ax_, ay_, na, bx_, by_, nb):
+    """The smallest squared distance from a vertex of ``a`` to an edge (or the vertex, for a point) of ``b``."""
+    dist2 = math.inf
+    for k in range(max(_edges(nb), 1)):
+        m = (k + 1) % nb
+        for j in range(na):
+            dist2 = min(dist2, _point_segment2(ax_[j], ay_[j], bx_[k], by_[k], bx_[m], by_[m]))
+    return dist2
+
+
+@njit(**INNER)
+def convex_clearance(ax_, ay_, na, bx_, by_, nb):
+    """Clearance [m] between two convex polygons given by their first ``na`` and ``nb`` vertices in order around
+    them (north ``x``, east ``y``; tuples or arrays); a polygon of one vertex is a point, of two a segment, and at
+    least one of the two has three or more. Apart: the exact Euclidean distance (the closest pair is a vertex of
+    one and an edge of the other). Overlapping or touching: minus the penetration depth, the shortest translation
+    that separates them, which lies along one of the edge normals (the separating-axis theorem). Symmetric to the
+    bit: every term is computed the same way with the polygons swapped."""
+    gap = max(_max_gap(ax_, ay_, na, bx_, by_, nb, ax_, ay_, na), _max_gap(ax_, ay_, na, bx_, by_, nb, bx_, by_, nb))
+    if gap <= 0.0:
+        return gap
+    return math.sqrt(min(_vertex_edge2(ax_, ay_, na, bx_, by_, nb), _vertex_edge2(bx_, by_, nb, ax_, ay_, na)))
+
+
+@njit(**INNER)
+def hull_corners(n, e, psi, length, beam):
+    """The four corners of a ``length x beam`` hull rectangle at ``(n, e, psi)``, in order around it."""
+    return _corners(n, e, math.cos(psi), math.sin(psi), length, beam)
 
 
 @njit(**INNER)
 def hull_clearance(n1, e1, psi1, n2, e2, psi2, length, beam):
-    """Clearance [m] between two ``length x beam`` rectangular hulls at ``(n, e, psi)`` (see the module doc).
-    Symmetric to the bit: every term is computed the same way with the hulls swapped (``nearest_clearances``
-    computes each pair once)."""
-    c1, s1, c2, s2 = math.cos(psi1), math.sin(psi1), math.cos(psi2), math.sin(psi2)
-    ax_, ay_ = _corners(n1, e1, c1, s1, length, beam)
-    bx_, by_ = _corners(n2, e2, c2, s2, length, beam)
-    # the separating axes: each rectangle's two edge normals
-    gap = max(max(_axis_gap(ax_, ay_, bx_, by_, c1, s1), _axis_gap(ax_, ay_, bx_, by_, -s1, c1)),
-              max(_axis_gap(ax_, ay_, bx_, by_, c2, s2), _axis_gap(ax_, ay_, bx_, by_, -s2, c2)))
-    if gap <= 0.0:
-        return gap  # overlapping (or touching): minus the penetration depth
-    dist2 = math.inf  # apart: the closest pair is a corner of one and an edge of the other
-    for k in range(4):
-        m = (k + 1) % 4
-        for j in range(4):
-            dist2 = min(dist2, _point_segment2(ax_[j], ay_[j], bx_[k], by_[k], bx_[m], by_[m]),
-                        _point_segment2(bx_[j], by_[j], ax_[k], ay_[k], ax_[m], ay_[m]))
-    return math.sqrt(dist2)
+    """Clearance [m] between two ``length x beam`` rectangular hulls at ``(n, e, psi)`` (see the module doc):
+    :func:`convex_clearance` of their rectangles."""
+    ax_, ay_ = hull_corners(n1, e1, psi1, length, beam)
+    bx_, by_ = hull_corners(n2, e2, psi2, length, beam)
+    return convex_clearance(ax_, ay_, 4, bx_, by_, 4)
 
 
 @njit(**INNER)

@@ -72,6 +72,7 @@ class SuiteScenario:
     version: int
     summary: str
     options: dict
+    group: str = "formation"  # "formation" (the benchmark's default suite) or "hazards" (obstacles and traffic)
 
     @property
     def id(self) -> str:
@@ -115,12 +116,33 @@ SUITE: dict[str, SuiteScenario] = {s.name: s for s in (
     # spacings away, against 1-2 in the 3-vessel line abreast every policy trains in: docs/scenarios.md)
     SuiteScenario("fleet10", 2, "10 vessels in a wedge, nominal conditions, each observing its nearest slots' "
                   "vessels", {"n_vessels": 10, "formation": "wedge", "neighbour_rule": "nearest"}),
+    # hazards: nominal conditions plus obstacles or traffic (marine_formation.hazards, docs/hazards.md)
+    *[SuiteScenario(name, 1, summary, {"hazards": name}, "hazards") for name, summary in (
+        ("head_on", "a ship meets the formation head-on (Rule 14) between 300 and 420 s, its CPA within 40 m of "
+                    "the centre, and keeps its course"),
+        ("crossing_give_way", "a ship crosses from starboard (Rule 15: the formation gives way) and stands on"),
+        ("crossing_stand_on", "a ship crosses from port and gives way (turns 30 degrees to starboard): the "
+                              "formation stands on"),
+        ("overtaking", "the formation comes up on a ship at 0.2-0.5 of its speed (Rule 13: it keeps out of the way)"),
+        ("overtaken", "a ship at 2-3x the formation's speed overtakes it and keeps out of its way (Rule 13)"),
+        ("island", "an island 160 m across on the path, reached between 200 and 300 s"),
+        ("channel", "a 120 m passage between two 600 m banks on the path, narrower than the line abreast"),
+        ("traffic", "four ships of random encounter kinds between 240 and 480 s"),
+        ("imazu", "one of Imazu's (1987) 22 situations of 1-3 ships meeting the formation's centre at once, "
+                  "drawn per episode"),
+    )],
 )}
 
 
-def scenario_names() -> list[str]:
-    """The names of the scenario suite, in the table's order."""
-    return list(SUITE)
+#: The groups of the suite: the formation's conditions (the benchmark's default) and the hazard scenarios.
+GROUPS = ("formation", "hazards")
+
+
+def scenario_names(group: str | None = None) -> list[str]:
+    """The names of the scenario suite, in the table's order; ``group``: only that group's (:data:`GROUPS`)."""
+    if group is not None and group not in GROUPS:
+        raise ValueError(f"scenario group must be None or one of {list(GROUPS)}, got {group!r}")
+    return [name for name, s in SUITE.items() if group is None or s.group == group]
 
 
 def get_scenario(name: str) -> SuiteScenario:

@@ -209,6 +209,17 @@ def vector_rate(min_seconds: float, num_envs: int, **config) -> float:
     return _rate(lambda: venv.step(a), min_seconds)
 
 
+def hazard_bench_spec():
+    """The bench's world of 8 hazards: 4 buoys along the path 400 m to starboard and 4 crossing ships passing
+    300-500 m off the formation's centre (clear of it, so no episode ends in the measurement)."""
+    from .hazards import Encounter, HazardSpec, Obstacle
+
+    buoys = tuple(Obstacle.circle(0.0, 400.0, 20.0, at=float(t)) for t in (100, 200, 300, 400))
+    ships = tuple(Encounter(kind, time=(100.0, 500.0), cpa=(300.0, 500.0))
+                  for kind in ("crossing_give_way", "crossing_stand_on") * 2)
+    return HazardSpec(obstacles=buoys, encounters=ships)
+
+
 def paper_real_time_factor() -> tuple[float, float]:
     from .reproduce import run_scenario
     from .scenarios import paper_formation_test
@@ -278,6 +289,17 @@ def run_all(quick: bool = False, peers: bool = True) -> dict:
         print(f"{n:5d} envs x 3 vessels: {rate:8,.0f} batch-steps/s = {rate * n * 3:12,.0f} vessel decision-steps/s "
               f"({rate * n * 3 * 5:12,.0f} vessel RK4 substeps/s)")
 
+    spec = hazard_bench_spec()
+    print("\nHazards: 8 per env (4 buoys, 4 crossing ships; throughput.hazard_bench_spec), "
+          "observe_hazards=4, against the same env without hazards measured here")
+    rows = (("parallel env, force", lambda **kw: parallel_env_rate(t, **kw)),
+            ("vector env 1024 x 3, force", lambda **kw: vector_rate(t, 1024, **kw)))
+    for key, (name, rate_of) in zip(("parallel", "vector"), rows):
+        plain, with_hazards = rate_of(), rate_of(hazards=spec, observe_hazards=4)
+        results[f"hazards_{key}"] = (plain, with_hazards)
+        print(f"{name:>40} | {plain:10,.0f} steps/s without | {with_hazards:10,.0f} with | "
+              f"{with_hazards / plain:5.0%} kept")
+
     from .envs.sb3 import SharedPolicyVecEnv
 
     makers = {"sb3": ("SB3 SharedPolicyVecEnv (one SB3 env per vessel)", SharedPolicyVecEnv)}
@@ -321,6 +343,11 @@ def print_targets(results: dict) -> None:
                   results["parallel_force"] >= 15 * mpe),
                  ("residual env through gym.make >= 10x MPE", f"{results['gym_residual'] / mpe:.1f}x",
                   results["gym_residual"] >= 10 * mpe)]
+    for key, name, share in (("parallel", "parallel env keeps >= 70 % with 8 hazards", 0.7),
+                             ("vector", "vector env keeps >= 60 % with 8 hazards", 0.6)):
+        if f"hazards_{key}" in results:
+            plain, with_hazards = results[f"hazards_{key}"]
+            rows.append((name, f"{with_hazards / plain:.0%}", with_hazards >= share * plain))
     rows += [("vector env 1024 x 3 >= 2M vessel decision-steps/s", f"{vector / 1e6:.2f}M", vector >= 2e6),
              ("paper's scenario >= 10,000x real time", f"{results['paper_rtf']:,.0f}x", results["paper_rtf"] >= 1e4)]
     print("\nTargets (this run)")

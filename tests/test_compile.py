@@ -40,6 +40,12 @@ SIGNATURES = textwrap.dedent("""
     aec = mf.env(); aec.reset(seed=0)
     for agent in aec.agent_iter(6):
         aec.step(np.zeros(3, dtype=np.float32))
+    # hazards (obstacles, traffic, a noisy hazard sensor, their observation) run the same specializations
+    from marine_formation.hazards import HazardSpec
+    steps(mf.parallel_env(hazards=HazardSpec(random_encounters=3, sensor="radar"), observe_hazards=2))
+    steps(mf.parallel_env(hazards="channel", action_mode="residual"))
+    hv = mf.MarineFormationVectorEnv(3, hazards="traffic", observe_hazards=4); hv.reset(seed=0)
+    hv.step(np.zeros(hv.action_space.shape, dtype=np.float32))
     json.dump({"first": first, "after": signature_counts()}, sys.stdout)
 """)
 
@@ -47,7 +53,9 @@ SIGNATURES = textwrap.dedent("""
 def test_copies_pickles_autoresets_and_every_view_reuse_the_compiled_signatures():
     out = subprocess.run([sys.executable, "-c", SIGNATURES], capture_output=True, text=True, check=True)
     counts = json.loads(out.stdout)
-    grown = {k: (counts["first"].get(k, 0), n) for k, n in counts["after"].items() if n > counts["first"].get(k, 0)}
+    # a kernel first called later (the hazards' geometry at a reset) compiles once; none compiles twice
+    grown = {k: (counts["first"].get(k, 0), n) for k, n in counts["after"].items()
+             if n > (counts["first"].get(k, 0) or 1)}
     assert not grown, f"new specializations compiled: {grown}"
     # one specialization per controller type (force: none; residual: ESO + DSC)
     assert counts["first"]["marine_formation.envs.outputs.task_step"] == 2

@@ -25,7 +25,7 @@ NON_DEFAULT = {
     "observe_base_estimates": True, "observe_base_history": 2, "observe_thrust_history": 3, "observe_time": True, "expert_labels": True, "expert_model": {"mass": 1.2},
     "thrust_time_constant": [2.0, 2.0, 2.0], "thrusters": "dp", "sensor": "rtk", "plant_variation":
     {"mass": (0.9, 1.1), "damping": (0.8, 1.2)}, "scenario": "nominal", "render_mode": "rgb_array",
-    "observe_scenario": True, "explicit": ("spacing",),
+    "observe_scenario": True, "explicit": ("spacing",), "hazards": "island", "observe_hazards": 2,
 }
 # Options that a NON_DEFAULT of another option rules out, tried with a compatible partner instead.
 PARTNERS = {

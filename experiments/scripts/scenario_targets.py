@@ -28,8 +28,9 @@ TARGETS = {"rtk": 0.3, "dgps": 2.0, "slow_thrusters": 1.0, "mismatch": 0.5, "har
 
 
 def run_scenario(scenario: str, controller: str, seeds: int, seed_start: int, seconds: float,
-                 overrides: dict | None = None) -> dict[str, np.ndarray]:
-    """Per-seed episode metrics ``{metric: (seeds,)}`` of ``controller`` on ``scenario``."""
+                 overrides: dict | None = None, columns: tuple = COLUMNS) -> dict[str, np.ndarray]:
+    """Per-seed episode metrics ``{metric: (seeds,)}`` of ``controller`` on ``scenario`` (NaN where an episode
+    does not report one)."""
     steps = int(round(seconds / 0.1))
     kwargs = {"scenario": scenario, "base_controller": controller, "decision_dt": 0.1, "max_episode_steps": steps,
               **(overrides or {})}  # an override wins (a model ship's Froude-scaled decision step)
@@ -42,7 +43,7 @@ def run_scenario(scenario: str, controller: str, seeds: int, seed_start: int, se
     while not done.all():
         _, _, term, trunc, info = env.step(zero)
         ended = (term | trunc) & ~done
-        for key in COLUMNS + ("terminated",):
+        for key in tuple(columns) + ("terminated",):
             if key == "terminated":
                 values = term.astype(float)
             else:

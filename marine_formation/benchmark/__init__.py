@@ -42,7 +42,8 @@ def _json_object(text: str) -> dict:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scenarios", default=",".join(scenario_names()), help="comma-separated (default: the suite)")
+    p.add_argument("--scenarios", default=",".join(scenario_names("formation")),
+                   help="comma-separated (default: the formation suite; the hazard scenarios by name)")
     p.add_argument("--controllers", default=None,
                    help=f"comma-separated specs: {', '.join(tuple(BUILTIN) + (MPC,))}, zoo:NAME, sb3:PATH.zip, module:callable "
                         "(default: every built-in; mpc where CasADi is installed); a file spec may be a glob "

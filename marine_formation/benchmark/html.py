@@ -152,6 +152,26 @@ def _summary(rows: list[dict], reference: str | None) -> str:
     return _table(head, body, names=2)
 
 
+def _safety(rows: list[dict]) -> str:
+    """The hazard scenarios' safety table (:func:`.report.safety_markdown`'s columns), or nothing."""
+    rows = [r for r in rows if "hazard_ends" in r]
+    if not rows:
+        return ""
+    head = ["scenario", "controller", "ended by a hazard", "min obstacle clearance [m]", "min ship clearance [m]",
+            "closest approach [m]", "domain steps", "COLREGs compliance"]
+    body = []
+    for r in rows:
+        cells = [f'<td class="name">{_h(r["scenario"])}-v{_h(r["scenario_version"])}</td>',
+                 f'<td class="name">{escape(r["controller"])}</td>',
+                 f'<td data-sort="{_h(r["hazard_ends"])}">{_h(r["hazard_ends"])}/{_h(r["seeds"])}</td>',
+                 _td(r["min_obstacle_clearance"], ".3g"), _td(r["min_ship_clearance"], ".3g"), _td(r["min_cpa"], ".3g"),
+                 _stat_td(r["domain_violations"], ".3g"), _td(r["colregs_compliance"], ".2f")]
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return ('<section id="safety"><h2>Hazards</h2><p>Episodes ended by a grounding or a ship collision, the smallest '
+            "clearances and closest approach over seeds, the steps with a ship in a vessel's domain, the ended "
+            "encounters' COLREGs compliance (docs/hazards.md).</p>" + _table(head, body, names=2) + "</section>")
+
+
 def _shade(ratio: float) -> str:
     """A cell's background from its late RMS over the reference's: green better, red worse, full at 10x."""
     if not math.isfinite(ratio) or ratio <= 0:
@@ -252,6 +272,7 @@ for the ratio, click for the records.</p>
 <p>Mean ± 95 % Student-t half-width over seeds; click a column to sort, a name for its records.</p>
 {_summary(rows, reference)}
 </section>
+{_safety(rows)}
 <section id="aggregate"><h2>Aggregate</h2>
 {_aggregate(agg)}
 </section>

@@ -22,7 +22,7 @@ from .aggregate import aggregate, interval
 from .escape import md_code, md_text
 from .aggregate import markdown as aggregate_markdown
 from .figures import FIGURES, draw
-from .run import RECORD_FIELDS
+from .run import HAZARD_FIELDS, RECORD_FIELDS
 from .schema import check_results
 from .series import pack
 
@@ -57,8 +57,41 @@ def summarize(records: list[dict], reference: str | None) -> list[dict]:
             if reference is not None and ref and controller != reference:
                 common = sorted(set(mine) & set(ref))
                 row[f"{m}_diff"] = interval([mine[s][m] - ref[s][m] for s in common])
+        safety = [r for r in mine.values() if "groundings" in r]
+        if safety:  # a hazard scenario: its safety columns
+            row["hazard_ends"] = int(sum(r["groundings"] > 0 or r["ship_collisions"] > 0 for r in safety))
+            for key in ("min_obstacle_clearance", "min_ship_clearance", "min_cpa"):
+                values = [r[key] for r in safety if np.isfinite(r[key])]
+                row[key] = float(min(values)) if values else math.nan
+            row["domain_violations"] = interval([r["domain_violations"] for r in safety])
+            ended = sum(r["encounters"] for r in safety)
+            row["encounters_total"] = int(ended)
+            row["colregs_compliance"] = (sum(r["colregs_compliance"] * r["encounters"] for r in safety
+                                             if r["encounters"] > 0) / ended) if ended else math.nan
         rows.append(row)
     return rows
+
+
+def safety_markdown(rows: list[dict]) -> list[str]:
+    """The hazard scenarios' safety table (none without one): episodes ended by a grounding or a ship collision,
+    the smallest clearances and closest approach over seeds, the domain steps, the encounters' COLREGs
+    compliance pooled over seeds (docs/hazards.md)."""
+    rows = [r for r in rows if "hazard_ends" in r]
+    if not rows:
+        return []
+    g = lambda x: "-" if not math.isfinite(x) else f"{x:.3g}"
+    lines = ["", "Hazards: episodes ended by a grounding or a ship collision; the smallest hull clearance to an "
+             "obstacle and to a ship, and the closest approach to a ship (centres), over seeds; the steps with a ship "
+             "in a vessel's Fujii domain (worst vessel); the ended encounters' COLREGs compliance, pooled.", "",
+             "| scenario | controller | ended by a hazard | min obstacle clearance [m] | min ship clearance [m] | "
+             "closest approach [m] | domain steps | COLREGs compliance |", "|---|---|---|---|---|---|---|---|"]
+    for row in rows:
+        compliance = "-" if not row["encounters_total"] else f"{row['colregs_compliance']:.2f} of {row['encounters_total']}"
+        lines.append(f"| {md_text(row['scenario'])}-v{row['scenario_version']:d} | {md_text(row['controller'])} | "
+                     f"{row['hazard_ends']}/{row['seeds']} | {g(row['min_obstacle_clearance'])} | "
+                     f"{g(row['min_ship_clearance'])} | {g(row['min_cpa'])} | {_cell(row['domain_violations'], '.3g')} | "
+                     f"{compliance} |")
+    return lines
 
 
 def _cell(stat, fmt: str) -> str:
@@ -120,6 +153,7 @@ def markdown(rows: list[dict], reference: str | None, header: dict) -> str:
         lines.append(f"| {md_text(row['scenario'])}-v{row['scenario_version']:d} | {md_text(row['controller'])} | "
                      f"{cells} | {row['collisions_total']} | {row['min_clearance']:.3g} | "
                      f"{row['terminated']}/{row['seeds']}{d} |")
+    lines += safety_markdown(rows)
     return "\n".join(lines) + "\n"
 
 
@@ -166,7 +200,8 @@ def _write(out: Path, result: dict, rows: list[dict], reference: str | None, hea
     header = {**header, "reference": reference}
     written = [out / "results.csv", out / "results.json", out / "summary.md", out / "summary.json"]
     with open(written[0], "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=RECORD_FIELDS)
+        safety = [k for k in HAZARD_FIELDS if any(k in r for r in records)]
+        w = csv.DictWriter(f, fieldnames=RECORD_FIELDS + tuple(safety), restval="")
         w.writeheader()
         w.writerows(records)
     meta = result.get("meta", {})

@@ -26,6 +26,7 @@ import numpy as np
 from .. import _checks
 from ..envs.config import FormationConfig
 from ..evaluation import play
+from ..hazards.world import HAZARD_METRICS
 from ..metrics import EPISODE_METRICS
 from ..defaults import DECISION_DT, ENV_ID, EPISODE_SECONDS
 from ..params import get_vessel_model
@@ -40,6 +41,9 @@ MAX_SEEDS = 100_000  # seeds per scenario: the cells are listed before the run (
 METRICS = tuple(EPISODE_METRICS) + ("settled",)
 RECORD_FIELDS = ("scenario", "scenario_version", "controller", "seed", "return", "terminated") + METRICS + (
     "solver_failures",)
+#: The safety metrics of a hazard scenario's records (:data:`marine_formation.hazards.HAZARD_METRICS`; NaN where an
+#: episode had nothing to measure): a record of a hazard-free scenario has none of them.
+HAZARD_FIELDS = tuple(HAZARD_METRICS)
 
 
 @dataclass(frozen=True)
@@ -119,7 +123,7 @@ def default_controllers() -> tuple[str, ...]:
 
 
 def default_config(**changes) -> BenchmarkConfig:
-    return BenchmarkConfig(**{"scenarios": tuple(scenario_names()), "controllers": default_controllers(), **changes})
+    return BenchmarkConfig(**{"scenarios": tuple(scenario_names("formation")), "controllers": default_controllers(), **changes})
 
 
 def check_controllers(config: BenchmarkConfig) -> None:
@@ -224,6 +228,8 @@ def run_cell(cell: tuple[str, int], config: BenchmarkConfig) -> dict:
                   "solver_failures": int(getattr(policy, "solver_failures", 0))}
         out["wall_s"][c.name] = time.perf_counter() - start
         record.update({k: float(info[k]) if k in info else float("nan") for k in METRICS})
+        if not env.unwrapped.task.hazards.empty:
+            record.update({k: float(info[k]) if k in info else float("nan") for k in HAZARD_FIELDS})
         out["records"].append(record)
         if recorder is not None:
             series, track = recorder.result()

@@ -78,7 +78,9 @@ def check_record(record, where: str, fields: tuple[str, ...]) -> dict:
     missing = [f for f in fields if f not in record]
     if missing:
         raise ValueError(f"{where}: a record lacks {missing}")
-    for name in fields:
+    from ..hazards.world import HAZARD_METRICS  # a hazard scenario's records carry these too
+
+    for name in tuple(fields) + tuple(f for f in HAZARD_METRICS if f in record):
         value = record[name]
         if name in ("scenario", "controller"):
             ok, allowed = _text(value) and value != "", "a non-empty string"

@@ -31,6 +31,7 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from .. import _checks
+from ..hazards.world import HAZARD_METRICS
 from ..metrics import EPISODE_METRICS
 from .config import MAX_ENVS, FormationConfig
 from .mixture import make_task
@@ -58,6 +59,12 @@ class FormationTorchRLEnv(EnvBase):
             self.set_seed(seed)
 
     # ----------------------------------------------------------------------------------------------- specs
+    @property
+    def _metric_keys(self) -> tuple:
+        """The episode metrics of the ``episode`` entry: the formation's, and the hazards' where the env has any."""
+        hazards = any(not t.hazards.empty for t in getattr(self.task, "members", [self.task]))
+        return tuple(EPISODE_METRICS) + (tuple(HAZARD_METRICS) if hazards else ())
+
     def _make_specs(self) -> None:
         F, V, D = self.n_fleets, self.n_vessels, self.task.obs_dim
         flags = lambda shape: {k: Categorical(2, shape=(*shape, 1), dtype=torch.bool, device=self.device)
@@ -65,9 +72,9 @@ class FormationTorchRLEnv(EnvBase):
         observation = {GROUP: Composite(observation=Bounded(-OBS_CLIP, OBS_CLIP, (F, V, D), dtype=torch.float32,
                                                             device=self.device), shape=(F, V)),
                        "episode": Composite({k: Unbounded((F,), dtype=torch.float32, device=self.device)
-                                             for k in EPISODE_METRICS}, shape=(F,))}
+                                             for k in self._metric_keys}, shape=(F,))}
         if self.return_state:
-            state_dim = 9 * V + 1
+            state_dim = self.task.state().shape[1]
             observation["state"] = Bounded(-OBS_CLIP, OBS_CLIP, (F, state_dim), dtype=torch.float32,
                                            device=self.device)
         self.observation_spec = Composite(observation, shape=(F,))
@@ -119,12 +126,13 @@ class FormationTorchRLEnv(EnvBase):
                  "done": done.unsqueeze(1).expand(F, V, 1).clone(),
                  "terminated": term.unsqueeze(1).expand(F, V, 1).clone(),
                  "truncated": trunc.unsqueeze(1).expand(F, V, 1).clone()}
-        metrics = np.zeros((len(EPISODE_METRICS), F), dtype=np.float32)
+        keys = self._metric_keys
+        metrics = np.zeros((len(keys), F), dtype=np.float32)
         for f in np.flatnonzero(done.cpu().numpy().ravel()):
             values = self.task.episode_metrics(int(f))
-            metrics[:, f] = [values[k] for k in EPISODE_METRICS]
+            metrics[:, f] = [values.get(k, np.nan) for k in keys]  # NaN: a hazard metric with nothing to measure
         out = {GROUP: TensorDict(group, batch_size=(F, V), device=self.device),
-               "episode": TensorDict(dict(zip(EPISODE_METRICS, as_tensor(metrics))), batch_size=(F,),
+               "episode": TensorDict(dict(zip(keys, as_tensor(metrics))), batch_size=(F,),
                                      device=self.device),
                "done": done, "terminated": term, "truncated": trunc}
         if self.return_state:

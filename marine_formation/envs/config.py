@@ -14,6 +14,7 @@ from ..control import CONTROLLERS
 from ..control.gains import get_gains
 from ..defaults import CONTROL_DT, DECISION_DT, EPISODE_STEPS, MAX_EPISODE_STEPS, PHYSICS_DT
 from ..disturbances import BiasLoad, as_components
+from ..hazards.spec import MAX_OBSTACLES, MAX_SHIPS, HazardSpec, hazard_spec
 from ..params import VesselModel, get_vessel_model
 from ..actuators import thruster_preset
 from ..safety import nearest_clearance
@@ -28,7 +29,8 @@ NEIGHBOUR_RULES = ("index", "nearest")
 WIND_MODES = ("fleet", "per_vessel")
 BASE_CONTROLLERS = CONTROLLERS  # the registry itself: a controller registered after import is a base too
 #: the options that are whole numbers: stored as ``int`` in the spec whatever numeric type was given
-INTEGER_OPTIONS = ("n_vessels", "max_episode_steps", "n_neighbours", "observe_base_history", "observe_thrust_history")
+INTEGER_OPTIONS = ("n_vessels", "max_episode_steps", "n_neighbours", "observe_base_history", "observe_thrust_history",
+                   "observe_hazards")
 
 # The ranges every option is held to (full scale; lengths, times and speeds are Froude-scaled to the model).
 # They are wide: what lies outside describes no vessel, sea or sensor the env models (docs/scenarios.md).
@@ -82,6 +84,7 @@ def option_bounds() -> list[tuple[str, str, str]]:
         ("near_miss_distance", "0 m", f"{g(MAX_DISTANCE)} m"),
         ("n_neighbours", "0", "n_vessels - 1"),
         ("observe_base_history, observe_thrust_history", "0", g(MAX_BASE_HISTORY)),
+        ("observe_hazards", "0", g(MAX_OBSTACLES + MAX_SHIPS)),
         ("expert_model factors, plant_variation ranges", g(MODEL_FACTOR[0]), g(MODEL_FACTOR[1])),
         ("n_envs, n_fleets (batched views)", "1", g(MAX_ENVS)),
     ]
@@ -168,6 +171,8 @@ class FormationConfig:
     thrusters: str | None = None  # a response preset ("ideal", "dp", "slow") filling rate limit and lag
     sensor: object = None  # a preset ("perfect", "rtk", "dgps"), a Sensor or a dict of its fields
     plant_variation: object = None  # {"mass": (lo, hi), "damping": (lo, hi)} factors drawn at reset
+    hazards: object = None  # obstacles and traffic: a preset name (hazards.HAZARD_PRESETS), a HazardSpec or a dict
+    observe_hazards: int = 0  # add each vessel's k nearest hazards to its observation
     scenario: object = None  # the suite's scenario these options came from (set by build), or a mixture of them
     observe_scenario: bool = False  # a mixture: add the one-hot of the episode's member to each observation
     render_mode: str | None = None
@@ -303,6 +308,8 @@ class ResolvedConfig:
     thrust_time_constant: np.ndarray | None  # s
     sensor: Sensor  # noise, bias, update period, latency, dropouts (measurement_noise included)
     plant_variation: PlantVariation | None
+    hazards: HazardSpec  # obstacles, traffic ships, encounters and their sensor (empty: none)
+    observe_hazards: int
     init_position_range: float  # m
     init_heading_range: float  # rad
     init_speed_range: float  # m/s
@@ -416,6 +423,8 @@ def resolve(spec: "FormationConfig") -> "ResolvedConfig":
                          f"({r.max_episode_steps} steps of {r.decision_dt:g} s = {horizon:g} s): no "
                          "measurement would arrive")
     r.plant_variation = PlantVariation.of(r.plant_variation)
+    r.hazards = hazard_spec(r.hazards, length_scale)
+    r.observe_hazards = _checks.integer("observe_hazards", r.observe_hazards, 0, MAX_OBSTACLES + MAX_SHIPS)
     r.max_position_error = _checks.positive(
         "max_position_error", 1000.0 * length_scale if r.max_position_error is None else r.max_position_error,
         maximum=MAX_POSITION_ERROR * length_scale)

@@ -125,7 +125,10 @@ class MixtureTask:
         return self._call("expert_actions")
 
     def state(self) -> np.ndarray:
-        return self._call("state")
+        """Each env's state from its member, the hazard block zero-padded to the largest member's."""
+        states = [t.state() for t in self.members]
+        width = max(s.shape[1] for s in states)
+        return self._gather([np.pad(s, ((0, 0), (0, width - s.shape[1]))) for s in states])
 
     def slots(self):
         return self._holder(0).slots()
@@ -136,9 +139,22 @@ class MixtureTask:
 
     def infos(self) -> dict[str, np.ndarray]:
         per_member = [t.infos() for t in self.members]
-        info = {key: self._gather([i[key] for i in per_member]) for key in per_member[0]}
+        info = self._union(per_member)
         info["scenario"] = self.scenarios()
         return info
+
+    def hazard_infos(self) -> dict[str, np.ndarray]:
+        return self._union([t.hazard_infos() for t in self.members])
+
+    def _union(self, per_member: list[dict]) -> dict[str, np.ndarray]:
+        """Every key of any member, gathered; a member without it (no hazards) gives no hit and no hazard (inf)."""
+        keys = list(dict.fromkeys(k for info in per_member for k in info))
+        out = {}
+        for key in keys:
+            template = next(info[key] for info in per_member if key in info)
+            fill = False if template.dtype == bool else np.inf
+            out[key] = self._gather([info.get(key, np.full_like(template, fill)) for info in per_member])
+        return out
 
     def episode_metrics(self, env: int) -> dict[str, float]:
         return self._holder(env).episode_metrics(env)
@@ -163,6 +179,11 @@ class MixtureTask:
     def loop(self):
         """The closed loop of the member that holds env 0."""
         return self._holder(0).loop
+
+    @property
+    def hazards(self):
+        """The hazards of the member that holds env 0 (what rendering reads)."""
+        return self._holder(0).hazards
 
     @property
     def base(self):

@@ -15,6 +15,7 @@ from .._jit import INNER, JIT, njit
 from ..closed_loop import (BASE, ETA_M, ETA_T, G_DIVERGED, L_CALL, L_GUARD, L_IO, L_REFERENCE, L_STATE, NU_M, NU_T, TAU,
                            run_envs, start_envs)
 from ..frames import unrotate, wrap
+from ..hazards.outputs import hazard_env
 from ..metrics import SATURATION_FRACTION, accumulate
 from ..safety import nearest_clearances
 from ..trajectories import slot_at
@@ -182,28 +183,30 @@ def reward_env(e, n_vessels, eta, tau, slot, params, pos_err, head_err, collided
 
 
 @njit(**INNER)
-def end_env(e, n_vessels, steps, params, pos_err, collided, diverged, lost, terminated, truncated):
+def end_env(e, n_vessels, steps, params, pos_err, collided, hazard_hit, diverged, lost, terminated, truncated):
     """Episode end of env ``e``: terminated by divergence, a vessel farther than ``max_position_error`` from
-    its slot (``lost``) or a collision; truncated after ``max_steps`` decision steps otherwise. A terminated
-    episode forgoes the rewards (all ``>= 0``) of the seconds it did not live, so ending early never pays."""
+    its slot (``lost``), a collision between vessels or a hazard hit (a grounding or a ship struck); truncated after
+    ``max_steps`` decision steps otherwise. A terminated episode forgoes the rewards (all ``>= 0``) of the seconds
+    it did not live, so ending early never pays."""
     max_steps, max_position_error = params
     far, hit = False, False
     for v in range(n_vessels):
         far = far or pos_err[e, v] > max_position_error
-        hit = hit or collided[e, v]
+        hit = hit or collided[e, v] or hazard_hit[e, v]
     lost[e] = far
     terminated[e] = diverged[e] or far or hit
     truncated[e] = steps[e] >= max_steps and not terminated[e]
 
 
 @njit(**INNER)
-def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, episode, add, steps, out):
+def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, episode, hazards, add, steps, out):
     """Observation, reward and episode end of each env in ``envs``; ``loop = (state, io, reference, diverged)``.
     ``episode = (accumulators (N, ACC_DIM), metric parameters)``: with ``add``, the step's sample is added to
-    the episode metrics (:func:`marine_formation.metrics.accumulate`)."""
+    the episode metrics (:func:`marine_formation.metrics.accumulate`); ``hazards``: the record of
+    :func:`marine_formation.hazards.outputs.hazard_env` (zero hazards: its loops run zero times)."""
     state, io, ref, diverged = loop
-    eta, t, clock = state[0], state[2], state[3]
-    obs, rew, pos_err, head_err, collided, separation, lost, terminated, truncated, meas, label = out
+    eta, nu, t, clock = state[0], state[1], state[2], state[3]
+    obs, rew, pos_err, head_err, collided, separation, lost, terminated, truncated, meas, label, hazard_hit = out
     acc, (action_scale, settle_after, settle_threshold, near_miss, lf_tau) = episode
     eta_m, nu_m, tau, base, eta_t, nu_t = io[ETA_M], io[NU_M], io[TAU], io[BASE], io[ETA_T], io[NU_T]
     action_scale = obs_params[0][6]
@@ -219,7 +222,8 @@ def task_outputs(envs, n_vessels, loop, obs_params, reward_params, end_params, e
         observe_env(e, n_vessels, eta_m, nu_m, tau, base, slot, slot_dot, obs_params[0], obs_params[1], not add,
                     obs)
         reward_env(e, n_vessels, eta, tau, slot, reward_params, pos_err, head_err, collided, separation, rew)
-        end_env(e, n_vessels, steps, end_params, pos_err, collided, diverged, lost, terminated, truncated)
+        hazard_env(e, n_vessels, t, eta, nu, eta_m, nu_m, slot, slot_dot, hazards, add, obs, pos_err, hazard_hit)
+        end_env(e, n_vessels, steps, end_params, pos_err, collided, hazard_hit, diverged, lost, terminated, truncated)
         if add:
             for v in range(n_vessels):
                 i = e * n_vessels + v
@@ -240,8 +244,8 @@ def task_step(envs, start, outputs, loop):
     (:func:`run_envs`; ``loop``: its records, :class:`~marine_formation.closed_loop.LoopArgs` as a plain tuple), the
     decision step count, the task's outputs and the episode metrics; or, with ``start``, the first measurement and
     command after a reset (:func:`start_envs`) and the outputs, no metric sample. ``outputs = (obs_params,
-    reward_params, end_params, episode, steps, out)``."""
-    obs_params, reward_params, end_params, episode, steps, out = outputs
+    reward_params, end_params, episode, hazards, steps, out)``."""
+    obs_params, reward_params, end_params, episode, hazards, steps, out = outputs
     if start:
         start_envs(envs, loop)
     else:
@@ -249,5 +253,5 @@ def task_step(envs, start, outputs, loop):
         for k in range(envs.shape[0]):
             steps[envs[k]] += 1
     task_outputs(envs, loop[L_CALL][4], (loop[L_STATE], loop[L_IO], loop[L_REFERENCE], loop[L_GUARD][G_DIVERGED]),
-                 obs_params, reward_params, end_params, episode, not start, steps, out)
+                 obs_params, reward_params, end_params, episode, hazards, not start, steps, out)
 

@@ -327,6 +327,10 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
         scenario = task.scenario_of(0)
         if labelled:
             expert, label = task.tau_base_used[0].copy(), task.expert_actions()[0]
+        hazards = task.hazard_infos()
+        if hazards:  # per env: the flags, then each vessel's clearance
+            grounding, struck = bool(hazards["grounding"][0]), bool(hazards["ship_collision"][0])
+            clearance = hazards["hazard_clearance"][0].tolist()
         out = {}
         for i, ag in enumerate(self.possible_agents):
             m = meas[i]
@@ -335,6 +339,8 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
                            "diverged": diverged, "formation_lost": lost}
             if labelled:
                 d["tau_expert"], d["expert_action"] = expert[i], label[i]
+            if hazards:
+                d["grounding"], d["ship_collision"], d["hazard_clearance"] = grounding, struck, clearance[i]
             if mixed:
                 d["scenario"] = scenario
         return out

@@ -19,6 +19,7 @@ from ..closed_loop import ClosedLoop, run_split
 from ..control import controller_entry, make_controller
 from ..control.base import MEASUREMENT_DIM
 from ..frames import ned_to_body, wrap_angle
+from ..hazards.world import HAZARD_OBS, HazardWorld
 from ..metrics import LOW_FREQUENCY_TAU, episode_summary, new_accumulator, reset_accumulator
 from ..safety import nearest_clearance
 from ..sim import Simulator
@@ -78,8 +79,9 @@ class FormationTask:
                                threads, shadow=self.labelled and not self.residual)
         self.neighbours = neighbour_indices(V, c.n_neighbours, c.neighbour_rule, c.mission.offsets)
         layout = self.base.state_layout if c.observe_base_estimates else None  # the observer's columns
-        self._obs_params, self.obs_dim = observation_params(c, self.neighbours, self.residual, self.loop.ctrl_state,
-                                                            layout, self.sim.state.t)
+        self._obs_params, base_dim = observation_params(c, self.neighbours, self.residual, self.loop.ctrl_state,
+                                                        layout, self.sim.state.t)
+        self.obs_dim = base_dim + HAZARD_OBS * c.observe_hazards  # each vessel's k nearest hazards last
         self._reward_params, self.max_cost_rate = reward_params(c)
         self._end_params = (c.max_episode_steps, c.max_position_error)
         self.steps = np.zeros(E, dtype=np.int64)
@@ -94,16 +96,16 @@ class FormationTask:
         self.separation = np.zeros((E, V))  # to the nearest other vessel [m]
         self._meas = np.zeros((E * V, MEASUREMENT_DIM))
         self._label = np.zeros((E * V, 3), dtype=np.float32)  # the expert's next command as a force-mode action
+        self.hazards = HazardWorld(c.hazards, E, c, c.observe_hazards, base_dim, self._obs)
         self._out = (self._obs, self._rew, self._pos_err, self._head_err, self.collided, self.separation, self.lost,
-                     self.terminated, self.truncated, self._meas, self._label)
+                     self.terminated, self.truncated, self._meas, self._label, self.hazards.hit)
         self._all = np.arange(E, dtype=np.int64)
         # episode metrics: one accumulator row per vessel (metrics.accumulate), settling window and threshold
         self.episode_acc = new_accumulator(E * V)
         lam = c.model.froude_scale
         self._episode_params = (c.action_scale, c.settle_after, 1.0 / lam, c.near_miss_distance,
                                 LOW_FREQUENCY_TAU * math.sqrt(lam))
-        self._outputs = (self._obs_params, self._reward_params, self._end_params,
-                         (self.episode_acc, self._episode_params), self.steps, self._out)
+        self._episode = (self.episode_acc, self._episode_params)
         self._n_ctrl = c.n_control_per_decision
         self._threaded = self.loop.threaded(E)
         self.ready = np.zeros(E, dtype=bool)  # reset at least once
@@ -171,6 +173,7 @@ class FormationTask:
         reset_accumulator(acc_rows)
         self.episode_acc[rows] = acc_rows
         self.steps[envs] = 0
+        self.hazards.reset(envs, rngs)
         self.ready[envs] = True
         self._all_ready = bool(self.ready.all())
         self._start(envs)
@@ -215,17 +218,22 @@ class FormationTask:
         loop = self.loop
         np.copyto(loop.actions, actions.reshape(-1, 3))
         if active is None:
-            run_split(task_step, self._all, self._threaded, False, self._outputs,
+            run_split(task_step, self._all, self._threaded, False, self._outputs(None),
                       loop.arguments(self._n_ctrl).kernel_tuple())
         else:
-            run_split(task_step, active, loop.threaded(len(active)), False, self._outputs,
+            run_split(task_step, active, loop.threaded(len(active)), False, self._outputs(active),
                       loop.arguments(self._n_ctrl, active).kernel_tuple())
+
+    def _outputs(self, envs: np.ndarray | None) -> tuple:
+        """The outputs' records of a call over ``envs`` (None: all): the hazards' draw this call's sensor noise."""
+        return (self._obs_params, self._reward_params, self._end_params, self._episode,
+                self.hazards.record(self.sim.rngs, envs), self.steps, self._out)
 
     def _start(self, envs: np.ndarray) -> None:
         """The first measurement and command of ``envs`` after a reset, and their outputs (one compiled call)."""
         loop = self.loop
-        run_split(task_step, envs, loop.threaded(len(envs)), True, self._outputs,
-                  loop.start_arguments(envs).kernel_tuple())
+        run_split(task_step, envs, loop.threaded(len(envs)), True,
+                  self._outputs(None if len(envs) == self.n_envs else envs), loop.start_arguments(envs).kernel_tuple())
 
     # ----------------------------------------------------------- views of state
     @property
@@ -251,8 +259,12 @@ class FormationTask:
     def episode_metrics(self, env: int) -> dict[str, float]:
         """The episode metrics of env ``env`` so far (``marine_formation.metrics.EPISODE_METRICS``), all finite."""
         V = self.n_vessels
-        return episode_summary(self.episode_acc[env * V:(env + 1) * V], float(self.sim.state.t[env]),
-                               self.resolved.decision_dt)
+        rows = self.episode_acc[env * V:(env + 1) * V]
+        t_last = float(self.sim.state.t[env])
+        out = episode_summary(rows, t_last, self.resolved.decision_dt)
+        if not self.hazards.empty:
+            out.update(self.hazards.summary(env, rows, t_last))
+        return out
 
     def errors(self):
         """True position error norm [m] and wrapped heading error [rad] ``(n_envs, n_vessels)``."""
@@ -280,12 +292,24 @@ class FormationTask:
         if self.labelled:
             info["tau_expert"] = self.tau_base_used.copy()
             info["expert_action"] = self.expert_actions()
+        info.update(self.hazard_infos())
         return info
+
+    def hazard_infos(self) -> dict[str, np.ndarray]:
+        """With hazards: ``grounding`` and ``ship_collision`` ``(n_envs,)`` (a vessel grounded or struck a ship at
+        this step) and ``hazard_clearance`` ``(n_envs, n_vessels)`` [m] (each vessel's to its nearest hazard);
+        without, nothing."""
+        if self.hazards.empty:
+            return {}
+        w = self.hazards
+        return {"grounding": w.any_grounded.copy(), "ship_collision": w.any_struck.copy(),
+                "hazard_clearance": w.clearance.copy()}
 
     def state(self) -> np.ndarray:
         """Global state for a centralised critic, from the true state, scaled like the observations:
         per vessel the NED slot error ``eta - eta_d`` (heading wrapped), ``nu`` and
-        ``tau_applied / tau_max``, then the episode's elapsed fraction; ``(n_envs, 9 n_vessels + 1)``."""
+        ``tau_applied / tau_max``, then the episode's elapsed fraction, then every hazard
+        (:meth:`HazardWorld.state`, 9 each); ``(n_envs, 9 n_vessels + 1 + 9 hazards)``."""
         sc = self.resolved.scales
         E = self.n_envs
         e = self.sim.eta - self.slots().eta
@@ -297,5 +321,7 @@ class FormationTask:
         ]
         s = np.concatenate(parts, axis=-1).reshape(E, -1)
         t = (self.sim.state.t / self.resolved.episode_seconds)[:, None]
-        out = np.clip(np.concatenate([s, t], axis=1), -OBS_CLIP, OBS_CLIP)
+        slots = self.slots().eta
+        hazards = self.hazards.state(slots[..., :2].mean(axis=1))
+        out = np.clip(np.concatenate([s, t, hazards], axis=1), -OBS_CLIP, OBS_CLIP)
         return np.nan_to_num(out, nan=0.0).astype(np.float32)

@@ -60,13 +60,19 @@ def test_rollout_is_the_pettingzoo_env_stepped_directly():
 
 
 @pytest.mark.parametrize("options", [dict(), dict(action_mode="residual", n_vessels=4, formation="diamond"),
-                                     dict(scenario="dgps", return_state=False)], ids=["force", "residual4", "dgps"])
+                                     dict(scenario="dgps", return_state=False),
+                                     dict(scenario="traffic", observe_hazards=3)],
+                         ids=["force", "residual4", "dgps", "hazards"])
 def test_batched_env_passes_torchrls_spec_checker(options):
     env = torchrl_batched_env(3, seed=1, max_episode_steps=15, **options)
     check_env_specs(env)
     n = options.get("n_vessels", 3)
     assert env.batch_size == (3,) and env.observation_spec["vessels", "observation"].shape[:2] == (3, n)
     assert ("state" in env.observation_spec.keys()) == options.get("return_state", True)
+    if "observe_hazards" in options:  # the hazard block, the hazards' state and the safety metrics
+        assert env.observation_spec["vessels", "observation"].shape[2] == 18 + 15 * options["observe_hazards"]
+        assert env.observation_spec["state"].shape[1] == 9 * 3 + 1 + 9 * 4
+        assert "min_ship_clearance" in env.observation_spec["episode"].keys()
 
 
 def _play_parallel(seed: int, actions: np.ndarray, steps: int, **options) -> list[dict]:
