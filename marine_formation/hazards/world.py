@@ -109,15 +109,20 @@ class HazardWorld:
         params[P_BOUND] = 10.0
         self.params, self.observe, self.column = params, observe, column
         self._obs = obs
+        self.empty = spec.empty  # no hazards: the views add nothing (read every step)
+        self._record = None
         self._check_layouts()
 
-    @property
-    def empty(self) -> bool:
-        return self.spec.empty
-
     def record(self, rngs, envs) -> tuple:
-        """The plain tuple :func:`.outputs.hazard_env` reads (this call's sensor normals drawn for ``envs``)."""
-        normals = self._zero_normals if self._normals is None else self._normals.take(rngs, envs)
+        """The plain tuple :func:`.outputs.hazard_env` reads (this call's sensor normals drawn for ``envs``; built
+        once where there are none to draw)."""
+        if self._normals is None:
+            if self._record is None:
+                self._record = self._build(self._zero_normals)
+            return self._record
+        return self._build(self._normals.take(rngs, envs))
+
+    def _build(self, normals: np.ndarray) -> tuple:
         return ((self.vx, self.vy, self.nv, self.radius, self.size, self.n_obs, self.centre, self.reach),
                 (self.ship, self.wp, self.n_wp, self.n_ships, self.traffic_t),
                 (self._sensor_record, normals), (self.clearance, self.grounded, self.struck, self.any_grounded, self.any_struck), self.enc, self.acc,
