@@ -69,6 +69,7 @@ nav:
   - Getting started: index.md
   - Environments: envs/
   - Scenario suite: scenarios.md
+  - Obstacles and traffic: hazards.md
   - Controllers: controllers.md
   - Robust tuning: tuning.md
   - Reproduction: reproduction.md

@@ -444,3 +444,26 @@ def test_the_imazu_scenario_draws_one_situation_per_episode():
         env.reset(seed=seed)
         counts.add(int(env.task.hazards.n_ships[0]))
     assert counts == {1, 2, 3}
+
+
+def test_the_hazard_sensor_samples_late_and_holds_between_updates():
+    """A noiseless sensor of update period 10 s and latency 4 s: each sample is the ship's position 4 s before its
+    update instant (back along its straight course), held until the next update."""
+    from marine_formation.hazards import HazardSensor
+    from marine_formation.hazards.traffic import M_E, M_N, M_T
+
+    ship = TrafficShip(((3000.0, -3000.0), (3000.0, 3000.0)), speed=5.0)
+    sensor = HazardSensor(update_period=10.0, latency=4.0)
+    env = _env_with(HazardSpec(ships=(ship,), sensor=sensor), action_mode="residual")
+    env.reset(seed=0)
+    row = env.task.hazards.ship[0, 0]
+    for _ in range(45):  # 22.5 s
+        _run(env, 1)
+        t = env.task.sim.state.t[0]
+        sampled = row[M_T]
+        assert sampled == pytest.approx(10.0 * math.floor(t / 10.0 + 1e-9))  # updates at 0, 10, 20 s
+        assert (row[M_N], row[M_E]) == pytest.approx((3000.0, -3000.0 + 5.0 * (sampled - 4.0)), abs=1e-9)
+    noisy = _env_with(HazardSpec(ships=(ship,), sensor="ais"), observe_hazards=1)
+    noisy.reset(seed=0)
+    w = noisy.task.hazards.ship[0, 0]
+    assert abs(w[M_N] - w[S_N]) > 0 and abs(w[M_N] - w[S_N]) < 30  # 5 m std: off, and not far off
