@@ -29,7 +29,7 @@ def _point_segment2(px, py, ax, ay, bx, by):
 
 
 @njit(**INNER)
-def _corners(n, e, c, s, length, beam):
+def rectangle_corners(n, e, c, s, length, beam):
     """The rectangle's four corners at heading ``(c, s) = (cos psi, sin psi)``, in order around it:
     ``(x0, x1, x2, x3), (y0, y1, y2, y3)`` (north, east)."""
     hl, hb = 0.5 * length, 0.5 * beam
@@ -95,7 +95,7 @@ def convex_clearance(ax_, ay_, na, bx_, by_, nb):
 @njit(**INNER)
 def hull_corners(n, e, psi, length, beam):
     """The four corners of a ``length x beam`` hull rectangle at ``(n, e, psi)``, in order around it."""
-    return _corners(n, e, math.cos(psi), math.sin(psi), length, beam)
+    return rectangle_corners(n, e, math.cos(psi), math.sin(psi), length, beam)
 
 
 @njit(**INNER)

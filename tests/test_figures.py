@@ -18,11 +18,12 @@ WIDEST_FIGURE_PX = 1920  # one screen's width at 100 % zoom
 STEPS = 120
 
 
-def _suite(controllers: list[str], seeds: int = 3) -> tuple[list[dict], dict, dict, dict]:
+def _suite(controllers: list[str], seeds: int = 3, scenes: dict | None = None) -> tuple[list[dict], dict, dict, dict]:
     """Records, series and tracks of ``controllers`` over the whole suite, drawn at random but with the structure
-    of a run (the first controller is the reference)."""
+    of a run (the first controller is the reference); the hazard scenarios' scenes into ``scenes`` if given."""
     rng = np.random.default_rng(0)
     records, series, tracks = [], {}, {}
+    scenes = {} if scenes is None else scenes
     for s in scenario_names():
         for k, c in enumerate(controllers):
             for seed in range(10_000, 10_000 + seeds):
@@ -35,7 +36,15 @@ def _suite(controllers: list[str], seeds: int = 3) -> tuple[list[dict], dict, di
                                         "saturation": np.zeros(STEPS, np.float32)}
                 if seed == 10_000:
                     tracks.setdefault(s, {})[c] = rng.normal(0, rms, (STEPS + 1, 3, 2)).astype(np.float32)
+                    if s in HAZARD_SCENARIOS:  # a scene as Recorder.scene lays it out: JSON lists
+                        walk = np.cumsum(rng.normal(1.0, 2.0, (STEPS, 3, 2)), axis=0)
+                        ships = 500.0 + np.cumsum(rng.normal(-3.0, 1.0, (STEPS, 2, 2)), axis=0)
+                        scenes.setdefault(s, {})[c] = {"vessels": walk.tolist(), "ships": ships.tolist(),
+                                                       "obstacles": [[[300, 300], [300, 400], [400, 350]]]}
     return records, series, tracks, {"dt": 0.5, "settle_after": 50.0, "seed": 10_000}
+
+
+HAZARD_SCENARIOS = set(scenario_names("hazards"))
 
 
 def _controllers(n: int) -> list[str]:
@@ -53,9 +62,10 @@ def drawn(request):
     names = _controllers(request.param)
     # policies as families of three training seeds, as shipped
     controllers = [c if k < 5 else f"{c}_s{j}" for k, c in enumerate(names) for j in range(1 if k < 5 else 3)]
-    records, series, tracks, meta = _suite(controllers)
+    scenes: dict = {}
+    records, series, tracks, meta = _suite(controllers, scenes=scenes)
     agg = aggregate.aggregate(records, "eso_dsc_robust", reps=200)
-    figs = figures.build(records, "eso_dsc_robust", agg, series, tracks, meta)
+    figs = figures.build(records, "eso_dsc_robust", agg, series, tracks, meta, scenes)
     for fig in figs.values():
         fig.canvas.draw()
     yield request.param, figs, records, agg

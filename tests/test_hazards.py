@@ -5,6 +5,7 @@ computation, and bad input refused at construction."""
 from __future__ import annotations
 
 import copy
+import importlib.util
 import json
 import math
 import pickle
@@ -398,8 +399,12 @@ def test_the_benchmark_reports_the_safety_metrics_and_reloads_them(tmp_path):
     nominal = next(r for r in records if r["scenario"] == "nominal")
     assert island["groundings"] >= 1 and island["min_obstacle_clearance"] < 0 and "groundings" not in nominal
     assert "Hazards:" in (out / "summary.md").read_text()
-    assert cli(["report", str(out)]) == 0  # the safety fields pass the schema's checks on reload
+    scenes = json.loads((out / "results.json").read_text())["scenes"]
+    assert set(scenes) == {"island"} and len(scenes["island"]["eso_dsc_robust"]["obstacles"]) == 1
+    assert cli(["report", str(out)]) == 0  # the safety fields and the scene pass the schema's checks on reload
     assert "groundings" in (out / "results.csv").read_text().splitlines()[0]
+    if importlib.util.find_spec("matplotlib") is not None:
+        assert (out / "hazards.png").is_file()
 
 
 def test_imazu_situations_meet_the_leader_together_from_imazus_directions():
@@ -467,3 +472,20 @@ def test_the_hazard_sensor_samples_late_and_holds_between_updates():
     noisy.reset(seed=0)
     w = noisy.task.hazards.ship[0, 0]
     assert abs(w[M_N] - w[S_N]) > 0 and abs(w[M_N] - w[S_N]) < 30  # 5 m std: off, and not far off
+
+
+def test_a_mixture_of_hazard_and_hazard_free_scenarios_keeps_one_layout():
+    """Observations the same size in every member (observe_hazards explicit), the state padded to the hazard
+    member's, the hazard infos given by every env (no hit and no hazard, inf, where its member has none)."""
+    env = marine_formation.parallel_env(scenario="nominal,traffic", observe_hazards=2)
+    dims = set()
+    for seed in range(12):
+        obs, infos = env.reset(seed=seed)
+        dims.add(obs["vessel_0"].shape)
+        assert env.state().shape == env.state_space.shape == (9 * 3 + 1 + 9 * 4,)
+        scenario = infos["vessel_0"]["scenario"]
+        clearance = infos["vessel_0"]["hazard_clearance"]
+        assert (clearance == np.inf) == (scenario == "nominal")
+        assert infos["vessel_0"]["grounding"] is False
+    assert dims == {(18 + 2 * HAZARD_OBS,)}
+    _run(env, 3)

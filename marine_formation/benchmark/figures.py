@@ -1,4 +1,4 @@
-"""The benchmark's figures, drawn from a run's records, series and tracks alone (``results.json``), sized to stay
+"""The benchmark's figures, drawn from a run's records, series, tracks and scenes alone (``results.json``), sized to stay
 readable at 100 % zoom from one controller to fifteen and over the whole suite.
 
 A *column* of a figure is a family (:func:`.aggregate.family_of`): a policy's training seeds pooled, as RL
@@ -15,7 +15,9 @@ fixed-size panels, so a bigger suite makes a bigger figure, never smaller panels
   interquartile band over runs, the settled window shaded;
 * ``tracks.png``: per scenario the first seed's worst vessel in the path frame (along- and cross-track slot
   error) over the settled window: the trajectory zoomed onto the error the tables report;
-* ``aggregate.png``: IQM with intervals per family and the performance profiles.
+* ``aggregate.png``: IQM with intervals per family and the performance profiles;
+* ``hazards.png`` (hazard scenarios): per scenario the first seed's scene, north up: the obstacles, the traffic
+  ships' tracks (dashed, a dot where they end) and each family's vessels' tracks.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ DPI = 100
 PANEL = (4.2, 3.0)  # in: one small multiple (420 x 300 px)
 GRID_COLUMNS = 4
 FIGURES = ("heatmap_rms.png", "heatmap_score.png", "heatmap_effort.png", "error_over_time.png",
-           "effort_over_time.png", "tracks.png", "aggregate.png")
+           "effort_over_time.png", "tracks.png", "aggregate.png", "hazards.png")
 
 
 def _style(plt) -> dict:
@@ -246,6 +248,47 @@ def tracks_figure(plt, tracks, meta, scenarios, fams, cols):
     return fig
 
 
+def scenes_figure(plt, scenes: dict, scenarios, fams, cols):
+    """Per hazard scenario the first seed's episode from above (east right, north up): obstacles grey, traffic
+    ships' tracks red and dashed (a dot where each ends), each family's vessels in its colour (its first training
+    seed's episode); the panel spans what the vessels sailed and what came within 500 m of it."""
+    shown = [s for s in scenarios if s in scenes]
+    fig, axes, rect = _grid(plt, len(shown), fams, cols, panel=(PANEL[0], PANEL[0]))
+    for ax, s in zip(axes, shown):
+        first = next(iter(scenes[s].values()))
+        sailed = []
+        for f in fams:
+            name = next((c for c in scenes[s] if family_of(c) == f), None)
+            if name is None:
+                continue
+            v = np.asarray(scenes[s][name]["vessels"], dtype=float)  # (instants, vessels, 2): north, east
+            sailed.append(v.reshape(-1, 2))
+            for k in range(v.shape[1]):
+                ax.plot(v[:, k, 1], v[:, k, 0], color=cols[f], lw=1.4 if f == fams[0] else 1.0,
+                        zorder=3 if f == fams[0] else 2)
+        box = np.concatenate(sailed) if sailed else np.zeros((1, 2))
+        lo, hi = box.min(axis=0) - 500.0, box.max(axis=0) + 500.0
+        for outline in first["obstacles"]:
+            o = np.asarray(outline, dtype=float)
+            ax.fill(o[:, 1], o[:, 0], color="0.6", zorder=1)
+        ships = np.asarray(first["ships"], dtype=float)
+        for k in range(ships.shape[1] if ships.ndim == 3 else 0):
+            inside = ((ships[:, k] >= lo) & (ships[:, k] <= hi)).all(axis=1)
+            if inside.any():
+                t = ships[inside, k]
+                ax.plot(t[:, 1], t[:, 0], color="tab:red", ls="--", lw=1.0, zorder=2)
+                ax.plot(t[-1, 1], t[-1, 0], "o", color="tab:red", ms=3, zorder=2)
+        centre, half = (lo + hi) / 2.0, float((hi - lo).max()) / 2.0
+        ax.set_xlim(centre[1] - half, centre[1] + half)
+        ax.set_ylim(centre[0] - half, centre[0] + half)
+        ax.set_aspect("equal")
+        ax.set_title(literal(s))
+        ax.set_xlabel("east [m]")
+        ax.set_ylabel("north [m]")
+    fig.tight_layout(rect=rect)
+    return fig
+
+
 def aggregate_figure(plt, agg: dict, cols: dict):
     """IQM with intervals per family, and the performance profiles."""
     fams = list(agg["families"])
@@ -271,7 +314,7 @@ def aggregate_figure(plt, agg: dict, cols: dict):
 
 
 def build(records: list[dict], reference: str | None, agg: dict | None, series: dict, tracks: dict,
-          meta: dict) -> dict:
+          meta: dict, scenes: dict | None = None) -> dict:
     """``{file name: matplotlib figure}``: every figure the run's data allows (open: the caller saves and closes
     them; :func:`draw` does)."""
     plt = require_matplotlib()
@@ -289,11 +332,13 @@ def build(records: list[dict], reference: str | None, agg: dict | None, series: 
             figs[FIGURES[5]] = tracks_figure(plt, tracks, meta, scenarios, fams, cols)
         if agg is not None:
             figs[FIGURES[6]] = aggregate_figure(plt, agg, cols)
+        if scenes:
+            figs[FIGURES[7]] = scenes_figure(plt, scenes, scenarios, fams, cols)
     return figs
 
 
 def draw(out: Path, records: list[dict], reference: str | None, agg: dict | None, series: dict, tracks: dict,
-         meta: dict) -> list[Path]:
+         meta: dict, scenes: dict | None = None) -> list[Path]:
     """Every figure the run's data allows, written in ``out`` (skipped, with a note, without the ``plot``
     extra)."""
     try:
@@ -302,7 +347,7 @@ def draw(out: Path, records: list[dict], reference: str | None, agg: dict | None
         print(f"figures skipped: {exc}")
         return []
     files = []
-    for name, fig in build(records, reference, agg, series, tracks, meta).items():
+    for name, fig in build(records, reference, agg, series, tracks, meta, scenes).items():
         fig.savefig(out / name, dpi=DPI)
         plt.close(fig)
         files.append(out / name)

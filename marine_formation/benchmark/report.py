@@ -23,7 +23,7 @@ from .escape import md_code, md_text
 from .aggregate import markdown as aggregate_markdown
 from .figures import FIGURES, draw
 from .run import HAZARD_FIELDS, RECORD_FIELDS
-from .schema import check_results
+from .schema import check_results, check_scenes
 from .series import pack
 
 REPORT = "report.html"
@@ -208,7 +208,8 @@ def _write(out: Path, result: dict, rows: list[dict], reference: str | None, hea
     meta = {"dt": meta.get("dt", header["decision_dt"]), "settle_after": meta.get("settle_after", math.nan),
             "seed": header["seed_start"]}  # what the figures over time and the tracks need
     arrays = pack(result.get("series", {}), result.get("tracks", {}), meta["dt"], meta["settle_after"], meta["seed"])
-    written[1].write_text(json.dumps({"header": header, "records": records, **arrays}, indent=1))
+    written[1].write_text(json.dumps({"header": header, "records": records, **arrays,
+                                      "scenes": result.get("scenes") or None}, indent=1))
     agg = aggregate(records, reference)
     text = markdown(rows, reference, header) + ("" if agg is None else "\n" + aggregate_markdown(agg))
     written[2].write_text(text)
@@ -222,7 +223,8 @@ def _write(out: Path, result: dict, rows: list[dict], reference: str | None, hea
             (out / "doc.md").write_text(doc.read_text().rstrip() + "\n\n" + "#" + text)
         else:
             (out / "doc.md").write_text(text)
-    figures = draw(out, records, reference, agg, result.get("series", {}), result.get("tracks", {}), meta)
+    figures = draw(out, records, reference, agg, result.get("series", {}), result.get("tracks", {}), meta,
+                   result.get("scenes") or {})
     if html:
         from .html import page
 
@@ -240,7 +242,8 @@ def load(folder: Path) -> tuple[dict, dict]:
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"{path}: not a readable JSON file ({type(exc).__name__}: {exc})") from None
     header, records, series, tracks = check_results(doc, str(path), RECORD_FIELDS)
+    scenes = check_scenes(doc.get("scenes"), str(path))
     meta = doc.get("series") or doc.get("tracks") or {}
-    result = {"records": records, "series": series, "tracks": tracks,
+    result = {"records": records, "series": series, "tracks": tracks, "scenes": scenes,
               "meta": {"dt": meta.get("dt", header["decision_dt"]), "settle_after": meta.get("settle_after")}}
     return result, header

@@ -206,11 +206,11 @@ def _one_thread_per_worker() -> None:
 
 def run_cell(cell: tuple[str, int], config: BenchmarkConfig) -> dict:
     """Every controller on one ``(scenario, seed)``: ``{"records": [...], "series": {controller: {name: array}}
-    (with ``config.series``), "tracks": {controller: track} (first seed), "solve_times": {controller: [s, ...]},
-    "wall_s": {controller: s}}`` (times are not part of a record; :mod:`.series` for the arrays)."""
+    (with ``config.series``), "tracks": {controller: track} (first seed), "scenes": {controller: scene} (first seed
+    of a hazard scenario), "solve_times": {controller: [s, ...]}, "wall_s": {controller: s}}`` (times are not part of a record; :mod:`.series` for the arrays)."""
     scenario, seed = cell
     keep = seed == config.seed_start
-    out = {"records": [], "series": {}, "tracks": {}, "solve_times": {}, "wall_s": {}}
+    out = {"records": [], "series": {}, "tracks": {}, "scenes": {}, "solve_times": {}, "wall_s": {}}
     version = get_scenario(scenario).version
     for spec in config.controllers:
         c = resolve(spec, config.trust_policy_files)
@@ -237,6 +237,9 @@ def run_cell(cell: tuple[str, int], config: BenchmarkConfig) -> dict:
                 out["series"][c.name] = series
             if track is not None:
                 out["tracks"][c.name] = track
+            scene = recorder.scene()
+            if scene is not None:
+                out["scenes"][c.name] = scene
         if hasattr(policy, "solve_times"):
             out["solve_times"][c.name] = list(policy.solve_times)
         env.close()
@@ -364,6 +367,7 @@ def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = Non
     records = sorted((r for res in results for r in res["records"]),
                      key=lambda r: (config.scenarios.index(r["scenario"]), order[r["controller"]], r["seed"]))
     tracks = {cell[0]: res["tracks"] for cell, res in zip(cells, results) if res["tracks"]}
+    scenes = {cell[0]: res["scenes"] for cell, res in zip(cells, results) if res.get("scenes")}
     series = {(cell[0], name, cell[1]): values for cell, res in zip(cells, results)
               for name, values in res["series"].items()}
     solve_times: dict[str, list[float]] = {}
@@ -374,7 +378,8 @@ def run(config: BenchmarkConfig, workers: int = 1, ray_address: str | None = Non
         for name, seconds in res["wall_s"].items():
             controller_wall[name] = controller_wall.get(name, 0.0) + seconds
     meta = {"dt": config.decision_dt, "settle_after": results[0].get("settle_after") if results else None}
-    return {"records": records, "series": series, "tracks": tracks, "meta": meta, "solve_times": solve_times,
+    return {"records": records, "series": series, "tracks": tracks, "scenes": scenes, "meta": meta,
+            "solve_times": solve_times,
             "controller_wall_s": controller_wall, "wall_s": time.perf_counter() - start}
 
 

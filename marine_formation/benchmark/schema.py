@@ -158,6 +158,41 @@ def check_results(doc, where: str, fields: tuple[str, ...]) -> tuple[dict, list[
     return header, records, series, tracks
 
 
+#: A scene's bounds: instants, vessels or ships per instant, obstacles and outline points (far above a run's).
+SCENE_LIMITS = {"instants": 10_000, "bodies": 1_000, "obstacles": 1_000, "points": 10_000}
+
+
+def _points(value, depth: int) -> bool:
+    """A nested list of ``depth`` levels whose innermost lists are ``[north, east]`` finite numbers."""
+    if depth == 0:
+        return (isinstance(value, list) and len(value) == 2 and all(_is_number(x) and math.isfinite(x)
+                                                                     for x in value))
+    return isinstance(value, list) and len(value) <= SCENE_LIMITS["points"] and all(_points(v, depth - 1)
+                                                                                      for v in value)
+
+
+def check_scenes(scenes, where: str) -> dict:
+    """``{scenario: {controller: {"vessels": [[[n, e], ...], ...], "ships": ..., "obstacles": [[[n, e], ...]]}}}``
+    (:meth:`.series.Recorder.scene`), or None / absent: every position a finite pair, every list bounded."""
+    if scenes is None:
+        return {}
+    if not isinstance(scenes, dict):
+        _fail(where, "scenes", scenes, "null or an object of scenario -> controller -> scene")
+    for scenario, per in scenes.items():
+        if not isinstance(per, dict):
+            _fail(where, f"scenes.{scenario}", per, "an object of controller -> scene")
+        for controller, scene in per.items():
+            ok = (isinstance(scene, dict) and set(scene) == {"vessels", "ships", "obstacles"}
+                  and all(isinstance(scene[k], list) and len(scene[k]) <= SCENE_LIMITS["instants"]
+                          and _points(scene[k], 2) for k in ("vessels", "ships"))
+                  and isinstance(scene["obstacles"], list) and len(scene["obstacles"]) <= SCENE_LIMITS["obstacles"]
+                  and _points(scene["obstacles"], 2))
+            if not ok:
+                _fail(where, f"scenes.{scenario}.{controller}", scene, "an object of 'vessels' and 'ships' "
+                      "(instants of [north, east] pairs) and 'obstacles' (outlines of [north, east] pairs)")
+    return scenes
+
+
 def check_journal_entry(entry, where: str, cells: set, names: set, fields: tuple[str, ...]) -> None:
     """One finished cell of the journal: a cell of this run, whose records are this run's controllers on it."""
     if not isinstance(entry, dict) or not isinstance(entry.get("cell"), list) or len(entry["cell"]) != 2:
@@ -179,6 +214,8 @@ def check_journal_entry(entry, where: str, cells: set, names: set, fields: tuple
     for key in ("tracks", "series", "solve_times", "wall_s"):
         if not isinstance(res.get(key), dict):
             _fail(where, f"'result.{key}'", res.get(key), "an object")
+    if res.get("scenes") is not None:
+        check_scenes({scenario: res["scenes"]}, where)
     for name, seconds in res["wall_s"].items():
         if not _is_number(seconds):
             _fail(where, f"'result.wall_s.{name}'", seconds, "a number")

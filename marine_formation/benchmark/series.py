@@ -11,6 +11,10 @@ Per decision step ``k`` (full-scale time ``k * decision_dt``, after the step):
 
 The track (first seed of each scenario, every controller): each vessel's slot error resolved along and across
 its slot's heading [m], ``(steps + 1, n_vessels, 2)`` from the reset on: the trajectory zoomed onto the error.
+
+The scene (first seed of a hazard scenario, every controller): the vessels' and the traffic ships' north and
+east positions [m], at most :data:`SCENE_POINTS` instants of the episode, and the obstacles' outlines: plain
+JSON lists, the hazards' figure's data.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import numpy as np
 from ..metrics import SATURATION_FRACTION
 
 SERIES = ("formation_error", "effort", "saturation")
+SCENE_POINTS = 240  # instants of a scene kept (evenly spaced): 2.5 s apart over a 600 s episode
 SATURATED = SATURATION_FRACTION  # a normalised channel this close to 1 is at its limit (the episode metric's rule)
 
 
@@ -58,10 +63,16 @@ class Recorder:
         steps, n = self.task.resolved.max_episode_steps, self.task.n_vessels
         self._pos, self._tau, self._k = np.empty((steps, n)), np.empty((steps, n, 3)), 0
         self._track = []
+        world = getattr(self.task, "hazards", None)
+        self._world = world if track and world is not None and not world.empty else None
+        self._scene: list[tuple[np.ndarray, np.ndarray]] = []
+        self._outlines: list[np.ndarray] = []
 
     def start(self) -> None:
         if self.track:
             self._sample_track()
+        if self._world is not None:  # the episode's obstacles, drawn at its reset
+            self._outlines = self._world.outlines(0)
 
     def step(self, info: dict) -> None:
         if self.series:  # copied into arrays made once (keeping the info's arrays alive measured slower)
@@ -73,6 +84,19 @@ class Recorder:
 
     def _sample_track(self) -> None:
         self._track.append(slot_errors(self.task))
+        if self._world is not None:
+            n = int(self._world.n_ships[0])
+            self._scene.append((self.task.sim.eta[0][:, :2].copy(), self._world.ship[0, :n, :2].copy()))
+
+    def scene(self) -> dict | None:
+        """The episode's scene (the module doc), or None (not a hazard scenario's first seed)."""
+        if self._world is None or not self._scene:
+            return None
+        keep = np.unique(np.linspace(0, len(self._scene) - 1, min(SCENE_POINTS, len(self._scene))).astype(int))
+        rounded = lambda a: np.round(np.asarray(a, dtype=np.float64), 1).tolist()
+        return {"vessels": rounded([self._scene[k][0] for k in keep]),
+                "ships": rounded([self._scene[k][1] for k in keep]),
+                "obstacles": [rounded(o) for o in self._outlines]}
 
     def result(self) -> tuple[dict | None, np.ndarray | None]:
         """``({name: (steps,) float32}, track (steps + 1, n_vessels, 2) float32)``, each None unless kept."""

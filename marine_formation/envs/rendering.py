@@ -91,28 +91,21 @@ class Renderer:
         return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
 
     def _hazards(self, ax, world, eta: np.ndarray) -> None:
-        """Obstacles (grey, their rounding drawn), traffic ships (red, with their Fujii domain's ellipse) and each
-        vessel's own domain (dotted)."""
+        """Obstacles (grey, their rounding drawn), traffic ships (red) and each vessel's Fujii domain (dotted)."""
         if world is None or world.empty:
             return
         from matplotlib.patches import Ellipse, Polygon
 
         from ..hazards.geometry import DOMAIN_SEMI_AXES
+        from ..hazards.traffic import S_BEAM, S_CHI, S_E, S_LENGTH, S_N
 
         i, m = self.i, self.task.model
-        for h in range(int(world.n_obs[i])):
-            k = int(world.nv[i, h])
-            pts = np.column_stack([world.vy[i, h, :k], world.vx[i, h, :k]])
-            r = float(world.radius[i, h])
-            if r > 0:  # the rounded outline: the core's points dilated by the radius
-                a = np.linspace(0, 2 * np.pi, 24, endpoint=False)
-                pts = (pts[:, None, :] + r * np.stack([np.cos(a), np.sin(a)], -1)[None]).reshape(-1, 2)
-                pts = pts[_convex_hull(pts)]
-            ax.add_patch(Polygon(pts, closed=True, facecolor="0.55", edgecolor="0.3"))
+        for outline in world.outlines(i):
+            ax.add_patch(Polygon(outline[:, ::-1], closed=True, facecolor="0.55", edgecolor="0.3"))  # (east, north)
         for s in range(int(world.n_ships[i])):
             row = world.ship[i, s]
-            pose = np.array([row[0], row[1], row[2]])
-            ax.fill(*hull_outline(pose, row[4], row[5]).T, color="tab:red", alpha=0.9)
+            pose = np.array([row[S_N], row[S_E], row[S_CHI]])
+            ax.fill(*hull_outline(pose, row[S_LENGTH], row[S_BEAM]).T, color="tab:red", alpha=0.9)
         a, b = DOMAIN_SEMI_AXES
         for k in range(len(eta)):
             ax.add_patch(Ellipse((eta[k, 1], eta[k, 0]), 2 * b * m.length, 2 * a * m.length,
@@ -120,25 +113,6 @@ class Renderer:
 
     def close(self) -> None:
         self.plt.close(self.fig)
-
-
-def _convex_hull(points: np.ndarray) -> np.ndarray:
-    """Indices of the convex hull of ``points (n, 2)`` in order (Andrew's monotone chain)."""
-    order = np.lexsort((points[:, 1], points[:, 0]))
-
-    def half(indices):
-        out: list[int] = []
-        for j in indices:
-            while len(out) >= 2:
-                (x0, y0), (x1, y1), (x2, y2) = points[out[-2]], points[out[-1]], points[j]
-                if (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0) > 0:
-                    break
-                out.pop()
-            out.append(int(j))
-        return out
-
-    lower, upper = half(order), half(order[::-1])
-    return np.array(lower[:-1] + upper[:-1])
 
 
 def _pyplot_interactive():

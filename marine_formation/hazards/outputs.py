@@ -27,11 +27,11 @@ import math
 
 from .._jit import INNER, njit
 from ..frames import unrotate, wrap
-from ..safety import hull_corners
+from ..safety import hull_corners, rectangle_corners
 from .geometry import GIVE_WAY, HEAD_ON, OVERTAKEN, OVERTAKING, STAND_ON, cpa_tcpa, encounter_class, \
     in_domain_cs, nearest_point, polygon_clearance
-from .traffic import M_CHI, M_E, M_N, M_U, S_BEAM, S_CHI, S_E, S_LENGTH, S_N, S_U, advance_traffic, \
-    measure_traffic
+from .traffic import M_CHI, M_E, M_N, M_U, S_BEAM, S_CHI, S_COS, S_E, S_LENGTH, S_N, S_REACH, S_SIN, S_U, \
+    advance_traffic, measure_traffic
 
 # Columns of a vessel's hazard accumulator ``(N, HAZARD_ACC_DIM)``.
 (H_MIN_OBSTACLE, H_MIN_SHIP, H_MIN_CPA, H_N_DOMAIN, H_N_NEAR, H_N_GROUNDED, H_N_SHIP_HIT, H_N_ENCOUNTERS,
@@ -95,8 +95,7 @@ def _encounters(e, v, i, t, eta, nu, slot, slot_dot, ship, n_ships, enc, acc, re
     for s in range(n_ships[e]):
         row, rec = ship[e, s], enc[e, v, s]
         dn, de = row[S_N] - eta[i, 0], row[S_E] - eta[i, 1]
-        c, sn = math.cos(row[S_CHI]), math.sin(row[S_CHI])
-        cpa, tcpa = cpa_tcpa(dn, de, row[S_U] * c - vn, row[S_U] * sn - ve)
+        cpa, tcpa = cpa_tcpa(dn, de, row[S_U] * row[S_COS] - vn, row[S_U] * row[S_SIN] - ve)
         a[H_MIN_CPA] = min(a[H_MIN_CPA], math.sqrt(dn * dn + de * de))  # the realised CPA: the closest reached
         inside = in_domain_cs(dn, de, c_own, s_own, length)
         in_any = in_any or inside
@@ -133,7 +132,7 @@ def _lower_bound(n, e, reach, h, n_o, obstacles, ship, measured):
     else:
         row = ship[h - n_o]
         cn, ce = (row[M_N], row[M_E]) if measured else (row[S_N], row[S_E])
-        r = 0.5 * math.sqrt(row[S_LENGTH] * row[S_LENGTH] + row[S_BEAM] * row[S_BEAM])
+        r = row[S_REACH]
     return math.sqrt((cn - n) * (cn - n) + (ce - e) * (ce - e)) - reach - r
 
 
@@ -148,7 +147,7 @@ def _exact(hx, hy, h, n_o, obstacles, ship, measured):
     if measured:
         sx, sy = hull_corners(row[M_N], row[M_E], row[M_CHI], row[S_LENGTH], row[S_BEAM])
     else:
-        sx, sy = hull_corners(row[S_N], row[S_E], row[S_CHI], row[S_LENGTH], row[S_BEAM])
+        sx, sy = rectangle_corners(row[S_N], row[S_E], row[S_COS], row[S_SIN], row[S_LENGTH], row[S_BEAM])
     return polygon_clearance(hx, hy, sx, sy, 4, 0.0)
 
 

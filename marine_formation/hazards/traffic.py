@@ -35,8 +35,8 @@ from .geometry import GIVE_WAY_CLASSES, cpa_tcpa, encounter_class
 
 # Columns of a ship's row ``ship (E, S, SHIP_DIM)``: true state, hull, plan, behaviour, then its measurement.
 (S_N, S_E, S_CHI, S_U, S_LENGTH, S_BEAM, S_RATE, S_LEG, S_RULES, S_AVOIDING, S_AVOID_CHI,
- M_N, M_E, M_CHI, M_U, M_T) = range(16)
-SHIP_DIM = 16
+ M_N, M_E, M_CHI, M_U, M_T, S_COS, S_SIN, S_REACH) = range(19)
+SHIP_DIM = 19  # S_COS, S_SIN: of the course, kept with it; S_REACH: the hull's half diagonal (its bounding circle)
 #: A risk of collision for the ship's rule: CPA below this many of its lengths [L].
 RISK_CPA_LENGTHS = 2.0
 #: The ship acts on a risk whose TCPA is within this many seconds (full scale; Froude-scaled).
@@ -66,7 +66,7 @@ def _plan_course(ship, wp, n_wp, e, s, h):
 @njit(**INNER)
 def _gives_way(row, eta, nu, r0, n_vessels, reaction_time):
     """Whether the ship must give way to one of the fleet's vessels now, and whether any risk is still ahead."""
-    c, s = math.cos(row[S_CHI]), math.sin(row[S_CHI])
+    c, s = row[S_COS], row[S_SIN]
     must, ahead = False, False
     for v in range(n_vessels):
         i = r0 + v
@@ -105,6 +105,7 @@ def advance_traffic(e, h, ship, wp, n_wp, n_ships, eta, nu, n_vessels, reaction_
         row[S_N] += row[S_U] * h * math.cos(mid)
         row[S_E] += row[S_U] * h * math.sin(mid)
         row[S_CHI] = wrap(row[S_CHI] + turn)
+        row[S_COS], row[S_SIN] = math.cos(row[S_CHI]), math.sin(row[S_CHI])
 
 
 @njit(**INNER)
@@ -117,7 +118,7 @@ def measure_traffic(e, t, ship, n_ships, sensor, normals, fresh):
         if not (fresh or t - row[M_T] >= sensor[3] - 1e-9):
             continue
         back = sensor[4]
-        c, sn = math.cos(row[S_CHI]), math.sin(row[S_CHI])
+        c, sn = row[S_COS], row[S_SIN]
         z = normals[e, s]
         row[M_N] = row[S_N] - row[S_U] * back * c + sensor[0] * z[0]
         row[M_E] = row[S_E] - row[S_U] * back * sn + sensor[0] * z[1]

@@ -20,8 +20,8 @@ from .outputs import (ENC_DIM, H_LAST_END, H_MIN_CPA, H_MIN_OBSTACLE, H_MIN_SHIP
                       H_SUM_POS2_ENC, H_SUM_POS2_POST, HAZARD_ACC_DIM, HAZARD_OBS, P_BEAM, P_BOUND, P_DIM, P_LENGTH,
                       P_NEAR, P_POS_SCALE, P_REACTION, P_SAFETY, P_SPEED_SCALE, P_TIME_SCALE)
 from .spec import ENCOUNTER_CPA, ENCOUNTER_DEFAULTS, ENCOUNTER_TIME, ENCOUNTER_KINDS, MAX_VERTICES, MAX_WAYPOINTS, Encounter, HazardSpec
-from .traffic import (M_T, REACTION_TIME, S_AVOIDING, S_BEAM, S_CHI, S_E, S_LEG, S_LENGTH, S_N, S_RATE, S_RULES,
-                      S_U, SHIP_DIM, TACTICAL_DIAMETER)
+from .traffic import (M_T, REACTION_TIME, S_AVOIDING, S_BEAM, S_CHI, S_COS, S_E, S_LEG, S_LENGTH, S_N, S_RATE,
+                      S_REACH, S_RULES, S_SIN, S_U, SHIP_DIM, TACTICAL_DIAMETER)
 
 #: Full-scale scales of the hazard observation (Froude-scaled): distances [m] and times [s].
 HAZARD_POSITION_SCALE = 1000.0
@@ -265,6 +265,8 @@ class HazardWorld:
             row[S_N], row[S_E] = wp[0]
             row[S_CHI] = math.atan2(wp[1, 1] - wp[0, 1], wp[1, 0] - wp[0, 0])
             row[S_U], row[S_LENGTH], row[S_BEAM] = speed, length, beam
+            row[S_COS], row[S_SIN] = math.cos(row[S_CHI]), math.sin(row[S_CHI])
+            row[S_REACH] = 0.5 * math.hypot(length, beam)
             row[S_RATE] = speed / (0.5 * TACTICAL_DIAMETER * length)
             row[S_LEG], row[S_RULES], row[S_AVOIDING] = 1.0, float(rules), 0.0
             row[M_T] = -np.inf
@@ -283,6 +285,21 @@ class HazardWorld:
             a[...] = b
 
     # ---------------------------------------------------------------------------------------------- outputs
+    def outlines(self, env: int, points_per_vertex: int = 24) -> list[np.ndarray]:
+        """Env ``env``'s obstacles as closed outlines ``(k, 2)`` (north, east) for drawing: the polygon, or its
+        rounding by the radius (the convex hull of a circle of points round each vertex)."""
+        out = []
+        for h in range(int(self.n_obs[env])):
+            k = int(self.nv[env, h])
+            pts = np.column_stack([self.vx[env, h, :k], self.vy[env, h, :k]])
+            r = float(self.radius[env, h])
+            if r > 0:
+                a = np.linspace(0, 2 * np.pi, points_per_vertex, endpoint=False)
+                pts = (pts[:, None, :] + r * np.stack([np.cos(a), np.sin(a)], -1)[None]).reshape(-1, 2)
+                pts = pts[convex_hull(pts)]
+            out.append(pts)
+        return out
+
     def state(self, centre: np.ndarray) -> np.ndarray:
         """``(n_envs, 9 (obstacles + ships))``: per hazard ``[valid, is_ship, (n, e) - centre, its NED velocity,
         size, cos chi, sin chi]`` (obstacles: their centroid, zero velocity, ``chi = 0``), scaled as the
@@ -342,6 +359,25 @@ class HazardWorld:
             recovery = np.where(still, t_last - ends, np.maximum(above + dt - ends, 0.0))
             out["recovery_time"] = float(recovery[np.isfinite(ends)].max())
         return out
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Indices of the convex hull of ``points (n, 2)`` in order (Andrew's monotone chain)."""
+    order = np.lexsort((points[:, 1], points[:, 0]))
+
+    def half(indices):
+        out: list[int] = []
+        for j in indices:
+            while len(out) >= 2:
+                (x0, y0), (x1, y1), (x2, y2) = points[out[-2]], points[out[-1]], points[j]
+                if (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0) > 0:
+                    break
+                out.pop()
+            out.append(int(j))
+        return out
+
+    lower, upper = half(order), half(order[::-1])
+    return np.array(lower[:-1] + upper[:-1])
 
 
 __all__ = ["HazardWorld", "HAZARD_METRICS", "HAZARD_OBS"]
