@@ -67,14 +67,15 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | next 3k      | (``observe_base_history=k``) its commands of the last k decision steps, newest first (a reset fills them with the first) | - |
     | next 6       | (``observe_base_estimates``) the base ESO's ``R^T v_hat`` (n, e; heading rate) and ``R^T K_hat``, its disturbance estimate | m/s / U, rad/s / W; ``/ a_max = tau_max / diag(M)`` |
     | next 3k      | (``observe_thrust_history=k``) the thrust applied over each of the k decision steps before, newest first (a reset fills them with the first) | - |
-    | last 1       | (``observe_time``) elapsed fraction of the episode, ``t / (max_episode_steps decision_dt)`` | - |
+    | next 1       | (``observe_time``) elapsed fraction of the episode, ``t / (max_episode_steps decision_dt)`` | - |
+    | last 15k     | (``observe_hazards=k``) the k nearest hazards by measured clearance, nearest first: valid, body-frame vector and relative velocity, clearance, CPA, TCPA, size, is a ship, the COLREGs class's one-hot (docs/hazards.md) | 1000 m, U, 600 s |
 
     Neighbours of vessel i are i+1, i-1, i+2, ... (mod n), ``n_neighbours`` of
-    them (default 2); with ``neighbour_rule="nearest"`` the vessels of the nearest formation slots. ``obs_dim = 12 + 3 n_neighbours (+ 3 residual) (+ 3k) (+ 6) (+ 3k') (+ 1)``. A memoryless policy on
+    them (default 2); with ``neighbour_rule="nearest"`` the vessels of the nearest formation slots. ``obs_dim = 12 + 3 n_neighbours (+ 3 residual) (+ 3k) (+ 6) (+ 3k') (+ 1) (+ 15k'')``. A memoryless policy on
     a stateful base sees what the observer has estimated with ``observe_base_estimates``, and the base command's
     recent course (what a filter on it needs) with ``observe_base_history``, and how the thrusters have
     followed (their rate limits and lags) with ``observe_thrust_history``. ``state()`` gives
-    the true global state for centralised critics.
+    the true global state for centralised critics (with hazards, 9 entries for each of them after the fleet's).
 
     ## Rewards
 
@@ -139,6 +140,8 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     | ``sensor`` | None | ``perfect``, ``rtk``, ``dgps`` (Froude-scaled), a ``Sensor`` or a dict of its fields: noise, Gauss-Markov bias, update period, latency, dropouts (docs/scenarios.md) |
     | ``thrusters`` | None | response preset ``ideal``, ``dp`` (95 % of full thrust in 15 s) or ``slow`` (in 31 s): fills ``thrust_rate_limit`` and ``thrust_time_constant`` when they are None |
     | ``plant_variation`` | None | ``{"mass": (lo, hi), "damping": (lo, hi)}``: every vessel's ``M`` and damping scaled by factors drawn at each reset (domain randomisation) |
+    | ``hazards`` | None | obstacles and traffic ships: a preset of ``marine_formation.hazards.HAZARD_PRESETS`` (Froude-scaled), a ``HazardSpec`` or a dict of its fields (docs/hazards.md); a grounding or a ship collision ends the episode |
+    | ``observe_hazards`` | 0 | each vessel's k nearest hazards observed, 15 entries each (docs/hazards.md) |
     | ``scenario`` | None | a name of ``marine_formation.scenario_names()``: its options, under any given explicitly |
     | ``init_position_range``, ``init_heading_range``, ``init_speed_range`` | 0.2 × spacing, 0.3 rad, 0.2 m/s | start randomisation |
     | ``safety_distance`` / ``max_position_error`` | 0 m of hull clearance (``-inf``: no collisions) / 1000 m | episode ends |
@@ -193,7 +196,10 @@ class MarineFormationParallelEnv(RenderMixin, ParallelEnv):
     ``settling_time`` [s] and ``settled``, ``effort``, ``saturation``, ``collisions``,
     ``near_misses`` (hull clearance below ``near_miss_distance``, default half a hull length),
     ``min_separation`` [m] (the smallest hull clearance, 2 or more vessels) and ``episode_seconds`` — e.g. for SB3's
-    ``VecMonitor(venv, info_keywords=("formation_rms_settled",))``.
+    ``VecMonitor(venv, info_keywords=("formation_rms_settled",))``. With ``hazards``: every step ``grounding``,
+    ``ship_collision`` and ``hazard_clearance`` [m], and at every episode end the safety metrics of
+    ``marine_formation.hazards.HAZARD_METRICS`` (clearances, closest approach, domain violations, COLREGs
+    compliance, recovery).
 
     ## Version History
 
