@@ -96,7 +96,7 @@ class FormationTask:
         self.separation = np.zeros((E, V))  # to the nearest other vessel [m]
         self._meas = np.zeros((E * V, MEASUREMENT_DIM))
         self._label = np.zeros((E * V, 3), dtype=np.float32)  # the expert's next command as a force-mode action
-        self.hazards = HazardWorld(c.hazards, E, c, c.observe_hazards, base_dim, self._obs)
+        self.hazards = HazardWorld(c.hazards, E, c, c.observe_hazards, base_dim)
         self._out = (self._obs, self._rew, self._pos_err, self._head_err, self.collided, self.separation, self.lost,
                      self.terminated, self.truncated, self._meas, self._label, self.hazards.hit)
         self._all = np.arange(E, dtype=np.int64)

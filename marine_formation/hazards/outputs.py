@@ -152,13 +152,11 @@ def _exact(hx, hy, h, n_o, obstacles, ship, measured):
 
 
 @njit(**INNER)
-def _observe(e, v, i, eta_m, nu_m, obstacles, ship, n_ships, params, k_obs, col, cand, obs):
-    """The vessel's ``k_obs`` nearest hazards by measured clearance, nearest first (the module's layout). Exact
-    clearances are computed in order of their lower bounds until the next bound cannot beat the nearest left:
-    the same choice and order as computing all of them."""
-    vx, vy, nv, radius, size, n_obs = obstacles[0][e], obstacles[1][e], obstacles[2][e], obstacles[3][e], \
-        obstacles[4][e], obstacles[5]
-    mine = (vx, vy, nv, radius, size, n_obs, obstacles[6][e], obstacles[7][e])
+def _observe(e, v, i, eta_m, nu_m, mine, ship, n_ships, params, k_obs, col, cand, obs):
+    """The vessel's ``k_obs`` nearest hazards by measured clearance, nearest first (the module's layout); ``mine``:
+    env ``e``'s obstacle record (:func:`hazard_env`'s). Exact clearances are computed in order of their lower
+    bounds until the next bound cannot beat the nearest left: the same choice and order as computing all of them."""
+    vx, vy, nv, size, n_obs = mine[0], mine[1], mine[2], mine[4], mine[5]
     length, beam = params[P_LENGTH], params[P_BEAM]
     P, U, T, bound = params[P_POS_SCALE], params[P_SPEED_SCALE], params[P_TIME_SCALE], params[P_BOUND]
     n0, e0, psi = eta_m[i, 0], eta_m[i, 1], eta_m[i, 2]
@@ -220,8 +218,7 @@ def hazard_env(e, n_vessels, t, eta, nu, eta_m, nu_m, slot, slot_dot, hz, add, o
     """The hazards of env ``e`` at this decision step (the module doc); ``hit[e, v]``: vessel ``v`` grounded or
     struck a ship now (truth, at ``safety_distance`` of clearance)."""
     obstacles, ships, sensor, out, enc, acc, params, k_obs, col, cand = hz
-    vx, vy, nv, radius, size, n_obs = obstacles[0], obstacles[1], obstacles[2], obstacles[3], obstacles[4], \
-        obstacles[5]
+    n_obs = obstacles[5]
     ship, wp, n_wp, n_ships, traffic_t = ships
     sensor_params, normals = sensor
     clearance, grounded, struck, any_grounded, any_struck = out
@@ -232,7 +229,9 @@ def hazard_env(e, n_vessels, t, eta, nu, eta_m, nu_m, slot, slot_dot, hz, add, o
     measure_traffic(e, t[e], ship, n_ships, sensor_params, normals, not add)
     r0 = e * n_vessels
     any_grounded[e], any_struck[e] = False, False
-    mine = (vx[e], vy[e], nv[e], radius[e], size[e], n_obs, obstacles[6][e], obstacles[7][e])
+    # env e's obstacles: vertices, vertex counts, radii, sizes, counts of every env, bounding circles
+    mine = (obstacles[0][e], obstacles[1][e], obstacles[2][e], obstacles[3][e], obstacles[4][e], n_obs,
+            obstacles[6][e], obstacles[7][e])
     reach = 0.5 * math.sqrt(length * length + beam * beam)
     n_o = n_obs[e]
     for v in range(n_vessels):
@@ -282,4 +281,4 @@ def hazard_env(e, n_vessels, t, eta, nu, eta_m, nu_m, slot, slot_dot, hz, add, o
             a[H_PREV_N], a[H_PREV_E], a[H_PREV_SN], a[H_PREV_SE] = eta[i, 0], eta[i, 1], sn, se
             a[H_N_SAMPLES] += 1.0
         if k_obs > 0:
-            _observe(e, v, i, eta_m, nu_m, obstacles, ship, n_ships, params, k_obs, col, cand, obs)
+            _observe(e, v, i, eta_m, nu_m, mine, ship, n_ships, params, k_obs, col, cand, obs)

@@ -206,7 +206,6 @@ class Encounter:
     def scaled(self, length_scale: float) -> "Encounter":
         root = math.sqrt(length_scale)
         return replace(self, time=None if self.time is None else tuple(t * root for t in self.time),
-                       speed_ratio=self.speed_ratio,
                        cpa=None if self.cpa is None else tuple(c * length_scale for c in self.cpa),
                        speed=None if self.speed is None else tuple(s * root for s in self.speed),
                        length=None if self.length is None else self.length * length_scale,

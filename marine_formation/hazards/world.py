@@ -67,7 +67,7 @@ class HazardWorld:
     """The hazards of ``n_envs`` envs of ``n_vessels`` vessels of ``model`` on ``mission`` (``config``: the
     resolved config, for the safety distance, the start box and the scales)."""
 
-    def __init__(self, spec: HazardSpec, n_envs: int, config, observe: int, column: int, obs: np.ndarray):
+    def __init__(self, spec: HazardSpec, n_envs: int, config, observe: int, column: int):
         self.spec, self.config = spec, config
         self.n_envs, self.n_vessels = E, V = n_envs, config.n_vessels
         model, lam = config.model, config.model.froude_scale
@@ -108,7 +108,8 @@ class HazardWorld:
         params[P_REACTION] = REACTION_TIME * self.time_scale
         params[P_BOUND] = 10.0
         self.params, self.observe, self.column = params, observe, column
-        self._obs = obs
+        # the slots' poses over the first START_WINDOW seconds, (instants * V, 3): what every draw keeps clear of
+        self._start_slots = config.mission.reference(np.linspace(0.0, START_WINDOW * self.time_scale, 7)).eta.reshape(-1, 3)
         self.empty = spec.empty  # no hazards: the views add nothing (read every step)
         self._record = None
         self._check_layouts()
@@ -151,20 +152,15 @@ class HazardWorld:
         c = self.config
         return max(c.safety_distance, 0.0) + c.init_position_range * math.sqrt(2.0)
 
-    def _slots(self) -> np.ndarray:
-        """The slots' poses over the first :data:`START_WINDOW` seconds, ``(instants * V, 3)``."""
-        times = np.linspace(0.0, START_WINDOW * self.time_scale, 7)
-        return self.config.mission.reference(times).eta.reshape(-1, 3)
-
     def _obstacle_ok(self, vertices: np.ndarray, radius: float) -> bool:
         m = self.config.model
-        return bool(hull_obstacle_clearance(self._slots(), m.length, m.beam, vertices, radius).min()
+        return bool(hull_obstacle_clearance(self._start_slots, m.length, m.beam, vertices, radius).min()
                     > self._start_margin())
 
     def _ship_ok(self, position: np.ndarray, length: float) -> bool:
         m = self.config.model
         reach = 0.5 * length + 0.5 * math.hypot(m.length, m.beam) + self._start_margin()
-        slots = self._slots()
+        slots = self._start_slots
         return bool(np.hypot(*(slots[:, :2] - position).T).min() > reach)
 
     def _place_obstacle(self, o, rng) -> tuple[np.ndarray, float]:
